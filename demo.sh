@@ -8,7 +8,7 @@ scripts/setup.sh >&2
 mkdir -p out
 .venv/bin/python - <<'PY'
 import numpy as np
-from pcaseg_addon.core.creatures import make_creature
+from bench.creatures import make_creature
 c = make_creature(n_limbs=5, seed=0)
 with open("out/creature.off", "w") as fh:
     fh.write(f"OFF\n{len(c.vertices)} {len(c.faces)} 0\n")

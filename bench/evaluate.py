@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from pcaseg_addon.core.meshio import read_mesh, read_seg
-from pcaseg_addon.core.metrics import METRIC_NAMES, SegmentationEvaluator, rand_index_error
+from bench.metrics import METRIC_NAMES, SegmentationEvaluator, rand_index_error
 
 DEFAULT_PSB = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "psb"
 ONE_SEGMENT = "one-segment"

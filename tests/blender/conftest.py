@@ -33,7 +33,7 @@ def link(mesh, name=None):
 
 def creature_object(n_limbs=4, seed=1, resolution=16, name="Creature"):
     """A synthetic creature (about 3k triangles at resolution 16) as a Blender object."""
-    from pcaseg_addon.core.creatures import make_creature
+    from bench.creatures import make_creature
 
     c = make_creature(n_limbs, seed=seed, resolution=resolution)
     mesh = bpy.data.meshes.new(name)

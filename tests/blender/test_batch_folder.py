@@ -21,7 +21,7 @@ def write_off(path, vertices, faces):
 
 
 def creature_off(path, n_limbs, seed):
-    from pcaseg_addon.core.creatures import make_creature
+    from bench.creatures import make_creature
 
     c = make_creature(n_limbs, seed=seed, resolution=24)
     write_off(path, c.vertices, c.faces)

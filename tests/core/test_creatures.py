@@ -8,7 +8,7 @@ from scipy import sparse
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from pcaseg_addon.core.creatures import Creature, make_creature
+from bench.creatures import Creature, make_creature
 
 SEEDS = range(20)
 

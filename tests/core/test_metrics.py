@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from pcaseg_addon.core.metrics import (
+from bench.metrics import (
     METRIC_NAMES,
     SegmentationEvaluator,
     consistency_errors,

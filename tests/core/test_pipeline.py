@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from pcaseg_addon.core import PRESETS, MeshError, decompose, protrusion
-from pcaseg_addon.core.creatures import make_creature
+from bench.creatures import make_creature
 from pcaseg_addon.core.dual_graph import build_dual_graph
 from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
 from pcaseg_addon.core.meshio import read_mesh
-from pcaseg_addon.core.metrics import rand_index_error
+from bench.metrics import rand_index_error
 
 
 @pytest.fixture(scope="module")

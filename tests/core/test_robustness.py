@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pcaseg_addon.core import MeshError, decompose
-from pcaseg_addon.core.creatures import make_creature
+from bench.creatures import make_creature
 
 hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402

@@ -8,10 +8,10 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from pcaseg_addon.core import boundary, decompose, protrusion
-from pcaseg_addon.core.creatures import make_creature
+from bench.creatures import make_creature
 from pcaseg_addon.core.dual_graph import build_dual_graph, face_edge_pairs
 from pcaseg_addon.core.mesh import face_geometry, prepare_mesh, unique_edges, unique_rows
-from pcaseg_addon.core.metrics import rand_index_error
+from bench.metrics import rand_index_error
 
 
 def test_unique_rows_is_np_unique_axis_0():

@@ -155,7 +155,10 @@ def add_mesh():
         if obj.type == "MESH":
             bpy.data.objects.remove(obj)
     try:
-        from pcaseg_addon.core.creatures import make_creature
+        repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        if repo not in sys.path:
+            sys.path.append(repo)  # last: the installed add-on must not be shadowed
+        from bench.creatures import make_creature
 
         creature = make_creature(n_limbs=5, seed=3, resolution=48)
         mesh = bpy.data.meshes.new("Creature")

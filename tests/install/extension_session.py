@@ -14,7 +14,7 @@ Steps, each recorded in the JSON report (tests/install/test_install.py checks it
  3. bpy.ops.extensions.package_install_files(filepath=..., repo=..., enable_on_install=True);
  4. the add-on is enabled as bl_ext.<repo>.pcaseg, its operators registered, the wheels
     unpacked into the extensions' site-packages (.local/lib/pythonX.Y/site-packages);
- 5. a creature (the installed package's generator) decomposed with bpy.ops.pcaseg.decompose();
+ 5. a creature (bench/creatures.py) decomposed with bpy.ops.pcaseg.decompose();
     the scipy the add-on imported for it comes from those wheels, from this Python's wheel
     only (cp311 here: not the cp313 one);
  6. disabled (bpy.ops.preferences.addon_disable): operators and properties gone;

@@ -14,7 +14,7 @@ Steps, recorded in the JSON report (tests/install/test_install.py checks it):
     scripts' addons/;
  2. bpy.ops.preferences.addon_enable(module="pcaseg"); operators registered; where scipy
     comes from;
- 3. a creature (the installed package's generator) decomposed with bpy.ops.pcaseg.decompose();
+ 3. a creature (bench/creatures.py) decomposed with bpy.ops.pcaseg.decompose();
  4. addon_disable, then addon_remove: the folder is gone;
  then a listing of what is left in the user scripts directory.
 """

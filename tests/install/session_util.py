@@ -3,10 +3,10 @@ a Blender (the bpy module or Debian's binary), never under pytest, and report th
 JSON file that tests/install/test_install.py reads.
 
 Only the standard library and bpy: the code under test is the *installed* add-on,
-reached through its installed module name, never this repository's pcaseg_addon.
+reached through its installed module name, never this repository's pcaseg_addon. The test
+mesh comes from the repository's bench/creatures.py (numpy and scipy, not part of the add-on).
 """
 
-import importlib
 import json
 import os
 import sys
@@ -83,9 +83,13 @@ def scipy_origin():
 
 
 def decompose_creature(session, bpy, package, n_limbs=4, seed=3, resolution=40):
-    """Make a creature with the installed package's generator, run bpy.ops.pcaseg.decompose()."""
-    creatures = importlib.import_module(package + ".core.creatures")
-    creature = creatures.make_creature(n_limbs=n_limbs, seed=seed, resolution=resolution)
+    """Make a creature with bench/creatures.py, run bpy.ops.pcaseg.decompose()."""
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    if repo not in sys.path:
+        sys.path.append(repo)  # last: the installed add-on must not be shadowed
+    from bench.creatures import make_creature
+
+    creature = make_creature(n_limbs=n_limbs, seed=seed, resolution=resolution)
     mesh = bpy.data.meshes.new("Creature")
     mesh.from_pydata(creature.vertices.tolist(), [], creature.faces.tolist())
     mesh.update()

@@ -22,7 +22,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .mesh import PolygonMesh, face_geometry, flatten_faces
+from pcaseg_addon.core.mesh import PolygonMesh, face_geometry, flatten_faces
 
 __all__ = [
     "rand_index_error",
