@@ -328,5 +328,8 @@ def render_preview(objects, path, size=(800, 600)):
 if __name__ == "__main__":
     code = main()
     sys.stdout.flush()
+    if "distributed" in sys.modules:  # --scheduler: Debian's Blender 3.4 segfaults at exit
+        sys.stderr.flush()            # once Dask is imported and a thread has run
+        os._exit(code)
     if code:
         sys.exit(code)

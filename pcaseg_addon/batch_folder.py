@@ -2,6 +2,7 @@
 
     blender -b -P pcaseg_addon/batch.py -- --input MESHES/ --out-dir RESULTS/ \\
         [--jobs N] [--contact-sheet SHEET.png] [--csv SUMMARY.csv] [--plots DIR] [--force]
+        [--scheduler tcp://HOST:8786 | local]
 
 Each mesh is decomposed by its own worker, a separate ``blender -b`` (or, under the
 bpy module, a separate Python) running the one-file batch, so a crash or a bad mesh
@@ -13,21 +14,32 @@ parameter options is skipped (``--force`` redoes it), so a stopped run resumes
 where it was. A failing mesh does not stop the others: its error goes in the CSV
 summary and the exit code is 1. Progress (done / total, rate, time left) goes to
 stderr.
+
+Where the processes run is the back-end's business: here (LocalWorkers), or on the
+workers of a Dask cluster with --scheduler (batch_dask.DaskWorkers). Both run the same
+task (batch_task.run_mesh), which hands the files back as bytes; this module checks what
+is done, writes the files into RESULTS/, the CSV and the contact sheet, for both.
 """
 
+import concurrent.futures
+import contextlib
 import csv
 import json
 import os
 import shutil
-import subprocess
+import signal
 import sys
+import threading
 import time
+
+from . import batch_task
 
 MESH_EXTENSIONS = (".off", ".obj", ".ply", ".stl")
 CSV_COLUMNS = ("mesh", "faces", "parts", "seconds", "explained_pc1", "explained_pc2",
                "explained_pc3", "error")
-FOLDER_OPTIONS = ("out_dir", "jobs", "csv", "contact_sheet", "force")
-WORK = ".pcaseg-work"  # in the output folder: each worker's files until they are complete
+FOLDER_OPTIONS = ("out_dir", "jobs", "csv", "contact_sheet", "force", "scheduler")
+WORK = ".pcaseg-work"  # in the output folder: the logs of the meshes that failed
+PART_PREFIX = ".pcaseg-"  # an output being written: .pcaseg-<name>.part, renamed when whole
 
 # How each parameter option of the one-file batch is given back to a worker.
 _PARAMETERS = (("delta", "--delta"), ("iterations", "--iterations"), ("lam", "--lambda"),
@@ -60,6 +72,10 @@ def add_options(parser):
                    "(<name>.png) and tile them all, named, into this PNG; with --input DIR, "
                    "--preview SHEET.png does the same")
     g.add_argument("--force", action="store_true", help="redo meshes already done")
+    g.add_argument("--scheduler", metavar="ADDRESS", help="run the meshes on a Dask cluster: "
+                   "tcp://HOST:8786 (a `dask scheduler`), or `local` for a Dask cluster of "
+                   "--jobs worker processes here; needs Dask's distributed package in "
+                   "Blender's Python (README: On a cluster)")
 
 
 def file_mode_error(args):
@@ -109,6 +125,18 @@ def _check(args):
                           "--preview and --contact-sheet")
     if args.jobs is not None and args.jobs < 1:
         raise FolderError(f"--jobs must be at least 1, got {args.jobs}")
+    if args.scheduler and args.scheduler != "local":
+        if "://" not in args.scheduler:
+            raise FolderError(f"--scheduler {args.scheduler!r}: give the scheduler's address, "
+                              "tcp://HOST:PORT, or local")
+        if args.jobs is not None:
+            raise FolderError("--jobs is the number of workers of --scheduler local; on a "
+                              "cluster each worker's --nthreads sets how many meshes it runs")
+    if args.scheduler:
+        from . import batch_dask  # importing it imports no Dask
+
+        if batch_dask.check():
+            raise FolderError(batch_dask.check())
     out_parent = os.path.dirname(os.path.abspath(args.out_dir))
     if not os.path.isdir(out_parent):
         raise FolderError(f"--out-dir {args.out_dir!r}: the folder {out_parent!r} does not exist")
@@ -157,7 +185,7 @@ def _overrides(args):
 
 
 class Plan:
-    """The outputs of one mesh and how to make them."""
+    """The outputs of one mesh and how to put them in place."""
 
     def __init__(self, name, path, out_dir, sheet, plots):
         self.name, self.path = name, path
@@ -166,7 +194,7 @@ class Plan:
         if sheet:
             self.out["preview"] = os.path.join(out_dir, name + ".png")
         if plots:
-            for kind in ("pca", "protrusion"):
+            for kind in batch_task.PLOTS:
                 self.out[kind] = os.path.join(plots, f"{name}_{kind}.png")
         self.work = os.path.join(out_dir, WORK, name)
         self.error = None
@@ -184,34 +212,33 @@ class Plan:
         except (OSError, ValueError):
             return False
 
-    def command(self, worker, parameter_argv):
-        os.makedirs(self.work, exist_ok=True)
-        argv = ["--input", self.path, "--json", self._tmp("json"), "--seg", self._tmp("seg")]
-        if "preview" in self.out:
-            argv += ["--preview", self._tmp("preview")]
-        if "pca" in self.out:
-            argv += ["--plots", self.work]
-        return worker + argv + parameter_argv
+    def wanted(self):
+        """The outputs the task makes besides the report and the .seg."""
+        return [k for k in self.out if k not in ("json", "seg")]
 
-    def _tmp(self, key):
-        return os.path.join(self.work, "result." + {"preview": "png"}.get(key, key))
+    def finish(self, result):
+        """Take a task's result (batch_task.run_mesh): its files into place, or its log kept
+        in OUT/.pcaseg-work/<name>/log.txt."""
+        self.seconds, self.error = result["seconds"], result["error"]
+        if not self.error:
+            try:
+                self.deliver(result["files"])
+            except (OSError, KeyError) as exc:
+                self.error = f"could not write the results: {exc}"
+        if self.error and result.get("log"):
+            os.makedirs(self.work, exist_ok=True)
+            with open(os.path.join(self.work, "log.txt"), "w", encoding="utf-8") as fh:
+                fh.write(result["log"])
 
-    def collect(self):
-        """Move the worker's files into place (the report last: it marks the mesh done)."""
-        stem = os.path.splitext(os.path.basename(self.path))[0]
-        found = {}
-        for key in self.out:
-            if key in ("pca", "protrusion"):
-                plots = [f for f in os.listdir(self.work) if f.endswith(f"_{key}.png")]
-                found[key] = os.path.join(self.work, plots[0]) if plots else None
-            else:
-                found[key] = self._tmp(key)
-        missing = [k for k, p in found.items() if not p or not os.path.isfile(p)]
-        if missing:
-            raise RuntimeError(f"the worker wrote no {', '.join(missing)} (for {stem})")
-        for key in sorted(found, key=lambda k: k == "json"):
-            os.replace(found[key], self.out[key])
-        shutil.rmtree(self.work, ignore_errors=True)
+    def deliver(self, files):
+        """Each file written whole under a hidden name beside its place, then renamed into it,
+        so no partial file ever has an output's name; the report last: it marks the mesh done."""
+        for key in sorted(self.out, key=lambda k: k == "json"):
+            folder, name = os.path.split(self.out[key])
+            tmp = os.path.join(folder, f"{PART_PREFIX}{name}.part")
+            with open(tmp, "wb") as fh:
+                fh.write(files[key])
+            os.replace(tmp, self.out[key])
 
 
 def worker_command(pkg):
@@ -229,20 +256,47 @@ def worker_command(pkg):
     return [sys.executable, "-c", _BPY_WORKER, root, pkg.__name__]
 
 
-def _error_of(log_path, code):
-    """The worker's own error line, else its last words, else the exit code."""
-    try:
-        with open(log_path, encoding="utf-8", errors="replace") as fh:
-            lines = [line.strip() for line in fh if line.strip()]
-    except OSError:
-        lines = []
-    for line in reversed(lines):
-        if line.startswith("pcaseg: error:"):
-            return line[len("pcaseg: error:"):].strip()
-    for line in reversed(lines):
-        if "Error" in line or "error" in line:
-            return line
-    return f"the worker stopped with exit code {code}" + (f": {lines[-1]}" if lines else "")
+def failure(error):
+    """A task result for a mesh that never got a process of its own."""
+    return dict(files={}, error=error, seconds=0.0, log="", host=None)
+
+
+class LocalWorkers:
+    """The local back-end: --jobs processes at a time on this machine, each started by
+    batch_task.run_mesh from a thread here (batch_dask.DaskWorkers is the other one)."""
+
+    def __init__(self, jobs):
+        self.jobs = jobs
+        self.stop = threading.Event()
+        self.pool = concurrent.futures.ThreadPoolExecutor(jobs, thread_name_prefix="pcaseg")
+
+    def describe(self):
+        return f"with {self.jobs} worker{'s' if self.jobs != 1 else ''}"
+
+    def window(self):
+        """How many meshes may be under way at once."""
+        return self.jobs
+
+    def submit(self, plan, command, options):
+        return self.pool.submit(batch_task.run_mesh, command, os.path.basename(plan.path),
+                                plan.path, options, plan.wanted(), self.stop)
+
+    def wait(self, pending, timeout):
+        return concurrent.futures.wait(pending, timeout, concurrent.futures.FIRST_COMPLETED)
+
+    def outcome(self, future):
+        try:
+            return future.result()
+        except Exception as exc:  # e.g. Blender could not be started: this mesh fails
+            return failure(str(exc))
+
+    def cancel(self, pending):
+        self.stop.set()
+        for future in pending:
+            future.cancel()
+
+    def close(self):
+        self.pool.shutdown(wait=True)
 
 
 def _duration(seconds):
@@ -336,55 +390,22 @@ def run(pkg, args, meshes, stream=None):
     todo = [p for p in plans if args.force or not p.is_done(overrides)]
     for plan in plans:
         plan.skipped = plan not in todo
-    jobs = max(1, min(args.jobs or _cores(), len(todo) or 1))
-    print(f"pcaseg: {len(plans)} meshes in {args.input}: {len(plans) - len(todo)} already done, "
-          f"{len(todo)} to do with {jobs} worker{'s' if jobs != 1 else ''}", file=stream, flush=True)
-    worker = worker_command(pkg)
-    params = _parameter_argv(args)
-    progress = Progress(len(plans), len(plans) - len(todo), stream)
-    # Largest first: the long ones start early and the workers end together.
-    queue = sorted(todo, key=lambda p: -os.path.getsize(p.path))
-    running = []  # (plan, process, log file, start)
+    if args.scheduler:
+        from . import batch_dask  # only here: the local batch needs no Dask
+
+        backend = batch_dask.DaskWorkers(args.scheduler, args.jobs or _cores(), stream)
+    else:
+        backend = LocalWorkers(max(1, min(args.jobs or _cores(), len(todo) or 1)))
     try:
-        while queue or running:
-            while queue and len(running) < jobs:
-                plan = queue.pop(0)
-                shutil.rmtree(plan.work, ignore_errors=True)
-                cmd = plan.command(worker, params)
-                log = open(os.path.join(plan.work, "log.txt"), "w", encoding="utf-8")
-                proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
-                                        stdin=subprocess.DEVNULL)
-                running.append((plan, proc, log, time.perf_counter()))
-            time.sleep(0.05)
-            for item in list(running):
-                plan, proc, log, start = item
-                code = proc.poll()
-                if code is None:
-                    continue
-                running.remove(item)
-                log.close()
-                plan.seconds = time.perf_counter() - start
-                if code == 0:
-                    try:
-                        plan.collect()
-                    except (OSError, RuntimeError) as exc:
-                        plan.error = str(exc)
-                else:
-                    plan.error = _error_of(log.name, code)
-                entry = None if plan.error else _report(plan)
-                plan.note = f"{entry['n_parts']} parts" if entry else ""
-                progress.line(plan)
-    except KeyboardInterrupt:
-        for plan, proc, log, _ in running:
-            proc.terminate()
-        for plan, proc, log, _ in running:
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-            log.close()
+        print(f"pcaseg: {len(plans)} meshes in {args.input}: {len(plans) - len(todo)} already done, "
+              f"{len(todo)} to do {backend.describe()}", file=stream, flush=True)
+        code = _run_tasks(backend, worker_command(pkg), _parameter_argv(args), todo,
+                          Progress(len(plans), len(plans) - len(todo), stream))
+    finally:
+        backend.close()
+    if code:
         print("pcaseg: stopped; run the same command again to resume", file=stream, flush=True)
-        return 130
+        return code
     # Keep the logs of the meshes that failed now (OUT/.pcaseg-work/<name>/log.txt), nothing else.
     work = os.path.join(out_dir, WORK)
     failed_names = {p.name for p in plans if p.error}
@@ -406,6 +427,46 @@ def run(pkg, args, meshes, stream=None):
               + ", ".join(os.path.basename(p.path) for p in failed)
               + f" (their logs: {os.path.join(work, '<name>', 'log.txt')})", file=stream, flush=True)
     return 1 if failed else 0
+
+
+def _run_tasks(backend, command, options, todo, progress):
+    """Every mesh of todo through the back-end, a window of them under way at a time, each
+    result put in place as it comes; 0, or 130 when interrupted (Ctrl C)."""
+    # Largest first: the long ones start early and the workers end together.
+    queue = sorted(todo, key=lambda p: -os.path.getsize(p.path))
+    pending = {}  # future -> plan
+    with _interruptible():
+        try:
+            while queue or pending:
+                while queue and len(pending) < backend.window():
+                    plan = queue.pop(0)
+                    pending[backend.submit(plan, command, options)] = plan
+                done, _ = backend.wait(list(pending), 0.5)
+                for future in done:
+                    plan = pending.pop(future)
+                    plan.finish(backend.outcome(future))
+                    entry = None if plan.error else _report(plan)
+                    plan.note = f"{entry['n_parts']} parts" if entry else ""
+                    progress.line(plan)
+        except KeyboardInterrupt:
+            backend.cancel(list(pending))
+            return 130
+    return 0
+
+
+@contextlib.contextmanager
+def _interruptible():
+    """Ctrl C raises KeyboardInterrupt here even inside Blender, whose Python has no SIGINT
+    handler of its own (Blender would just quit, leaving the workers running)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
 
 
 def main(pkg, args):
