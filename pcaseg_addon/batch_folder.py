@@ -390,12 +390,13 @@ def run(pkg, args, meshes, stream=None):
     todo = [p for p in plans if args.force or not p.is_done(overrides)]
     for plan in plans:
         plan.skipped = plan not in todo
-    if args.scheduler:
+    jobs = max(1, min(args.jobs or _cores(), len(todo) or 1))
+    if args.scheduler and todo:
         from . import batch_dask  # only here: the local batch needs no Dask
 
-        backend = batch_dask.DaskWorkers(args.scheduler, args.jobs or _cores(), stream)
+        backend = batch_dask.DaskWorkers(args.scheduler, jobs, stream)
     else:
-        backend = LocalWorkers(max(1, min(args.jobs or _cores(), len(todo) or 1)))
+        backend = LocalWorkers(jobs)
     try:
         print(f"pcaseg: {len(plans)} meshes in {args.input}: {len(plans) - len(todo)} already done, "
               f"{len(todo)} to do {backend.describe()}", file=stream, flush=True)
@@ -438,7 +439,9 @@ def _run_tasks(backend, command, options, todo, progress):
     with _interruptible():
         try:
             while queue or pending:
-                while queue and len(pending) < backend.window():
+                room = backend.window() - len(pending)
+                while queue and room > 0:
+                    room -= 1
                     plan = queue.pop(0)
                     pending[backend.submit(plan, command, options)] = plan
                 done, _ = backend.wait(list(pending), 0.5)

@@ -3,7 +3,8 @@
 #
 #   apt (Debian): blender (3.4, used as `blender -b` and as a GUI under Xvfb),
 #                 xvfb, xauth, Mesa, and the system python3 packages that
-#                 Debian's Blender imports: numpy, scipy, pytest, hypothesis.
+#                 Debian's Blender imports: numpy, scipy, pytest, hypothesis, and
+#                 Dask's distributed (for --scheduler and tests/distributed).
 #   .venv         Python 3.11 venv: numpy<2, scipy, pytest, hypothesis, bpy==5.0.1
 #   .venv-bpy42   Python 3.11 venv: the same with bpy==4.2.23 (latest 4.2 LTS)
 #
@@ -19,7 +20,7 @@ BPY_MAIN="5.0.1"
 BPY_LTS="4.2.23"
 PIP_PKGS=("numpy>=1.24,<2" "scipy" "pytest" "hypothesis")
 APT_PKGS=(blender xvfb xauth libgl1-mesa-dri
-          python3-numpy python3-scipy python3-pytest python3-hypothesis)
+          python3-numpy python3-scipy python3-pytest python3-hypothesis python3-distributed)
 
 log() { echo "setup: $*"; }
 

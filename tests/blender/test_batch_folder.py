@@ -2,7 +2,9 @@
 and the multi-view preview (only the decomposed object, framed on it)."""
 
 import csv
+import importlib.util
 import os
+import sys
 import time
 
 import numpy as np
@@ -109,6 +111,20 @@ def test_folder_run_resume_and_redo(folder, tmp_path, capfd):
                                                      "--jobs", 1, "--csv", tmp_path / "s.csv")
     assert len(list(csv.DictReader(open(tmp_path / "s.csv")))) == 2
     assert not (out / ".pcaseg-work").exists()
+    assert not [f for f in os.listdir(out) if f.endswith(".part")]
+    assert "dask" not in sys.modules  # the local batch needs no Dask
+
+
+@pytest.mark.skipif(importlib.util.find_spec("distributed") is not None,
+                    reason="this Python has Dask (tests/distributed runs --scheduler)")
+def test_scheduler_without_dask_says_how_to_install_it(addon, tmp_path, capsys):
+    (tmp_path / "m").mkdir()
+    creature_off(tmp_path / "m" / "a.off", 3, 1)
+    assert _main("--input", tmp_path / "m", "--out-dir", tmp_path / "o", "--scheduler", "local") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--scheduler needs Dask's distributed package" in err[0], err
+    assert "pip install dask distributed" in err[0] or "apt install python3-distributed" in err[0]
+    assert not (tmp_path / "o").exists()
 
 
 def _run_and_err(capfd, meshes, out, *extra):
@@ -123,6 +139,9 @@ def _run_and_err(capfd, meshes, out, *extra):
     (["--out-dir", "{tmp}/o", "--contact-sheet", "sheet.jpg"], "must end in .png"),
     (["--out-dir", "/no/such/folder/o"], "does not exist"),
     (["--out-dir", "{tmp}/o", "--delta", "3"], "--delta must be between 0 and 1"),
+    (["--out-dir", "{tmp}/o", "--scheduler", "host:8786"], "give the scheduler's address"),
+    (["--out-dir", "{tmp}/o", "--scheduler", "tcp://127.0.0.1:1", "--jobs", "2"],
+     "--jobs is the number of workers of --scheduler local"),
 ])
 def test_folder_option_errors_exit_2(addon, tmp_path, capsys, argv, words):
     (tmp_path / "m").mkdir()

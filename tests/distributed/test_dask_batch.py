@@ -17,7 +17,8 @@ import subprocess
 
 import pytest
 
-from conftest import REPO, RUN_TIMEOUT, Process, batch_command, wait_for
+from conftest import REPO, RUN_TIMEOUT
+from bench.local_cluster import Process, batch_command, wait_for
 
 from pcaseg_addon import batch_task
 
