@@ -11,7 +11,7 @@
 #   bpy42    tests/blender under the bpy module 4.2.23 LTS from PyPI (.venv-bpy42)
 #   blender  tests/blender inside Debian's Blender 3.4: blender -b --factory-startup
 #            --python-exit-code 1 --python tests/run_in_blender.py -- tests/blender
-#   distributed  tests/distributed: the folder batch on a real Dask cluster on 127.0.0.1
+#   cluster  tests/cluster: the folder batch on a real Dask cluster on 127.0.0.1
 #            (a `dask scheduler` and `dask worker`s of the system python3, the submitter
 #            Debian's `blender -b`): labels, a killed worker, a poisoned mesh, resume
 #   gui      tests/gui: Debian's Blender with a real window under Xvfb
@@ -28,14 +28,14 @@ set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 cd "$ROOT"
 
-ALL_STAGES=(core bpy50 bpy42 blender distributed gui install)
+ALL_STAGES=(core bpy50 bpy42 blender cluster gui install)
 stages=()
 extra=()
 while [ $# -gt 0 ]; do
     case "$1" in
         --) shift; extra=("$@"); break ;;
         -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
-        core|bpy50|bpy42|blender|distributed|gui|install) stages+=("$1"); shift ;;
+        core|bpy50|bpy42|blender|cluster|gui|install) stages+=("$1"); shift ;;
         *) echo "run_tests.sh: unknown stage '$1' (stages: ${ALL_STAGES[*]}; pytest options go after --)" >&2; exit 2 ;;
     esac
 done
@@ -105,13 +105,13 @@ for stage in "${stages[@]}"; do
                 "$BLENDER_BIN" -b --factory-startup --python-exit-code 1 --python tests/run_in_blender.py -- \
                 tests/blender "${PYTEST_OPTS[@]}" --junitxml="$OUT/blender.xml" "${extra[@]}"
         fi ;;
-    distributed)
+    cluster)
         if [ -z "$BLENDER_BIN" ]; then
-            skip_stage distributed "Dask cluster (tcp on 127.0.0.1)" "no blender on PATH (apt-get install blender)"
+            skip_stage cluster "Dask cluster (tcp on 127.0.0.1)" "no blender on PATH (apt-get install blender)"
         else
             v="$(/usr/bin/python3 -c 'import distributed; print(distributed.__version__)' 2>/dev/null || echo "no Dask")"
-            run_stage distributed "Dask $v cluster on 127.0.0.1, Blender $DEBIAN_BLENDER submitting" "" \
-                .venv/bin/python -m pytest tests/distributed "${PYTEST_OPTS[@]}" --junitxml="$OUT/distributed.xml" "${extra[@]}"
+            run_stage cluster "Dask $v cluster on 127.0.0.1, Blender $DEBIAN_BLENDER submitting" "" \
+                .venv/bin/python -m pytest tests/cluster "${PYTEST_OPTS[@]}" --junitxml="$OUT/cluster.xml" "${extra[@]}"
         fi ;;
     gui)
         if [ -z "$BLENDER_BIN" ]; then

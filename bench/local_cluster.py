@@ -1,6 +1,6 @@
 """A Dask cluster on this machine, as separate processes on 127.0.0.1: a `dask scheduler`
 on a free port and `dask worker`s, each in its own process group (so a whole "machine"
-can be killed with one SIGKILL), all stopped by close(). For tests/distributed and
+can be killed with one SIGKILL), all stopped by close(). For tests/cluster and
 bench/batch_backends.py; run it with a Python that has Dask (Debian's Blender: the system
 python3 with python3-distributed).
 """

@@ -4,7 +4,7 @@
 #   apt (Debian): blender (3.4, used as `blender -b` and as a GUI under Xvfb),
 #                 xvfb, xauth, Mesa, and the system python3 packages that
 #                 Debian's Blender imports: numpy, scipy, pytest, hypothesis, and
-#                 Dask's distributed (for --scheduler and tests/distributed).
+#                 Dask's distributed (for --scheduler and tests/cluster).
 #   .venv         Python 3.11 venv: numpy<2, scipy, pytest, hypothesis, bpy==5.0.1
 #   .venv-bpy42   Python 3.11 venv: the same with bpy==4.2.23 (latest 4.2 LTS)
 #

@@ -116,7 +116,7 @@ def test_folder_run_resume_and_redo(folder, tmp_path, capfd):
 
 
 @pytest.mark.skipif(importlib.util.find_spec("distributed") is not None,
-                    reason="this Python has Dask (tests/distributed runs --scheduler)")
+                    reason="this Python has Dask (tests/cluster runs --scheduler)")
 def test_scheduler_without_dask_says_how_to_install_it(addon, tmp_path, capsys):
     (tmp_path / "m").mkdir()
     creature_off(tmp_path / "m" / "a.off", 3, 1)
