@@ -14,7 +14,7 @@ def register():
         module.register()
     # `blender -c pcaseg ...` on Blender 4.2+ (the same options as batch.py).
     if hasattr(bpy.utils, "register_cli_command"):
-        from . import batch
+        from .blender import batch
 
         _cli_handle = bpy.utils.register_cli_command("pcaseg", batch.cli_command)
 

@@ -1,4 +1,7 @@
-"""Per-object PCASeg settings and results, saved in the .blend (``object.pcaseg``)."""
+"""Per-object PCASeg settings and results, saved in the .blend (``object.pcaseg``).
+
+The parameters' properties are made from the table in parameters.py.
+"""
 
 import bpy
 from bpy.props import (
@@ -12,18 +15,39 @@ from bpy.props import (
     StringProperty,
 )
 
+from .blender import display, results
+from .parameters import PANEL
+
 
 def _rename_part(self, context):
-    # Imported here: results imports this module for its types.
-    from .blender import results
-
     results.rename_part(self.id_data, self)
 
 
 def _display(self, context):
-    from .blender import display
-
     display.apply(self.id_data, context)
+
+
+def parameter_properties():
+    """{name: bpy property} of every parameter shown in the N-panel, from the table."""
+    props = {}
+    for p in PANEL:
+        common = dict(name=p.label, description=p.tooltip)
+        default = p.default if p.panel_default is None else p.panel_default
+        if p.auto_toggle:
+            name, label, tooltip = p.auto_toggle
+            props[name] = BoolProperty(name=label, description=tooltip, default=True)
+        if p.choices:
+            props[p.name] = EnumProperty(items=[tuple(c) for c in p.choices], default=default, **common)
+        elif p.type is bool:
+            props[p.name] = BoolProperty(default=default, **common)
+        else:
+            limits = {k: v for k, v in dict(min=0 if p.zero_is_auto else p.low, max=p.high,
+                                            soft_max=p.soft_max).items() if v is not None}
+            if p.type is int:
+                props[p.name] = IntProperty(default=default, **limits, **common)
+            else:
+                props[p.name] = FloatProperty(default=default, subtype=p.subtype, **limits, **common)
+    return props
 
 
 class PCASegPart(bpy.types.PropertyGroup):
@@ -48,38 +72,6 @@ class PCASegPart(bpy.types.PropertyGroup):
 class PCASegSettings(bpy.types.PropertyGroup):
     """PCASeg parameters and the last result of one object."""
 
-    # The paper's parameters (§2.1 smoothing, §2.3 coordinate weight).
-    delta: FloatProperty(
-        name="Smoothing Step δ", default=0.5, min=0.0, max=1.0,
-        description="How far each vertex moves towards the average of its neighbours in one "
-                    "smoothing iteration; smoothing removes small bumps before the analysis")
-    iterations: IntProperty(
-        name="Iterations", default=100, min=0, max=10000, soft_max=500,
-        description="Number of smoothing iterations; more removes larger details")
-    lam: FloatProperty(
-        name="Coordinate Weight λ", default=1 / 3, min=0.0, max=1.0,
-        description="Weight of the face positions against the protrusion degree in the PCA "
-                    "features; lower lets protrusion alone decide what sticks out")
-    # Advanced.
-    preset: EnumProperty(
-        name="Preset", default="default",
-        items=[("default", "Default", "The paper's method with the fixes that measure better"),
-               ("paper", "Paper", "The paper taken as literally as it can run")],
-        description="Variant of the method")
-    n_base: IntProperty(
-        name="Base Patches", default=0, min=0, soft_max=500,
-        description="Number of equal-area patches the protrusion degree is measured from; "
-                    "0 chooses automatically. More is more exact and slower")
-    use_auto_filtering: BoolProperty(
-        name="Automatic Part Filtering", default=True,
-        description="Use the preset's threshold for ignoring small bumps")
-    persistence: FloatProperty(
-        name="Part Filtering", default=0.08, min=0.0, max=1.0, subtype="FACTOR",
-        description="Bumps rising less than this share of the first component's range are "
-                    "not parts; higher gives fewer parts")
-    boundary_cleanup: BoolProperty(
-        name="Boundary Clean-up", default=True,
-        description="Replace the saw-toothed border of each part by a shortest path")
     write_vertex_groups: BoolProperty(
         name="Vertex Groups", default=True,
         description="One vertex group per part, weighted by face area so borders blend")
@@ -124,11 +116,14 @@ class PCASegSettings(bpy.types.PropertyGroup):
     had_face_maps: BoolProperty(options={"HIDDEN"})
 
     def parameters(self):
-        """Keyword arguments for pcaseg_addon.core.decompose()."""
-        return dict(delta=self.delta, iterations=self.iterations, lam=self.lam,
-                    preset=self.preset, n_base=self.n_base or None,
-                    persistence=None if self.use_auto_filtering else self.persistence,
-                    boundary_cleanup=self.boundary_cleanup)
+        """Keyword arguments for pcaseg_addon.core.decompose() (None: the preset's value)."""
+        values = {}
+        for p in PANEL:
+            value = getattr(self, p.name)
+            if (p.zero_is_auto and value == 0) or (p.auto_toggle and getattr(self, p.auto_toggle[0])):
+                value = None
+            values[p.name] = value
+        return values
 
     def outputs(self):
         """Which optional outputs to write, as a set of names."""
@@ -136,6 +131,8 @@ class PCASegSettings(bpy.types.PropertyGroup):
         return {n for n in names if getattr(self, "write_" + n)}
 
 
+# The parameters first (Blender reads the annotations when the class is registered).
+PCASegSettings.__annotations__ = {**parameter_properties(), **PCASegSettings.__annotations__}
 classes = (PCASegPart, PCASegSettings)
 
 

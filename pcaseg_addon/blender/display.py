@@ -5,13 +5,13 @@ A corner colour attribute ``pcaseg_display`` is made the active colour attribute
 restores the user's shading and active colour attribute and removes the attribute.
 """
 
-import bpy
 import numpy as np
 
 from .. import plots
 from . import mesh_data, results
 
 DISPLAY_ATTRIBUTE = results.DISPLAY_ATTRIBUTE
+
 
 def ramp(values):
     """(n, 4) linear RGBA for values in [0, 1]."""
@@ -90,7 +90,16 @@ def _remove(mesh, state):
 
 
 def switch_off(obj, context):
-    """Back to the user's shading, without calling the property's update callback."""
-    if obj.pcaseg.display != "OFF":
+    """Back to the user's shading, without calling the property's update callback; returns
+    what was shown (give it to ``show`` to show it again)."""
+    shown = obj.pcaseg.display
+    if shown != "OFF":
         obj.pcaseg["display"] = 0
         apply(obj, context)
+    return shown
+
+
+def show(obj, mode):
+    """Show `mode` ("OFF", "PARTS", ...) through the property (its update applies it)."""
+    if mode != "OFF":
+        obj.pcaseg.display = mode

@@ -40,6 +40,19 @@ class MeshArrays:
             return self.corner_vertex.reshape(-1, int(sizes[0]))
         return np.split(self.corner_vertex, self.face_start[1:-1])
 
+    @classmethod
+    def of_faces(cls, vertices, faces):
+        """MeshArrays of vertices and faces (an (m, k) array or a list of polygons)."""
+        if isinstance(faces, np.ndarray) and faces.ndim == 2:
+            sizes = np.full(len(faces), faces.shape[1], np.int64)
+            flat = faces.reshape(-1).astype(np.int64)
+        else:
+            sizes = np.array([len(f) for f in faces], np.int64)
+            flat = np.concatenate([np.asarray(f, np.int64) for f in faces]) if len(faces) else np.zeros(0, np.int64)
+        face_start = np.zeros(len(sizes) + 1, np.int64)
+        np.cumsum(sizes, out=face_start[1:])
+        return cls(np.asarray(vertices, np.float64), flat, face_start)
+
 
 def _arrays(mesh, positions=None):
     """Arrays of an Object Mode mesh (or a temporary copy of an edit mesh)."""
@@ -106,6 +119,34 @@ def _read_edit_mesh(obj):
         if layer is not None:
             arrays.vertices = np.array([v[layer] for v in bm.verts], np.float64).reshape(-1, 3)
     return arrays
+
+
+def new_object(name, arrays):
+    """A new mesh object of `arrays` (MeshArrays), faces in their order, linked to the scene;
+    returns (object, kept) where kept marks the faces Blender can hold (at least 3
+    distinct vertices)."""
+    flat, sizes, face_of = arrays.corner_vertex, arrays.face_size, arrays.corner_face
+    # A face with a repeated vertex has fewer distinct corners than corners.
+    order = np.lexsort((flat, face_of))
+    dup = np.zeros(len(flat), bool)
+    dup[order[1:]] = (flat[order[1:]] == flat[order[:-1]]) & (face_of[order[1:]] == face_of[order[:-1]])
+    kept = (sizes >= 3) & (np.bincount(face_of, weights=dup, minlength=len(sizes)) == 0)
+    flat, sizes = flat[np.repeat(kept, sizes)], sizes[kept]
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int32)
+
+    mesh = bpy.data.meshes.new(name)
+    mesh.vertices.add(len(arrays.vertices))
+    mesh.vertices.foreach_set("co", arrays.vertices.astype(np.float32).reshape(-1))
+    mesh.loops.add(len(flat))
+    mesh.loops.foreach_set("vertex_index", flat.astype(np.int32))
+    mesh.polygons.add(len(sizes))
+    mesh.polygons.foreach_set("loop_start", starts)
+    if bpy.app.version < (4, 0, 0):  # from 4.0 the sizes follow from loop_start
+        mesh.polygons.foreach_set("loop_total", sizes.astype(np.int32))
+    mesh.update(calc_edges=True)
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj, kept
 
 
 def loop_faces(mesh):

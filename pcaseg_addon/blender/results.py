@@ -5,7 +5,8 @@ Everything PCASeg writes is either under a ``pcaseg`` name, recorded in
 own. Whatever PCASeg overwrites (material indices, face sets, face maps) is
 first copied into a hidden ``.pcaseg_prev_*`` attribute, so that Clear puts the
 mesh back bit for bit. Vertex positions are never written. Call these in
-Object Mode (``mesh_data.object_mode``).
+Object Mode (``mesh_data.object_mode``), through run.write_result and run.clear_object,
+which also switch the viewport display off and on around them.
 """
 
 import bpy
@@ -108,7 +109,6 @@ def write(obj, result, arrays, outputs):
     if len(labels) != len(mesh.polygons):
         raise RuntimeError(f"{obj.name} changed while it was being decomposed; run Decompose again.")
     state = obj.pcaseg
-    shown = state.get("display", 0)  # kept across a re-run; clear() switches it off
     clear(obj)
     active = ActiveIndices(obj)
     n_parts = int(result.n_parts)
@@ -154,11 +154,6 @@ def write(obj, result, arrays, outputs):
     state.active_part = 0
     active.restore()
     mesh.update()
-    from . import display
-
-    if shown:
-        state["display"] = shown
-        display.apply(obj, bpy.context)
 
 
 def vertex_weights(labels, arrays, face_area, n_parts):
@@ -288,9 +283,6 @@ def clear(obj):
     found = state.has_result or any(n in mesh.attributes for n in OWN_ATTRIBUTES)
     if not found:
         return False
-    from . import display
-
-    display.switch_off(obj, bpy.context)
     active = ActiveIndices(obj)
     for part in state.parts:
         group = obj.vertex_groups.get(part.vertex_group) if part.vertex_group else None

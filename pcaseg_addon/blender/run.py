@@ -1,16 +1,27 @@
-"""Decompose Blender objects: checks, the script function, and the background job.
+"""Decompose Blender objects: checks, the one route through the core, the background job.
 
-The operator, the batch command and scripts all go through here:
+The operator, the batch command and scripts all go through Decomposition:
 
     from pcaseg_addon.blender import decompose_object, clear_object
     result = decompose_object(bpy.data.objects["Creature"], delta=0.5)
 """
 
+import dataclasses
 import threading
 import time
 import traceback
 
-from . import mesh_data, results
+import bpy
+
+from . import display, mesh_data, results
+
+
+def core():
+    """The core, imported on first use: without scipy the add-on still registers, and
+    Decompose says what is missing instead of failing to load."""
+    from .. import core as engine
+
+    return engine
 
 
 def why_not_decomposable(obj):
@@ -75,42 +86,91 @@ def parameters(obj, overrides=None):
     return params
 
 
+class Decomposition:
+    """The one route through the core: read an object (main thread), ``run`` the core
+    (any thread: it touches no Blender data), ``write`` the result (main thread).
+
+    The operator's Job, the batch command and scripts (decompose_object) all go this way.
+    `arrays` replaces reading obj, for an object just made from a file's exact numbers;
+    `kept` then marks the file's faces that obj holds (see mesh_data.new_object).
+    """
+
+    def __init__(self, obj, overrides=None, outputs=None, arrays=None, kept=None):
+        reason = why_not_decomposable(obj)
+        if reason:
+            raise core().MeshError(reason + ".")
+        self.obj, self.name, self.kept = obj, obj.name, kept
+        self.arrays = mesh_data.read_object(obj) if arrays is None else arrays
+        self.params = parameters(obj, overrides)
+        self.outputs = obj.pcaseg.outputs() if outputs is None else outputs
+        self.result = None
+        self.seconds = 0.0
+
+    def run(self, progress=None):
+        """Run the core (raises MeshError, or Cancelled when progress returns False)."""
+        t0 = time.perf_counter()
+        arrays = self.arrays
+        engine = core()
+        if not arrays.n_faces:
+            raise engine.MeshError(f"{self.name} has no faces.")
+        result = engine.decompose(arrays.vertices, arrays.corner_vertex, face_sizes=arrays.face_size,
+                                progress=progress, **self.params)
+        result.messages[:0] = arrays.notes
+        if self.kept is not None and not self.kept.all():
+            result.messages.append(f"{int((~self.kept).sum())} faces with repeated vertices were "
+                                   "left out of the Blender object (they are in --seg).")
+        self.result = result
+        self.seconds = time.perf_counter() - t0
+        return result
+
+    def write(self):
+        """Write the result onto the object; returns it."""
+        result = self.result
+        if self.kept is not None and not self.kept.all():
+            result = _subset(result, self.kept)
+            write_result(self.obj, result, mesh_data.read_object(self.obj), self.outputs)
+        else:
+            write_result(self.obj, result, self.arrays, self.outputs)
+        return self.result
+
+
 def decompose_object(obj, progress=None, outputs=None, **overrides):
     """Decompose obj and write the results onto it; returns the core's DecomposeResult.
 
-    Keyword arguments override the object's settings (delta, iterations, lam, preset,
-    n_base, persistence, boundary_cleanup); `outputs` overrides which outputs are
-    written (a set, see PCASegSettings.outputs). Raises MeshError with a readable message.
+    Keyword arguments override the object's settings (any parameter of
+    pcaseg_addon/parameters.py); `outputs` overrides which outputs are written (a set, see
+    PCASegSettings.outputs). Raises MeshError with a readable message.
     """
-    from ..core import MeshError, decompose
-
-    reason = why_not_decomposable(obj)
-    if reason:
-        raise MeshError(reason + ".")
-    arrays = mesh_data.read_object(obj)
-    if not arrays.n_faces:
-        raise MeshError(f"{obj.name} has no faces.")
-    result = decompose(arrays.vertices, arrays.corner_vertex, face_sizes=arrays.face_size,
-                                           progress=progress, **parameters(obj, overrides))
-    result.messages[:0] = arrays.notes
-    write_result(obj, result, arrays, outputs)
-    return result
+    job = Decomposition(obj, overrides, outputs)
+    job.run(progress)
+    return job.write()
 
 
-def write_result(obj, result, arrays, outputs=None):
-    """Write a finished result onto obj, from Object or Edit Mode (the mode is kept)."""
+def write_result(obj, result, arrays, outputs):
+    """Write a finished result onto obj, from Object or Edit Mode (the mode is kept); a
+    failure clears what was half written. What the viewport showed is shown again."""
     with mesh_data.object_mode(obj):
+        shown = display.switch_off(obj, bpy.context)
         try:
-            results.write(obj, result, arrays, obj.pcaseg.outputs() if outputs is None else outputs)
+            results.write(obj, result, arrays, outputs)
         except Exception:
             results.clear(obj)  # never leave half a result behind
             raise
+        display.show(obj, shown)
 
 
 def clear_object(obj):
     """Remove PCASeg's results from obj, restoring the mesh; True if there were any."""
     with mesh_data.object_mode(obj):
+        display.switch_off(obj, bpy.context)
         return results.clear(obj)
+
+
+def _subset(result, kept):
+    """The result restricted to the faces kept in Blender."""
+    return dataclasses.replace(result, labels=result.labels[kept], protrusion=result.protrusion[kept],
+                               c1=result.c1[kept], projection=result.projection[kept],
+                               face_area=result.face_area[kept])
 
 
 def summary(obj, result, seconds):
@@ -122,23 +182,18 @@ def summary(obj, result, seconds):
 
 
 class Job:
-    """Runs the core on a worker thread for several objects, one after the other.
+    """Decompositions of several objects, run on a worker thread one after the other.
 
     The main thread reads the meshes before (``Job(objects)``) and writes the results
-    after (``finish()``); the worker touches no Blender data. ``cancel()`` stops it at
-    the core's next progress call, and then nothing is written.
+    after (``finish()``). ``cancel()`` stops it at the core's next progress call, and then
+    nothing is written.
     """
 
     def __init__(self, objects, overrides=None):
-        self.items = []
-        for obj in objects:
-            arrays = mesh_data.read_object(obj)
-            self.items.append(dict(name=obj.name, obj=obj, arrays=arrays,
-                                   params=parameters(obj, overrides)))
+        self.items = [Decomposition(obj, overrides) for obj in objects]
         self.fraction = 0.0
         self.stage = ""
         self.errors = []  # (object name, message)
-        self.started = time.perf_counter()
         self._cancel = threading.Event()
         self._thread = threading.Thread(target=self._run, name="pcaseg", daemon=True)
 
@@ -162,46 +217,29 @@ class Job:
 
     def _run(self):
         try:
-            from ..core import Cancelled, MeshError, decompose
+            engine = core()
         except ImportError as exc:  # no scipy in this Blender: say so instead of a traceback
-            self.errors.extend((item["name"], str(exc)) for item in self.items)
+            self.errors.extend((item.name, str(exc)) for item in self.items)
             return
-
         count = len(self.items)
         for i, item in enumerate(self.items):
-            def progress(fraction, stage, i=i):
+            def progress(fraction, stage, i=i, name=item.name):
                 self.fraction = (i + fraction) / count
-                self.stage = f"{item['name']}: {stage}" if count > 1 else stage
+                self.stage = f"{name}: {stage}" if count > 1 else stage
                 return not self._cancel.is_set()
 
-            item["t0"] = time.perf_counter()
             try:
-                arrays = item["arrays"]
-                if not arrays.n_faces:
-                    raise MeshError(f"{item['name']} has no faces.")
-                item["result"] = decompose(arrays.vertices, arrays.corner_vertex,
-                                           face_sizes=arrays.face_size, progress=progress,
-                                           **item["params"])
-                item["result"].messages[:0] = arrays.notes
-            except Cancelled:
+                item.run(progress)
+            except engine.Cancelled:
                 return
-            except MeshError as exc:
-                self.errors.append((item["name"], str(exc)))
+            except engine.MeshError as exc:
+                self.errors.append((item.name, str(exc)))
             except Exception as exc:  # a bug: keep Blender alive, say what happened
                 traceback.print_exc()
-                self.errors.append((item["name"], f"internal error ({type(exc).__name__}: {exc})"))
-            item["seconds"] = time.perf_counter() - item["t0"]
+                self.errors.append((item.name, f"internal error ({type(exc).__name__}: {exc})"))
 
     def finish(self):
         """Write every finished result (main thread); returns [(obj, result, seconds)]."""
-        done = []
         if self.cancelled:
-            return done
-        for item in self.items:
-            result = item.get("result")
-            if result is None:
-                continue
-            obj = item["obj"]
-            write_result(obj, result, item["arrays"])
-            done.append((obj, result, item["seconds"]))
-        return done
+            return []
+        return [(item.obj, item.write(), item.seconds) for item in self.items if item.result is not None]

@@ -16,7 +16,10 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-DEFAULT_BAND_WIDTH = 0.75  # band half-width, in units of the part's radius at its border
+from ..parameters import PRESETS
+
+# Band half-width, in units of the part's radius at its border.
+DEFAULT_BAND_WIDTH = PRESETS["default"]["band_width"]
 CONCAVITY_DISCOUNT = 8.0
 # The band is lopsided: limbs taper, so a loop free to move into the part slides towards
 # the tip (a shorter loop) and cuts the limb short. Inside the part the band reaches only

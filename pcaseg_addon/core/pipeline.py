@@ -7,6 +7,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
+from .. import parameters
 from . import boolean, boundary, features, labelling, protrusion
 from .dual_graph import DualGraph, build_dual_graph, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
@@ -14,33 +15,7 @@ from .smoothing import smooth_vertices
 
 STAGES = ("smoothing", "dual_graph", "protrusion", "pca", "labelling", "boolean", "boundary")
 
-# "paper" is the literal reading, with only the fixes it cannot run without: p normalised
-# by (max - min) as its text says (Eq. 5 as printed divides by max), the first component's
-# sign fixed, and noise maxima filtered. "default" adds what the measurements favour.
-PRESETS = {
-    "default": dict(
-        n_base=protrusion.DEFAULT_BASE_PATCHES,
-        persistence=0.10,
-        cut="neck",
-        align_axes=True,
-        protrusion_normalisation="range",
-        boundary_cleanup=True,
-        band_width=boundary.DEFAULT_BAND_WIDTH,
-        max_border_ratio=10.0,
-        drop_hollows=True,
-    ),
-    "paper": dict(
-        n_base=protrusion.DEFAULT_BASE_PATCHES,
-        persistence=0.08,
-        cut="zero",
-        align_axes=False,
-        protrusion_normalisation="range",
-        boundary_cleanup=True,
-        band_width=boundary.DEFAULT_BAND_WIDTH,
-        max_border_ratio=0.0,
-        drop_hollows=False,
-    ),
-}
+PRESETS = parameters.PRESETS
 
 # A piece smaller than this share of the largest piece's area takes its nearest neighbour's
 # label instead of being decomposed (eyes and teeth are not body parts).
@@ -99,25 +74,23 @@ class _Progress:
         return out
 
 
-def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="default",
+def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="default",
               n_base=None, persistence=None, boundary_cleanup=None, progress=None,
               face_sizes=None, **options):
     """Split a mesh into its main body (label 0) and salient parts (labels 1..K).
 
     `faces` is an (m, k) index array, a sequence of polygons, or (with `face_sizes`, the
     corner count of each face) one flat array of every face's vertex indices in turn.
+    The parameters, their ranges and defaults (None: the default or the preset's value)
+    are in pcaseg_addon/parameters.py; `options` are that table's options only code sets.
     """
-    if preset not in PRESETS:
-        raise MeshError(f"Unknown preset {preset!r}; choose one of {', '.join(PRESETS)}.")
-    params = dict(PRESETS[preset])
-    for key, value in dict(n_base=n_base, persistence=persistence,
-                           boundary_cleanup=boundary_cleanup, **options).items():
-        if key not in params:
-            raise TypeError(f"decompose() got an unexpected option {key!r}")
-        if value is not None:
-            params[key] = value
-    _check_parameters(delta, iterations, lam, params)
-    params.update(preset=preset, delta=float(delta), iterations=int(iterations), lam=float(lam))
+    try:
+        params = parameters.resolve(delta=delta, iterations=iterations, lam=lam, preset=preset,
+                                    n_base=n_base, persistence=persistence,
+                                    boundary_cleanup=boundary_cleanup, **options)
+    except parameters.ParameterError as exc:
+        raise MeshError(str(exc)) from None
+    delta, iterations = params["delta"], params["iterations"]
 
     tracker = _Progress(progress)
     mesh, valid = prepare_mesh(vertices, faces, face_sizes)
@@ -377,29 +350,3 @@ def _input_centroids(vertices, faces, face_sizes, mask):
     face_of = np.repeat(np.arange(len(sizes)), sizes)
     sums = np.stack([np.bincount(face_of, v[cv, k], minlength=len(sizes)) for k in range(3)], 1)
     return (sums / np.maximum(sizes, 1)[:, None])[mask]
-
-
-def _check_parameters(delta, iterations, lam, params):
-    def number(name, value):
-        try:
-            value = float(value)
-        except (TypeError, ValueError):
-            raise MeshError(f"{name} must be a number, got {value!r}.") from None
-        if not np.isfinite(value):
-            raise MeshError(f"{name} must be finite, got {value}.")
-        return value
-
-    if not 0.0 <= number("delta (smoothing step)", delta) <= 1.0:
-        raise MeshError(f"delta (smoothing step) must be between 0 and 1, got {delta}.")
-    if number("iterations", iterations) < 0 or float(iterations) != int(float(iterations)):
-        raise MeshError(f"iterations must be a whole number >= 0, got {iterations}.")
-    if not 0.0 <= number("lambda (coordinate weight)", lam) <= 1.0:
-        raise MeshError(f"lambda (coordinate weight) must be between 0 and 1, got {lam}.")
-    if number("base patches", params["n_base"]) < 1:
-        raise MeshError(f"base patches must be at least 1, got {params['n_base']}.")
-    if not 0.0 <= number("part filtering", params["persistence"]) <= 1.0:
-        raise MeshError(f"part filtering must be between 0 and 1, got {params['persistence']}.")
-    if params["cut"] not in ("neck", "merge", "zero"):
-        raise MeshError(f"cut must be 'neck', 'merge' or 'zero', got {params['cut']!r}.")
-    if params["protrusion_normalisation"] not in ("range", "max"):
-        raise MeshError("protrusion_normalisation must be 'range' or 'max'.")

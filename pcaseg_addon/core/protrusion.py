@@ -21,7 +21,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-DEFAULT_BASE_PATCHES = 128
+from ..parameters import PRESETS
+
+DEFAULT_BASE_PATCHES = PRESETS["default"]["n_base"]
 # Up to this many faces, geodesics run on the dual graph itself (the PSB models, up to
 # 51k faces, and the test meshes are all below it).
 FINE_MAX_FACES = 60000

@@ -3,6 +3,7 @@ import textwrap
 import bpy
 
 from ..blender import run
+from ..parameters import PANEL
 
 
 class _PCASegPanel:
@@ -34,9 +35,9 @@ class PCASEG_PT_main(_PCASegPanel, bpy.types.Panel):
             return
         settings = obj.pcaseg
         col = layout.column(align=True)  # full-width sliders: the sidebar is narrow
-        col.prop(settings, "delta")
-        col.prop(settings, "iterations")
-        col.prop(settings, "lam")
+        for p in PANEL:
+            if not p.advanced:
+                col.prop(settings, p.name)
         row = layout.row(align=True)
         row.scale_y = 1.4
         row.operator("pcaseg.decompose", icon="MOD_EXPLODE")
@@ -55,13 +56,14 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
-        layout.prop(settings, "preset")
-        layout.prop(settings, "n_base")
-        layout.prop(settings, "use_auto_filtering")
-        sub = layout.row()
-        sub.enabled = not settings.use_auto_filtering
-        sub.prop(settings, "persistence")
-        layout.prop(settings, "boundary_cleanup")
+        for p in PANEL:
+            if not p.advanced:
+                continue
+            if p.auto_toggle:
+                layout.prop(settings, p.auto_toggle[0])
+            row = layout.row()
+            row.enabled = not (p.auto_toggle and getattr(settings, p.auto_toggle[0]))
+            row.prop(settings, p.name)
         col = layout.column(heading="Write", align=True)
         for name in ("vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots"):
             col.prop(settings, "write_" + name)

@@ -44,7 +44,7 @@ def blend_file(addon, tmp_path):
 
 
 def _main(*argv):
-    from pcaseg_addon import batch
+    from pcaseg_addon.blender import batch
 
     return batch.main([str(a) for a in argv])
 
@@ -67,14 +67,14 @@ def test_help_documents_every_option(addon, capsys):
     (["--bogus"], "unrecognized arguments"),
     (["--delta", "abc"], "invalid float"),
     (["--input", "/no/such/mesh.off"], "does not exist"),
-    (["--input", BATCH], "not a mesh file"),
+    (["--input", BATCH], "cannot import '.py' files; it can import"),
     (["--output", "/no/such/folder/out.blend"], "does not exist"),
     (["--preview", "out.jpg"], "must end in .png"),
     (["--json", "report.txt"], "must end in .json"),
     (["--plots", "/no/such/folder"], "is not a folder"),
     (["--blend", "/no/such/file.blend"], "does not exist"),
-    (["--delta", "7"], "--delta must be between 0 and 1, got 7.0"),
-    (["--iterations", "-1"], "--iterations must be at least 0"),
+    (["--delta", "7"], "Smoothing Step δ (delta, --delta) must be between 0 and 1, got 7.0"),
+    (["--iterations", "-1"], "(iterations, --iterations) must be a whole number between 0 and 10000"),
 ])
 def test_bad_options_and_paths_exit_2_with_one_line(addon, capsys, argv, words):
     assert _main(*argv) == 2
@@ -159,7 +159,8 @@ def test_empty_file_has_nothing_to_decompose(addon, capsys):
 
 
 def test_cli_command_is_registered_on_blender_4_2_and_later(addon):
-    from pcaseg_addon import batch, blender_registration
+    from pcaseg_addon import blender_registration
+    from pcaseg_addon.blender import batch
 
     if bpy.app.version >= (4, 2, 0):
         assert blender_registration._cli_handle is not None

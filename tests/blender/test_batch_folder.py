@@ -29,7 +29,7 @@ def creature_off(path, n_limbs, seed):
 
 
 def _main(*argv):
-    from pcaseg_addon import batch
+    from pcaseg_addon.blender import batch
 
     return batch.main([str(a) for a in argv])
 
@@ -122,7 +122,7 @@ def _run_and_err(capfd, meshes, out, *extra):
     (["--out-dir", "{tmp}/o", "--jobs", "0"], "--jobs must be at least 1"),
     (["--out-dir", "{tmp}/o", "--contact-sheet", "sheet.jpg"], "must end in .png"),
     (["--out-dir", "/no/such/folder/o"], "does not exist"),
-    (["--out-dir", "{tmp}/o", "--delta", "3"], "--delta must be between 0 and 1"),
+    (["--out-dir", "{tmp}/o", "--delta", "3"], "(delta, --delta) must be between 0 and 1"),
 ])
 def test_folder_option_errors_exit_2(addon, tmp_path, capsys, argv, words):
     (tmp_path / "m").mkdir()
@@ -142,7 +142,7 @@ def test_empty_folder_and_folder_options_on_a_file(addon, tmp_path, capsys):
 
 
 def test_same_stem_gets_the_extension(tmp_path):
-    from pcaseg_addon.batch_folder import mesh_files
+    from pcaseg_addon.blender.batch_folder import mesh_files
 
     for name in ("horse.off", "horse.ply", "cat.obj", ".hidden.off", "read.me"):
         (tmp_path / name).write_text("")
@@ -152,7 +152,7 @@ def test_same_stem_gets_the_extension(tmp_path):
 def test_preview_shows_only_the_object_from_four_views(addon, tmp_path):
     """Factory startup keeps the default cube on Blender 3.4; the preview must not show it
     (here the creature sits inside it), and each view frames the object."""
-    from pcaseg_addon import batch
+    from pcaseg_addon.blender import batch
 
     bpy.ops.wm.read_factory_settings(use_empty=False)
     if "Cube" not in bpy.data.objects:  # some builds start empty: make the cube ourselves

@@ -26,7 +26,7 @@ def test_works_as_an_extension_package_under_another_name(addon, tmp_path):
         obj = limbs_object()
         assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
         assert len(obj.pcaseg.parts) == 5
-        batch = importlib.import_module("bl_ext_test.pcaseg.batch")
+        batch = importlib.import_module("bl_ext_test.pcaseg.blender.batch")
         assert batch.main(["--object", obj.name, "--iterations", "10"]) == 0
         assert "bl_ext_test.pcaseg.core" in sys.modules
         assert bpy.types.PCASEG_OT_decompose.__module__.startswith("bl_ext_test.pcaseg.")

@@ -13,7 +13,7 @@ from test_batch_folder import creature_off
 
 
 def _main(*argv):
-    from pcaseg_addon import batch
+    from pcaseg_addon.blender import batch
 
     return batch.main([str(a) for a in argv])
 

@@ -190,8 +190,8 @@ def test_parameters_at_their_limits(creature, kwargs):
 @pytest.mark.parametrize("kwargs, message", [
     (dict(delta=-0.1), "delta"), (dict(delta=1.5), "delta"), (dict(iterations=-1), "iterations"),
     (dict(iterations=2.5), "iterations"), (dict(lam=2), "lambda"), (dict(lam=float("nan")), "lambda"),
-    (dict(n_base=0), "base patches"), (dict(persistence=-1), "part filtering"),
-    (dict(delta="x"), "number"),
+    (dict(n_base=0), "Base Patches"), (dict(persistence=-1), "Part Filtering"),
+    (dict(delta="x"), "number"), (dict(preset="x"), "Preset"), (dict(cut="x"), "cut"),
 ])
 def test_parameters_beyond_their_limits(creature, kwargs, message):
     with pytest.raises(MeshError, match=message):

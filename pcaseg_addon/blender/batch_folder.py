@@ -23,21 +23,21 @@ import subprocess
 import sys
 import time
 
-MESH_EXTENSIONS = (".off", ".obj", ".ply", ".stl")
+from .. import contact_sheet, parameters
+from . import files, images
+
 CSV_COLUMNS = ("mesh", "faces", "parts", "seconds", "explained_pc1", "explained_pc2",
                "explained_pc3", "error")
 FOLDER_OPTIONS = ("out_dir", "jobs", "csv", "contact_sheet", "force")
 WORK = ".pcaseg-work"  # in the output folder: each worker's files until they are complete
 
-# How each parameter option of the one-file batch is given back to a worker.
-_PARAMETERS = (("delta", "--delta"), ("iterations", "--iterations"), ("lam", "--lambda"),
-               ("preset", "--preset"), ("n_base", "--base-patches"),
-               ("persistence", "--part-filtering"))
+# The package this module belongs to: pcaseg_addon, or the installed extension's name.
+PACKAGE = __name__.rsplit(".", 2)[0]
 
 _BPY_WORKER = """\
 import importlib, os, sys
 sys.path.insert(0, sys.argv[1])
-batch = importlib.import_module(sys.argv[2] + ".batch")
+batch = importlib.import_module(sys.argv[2] + ".blender.batch")
 code = batch.main(sys.argv[3:])
 sys.stdout.flush()
 sys.stderr.flush()
@@ -49,7 +49,7 @@ def add_options(parser):
     """The folder options, added to the batch command's parser."""
     g = parser.add_argument_group(
         "folder (with --input DIR)",
-        "every mesh file of DIR (.off, .obj, .ply, .stl), one worker process each")
+        "every mesh file of DIR that this Blender reads (--input's formats), one worker process each")
     g.add_argument("--out-dir", metavar="DIR", help="where each mesh's <name>.json, <name>.seg "
                    "(and <name>.png) go; created if missing (required with --input DIR)")
     g.add_argument("--jobs", "-j", type=int, metavar="N",
@@ -84,12 +84,13 @@ class FolderError(Exception):
 
 def mesh_files(folder):
     """{name: path} of the mesh files directly in folder, names unique (see module doc)."""
-    files = sorted(f for f in os.listdir(folder)
-                   if f.lower().endswith(MESH_EXTENSIONS) and not f.startswith(".")
+    readable = tuple(ext for ext in files.readable() if ext != ".blend")
+    found = sorted(f for f in os.listdir(folder)
+                   if f.lower().endswith(readable) and not f.startswith(".")
                    and os.path.isfile(os.path.join(folder, f)))
-    stems = [os.path.splitext(f)[0] for f in files]
+    stems = [os.path.splitext(f)[0] for f in found]
     names = {}
-    for f, stem in zip(files, stems):
+    for f, stem in zip(found, stems):
         name = stem if stems.count(stem) == 1 else f"{stem}-{os.path.splitext(f)[1][1:].lower()}"
         names[name] = os.path.join(folder, f)
     return names
@@ -122,38 +123,10 @@ def _check(args):
                 raise FolderError(f"{option} {path!r}: the folder {folder!r} does not exist")
     if args.plots and not os.path.isdir(args.plots):
         raise FolderError(f"--plots {args.plots!r} is not a folder")
-    checks = dict(delta=(0, 1), lam=(0, 1), iterations=(0, None), n_base=(1, None),
-                  persistence=(0, 1))
-    for dest, option in _PARAMETERS:
-        value = getattr(args, dest)
-        if dest in checks and value is not None:
-            low, high = checks[dest]
-            if value < low or (high is not None and value > high):
-                bounds = f"between {low} and {high}" if high is not None else f"at least {low}"
-                raise FolderError(f"{option} must be {bounds}, got {value}")
     meshes = mesh_files(args.input)
     if not meshes:
-        raise FolderError(f"--input {args.input!r}: no mesh files ({', '.join(MESH_EXTENSIONS)}) in it")
+        raise FolderError(f"--input {args.input!r}: no mesh files ({', '.join(files.readable())}) in it")
     return meshes
-
-
-def _parameter_argv(args):
-    argv = []
-    for dest, option in _PARAMETERS:
-        value = getattr(args, dest)
-        if value is not None:
-            argv += [option, repr(value) if isinstance(value, float) else str(value)]
-    if args.boundary_cleanup is False:
-        argv.append("--no-boundary-cleanup")
-    return argv
-
-
-def _overrides(args):
-    """What the report records as "overrides" for these options (see batch.report)."""
-    out = {dest: getattr(args, dest) for dest, _ in _PARAMETERS if getattr(args, dest) is not None}
-    if args.boundary_cleanup is not None:
-        out["boundary_cleanup"] = args.boundary_cleanup
-    return json.loads(json.dumps(out))
 
 
 class Plan:
@@ -214,19 +187,19 @@ class Plan:
         shutil.rmtree(self.work, ignore_errors=True)
 
 
-def worker_command(pkg):
+def worker_command():
     """The start of a worker's command line: a new Blender (or bpy-module Python)
     running the one-file batch of this very package."""
     import bpy
 
-    batch_py = os.path.join(os.path.dirname(os.path.abspath(pkg.__file__)), "batch.py")
+    package_dir = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     binary = bpy.app.binary_path
     if binary and os.path.basename(binary).lower().startswith("blender"):
-        if pkg.__name__ == "pcaseg_addon":
-            return [binary, "-b", "--factory-startup", "--python-exit-code", "1", "-P", batch_py, "--"]
+        if "." not in PACKAGE:  # pcaseg_addon from a folder: its entry script
+            return [binary, "-b", "--factory-startup", "--python-exit-code", "1",
+                    "-P", os.path.join(package_dir, "batch.py"), "--"]
         return [binary, "-b", "-c", "pcaseg"]  # an installed extension (Blender 4.2+)
-    root = os.path.dirname(os.path.dirname(os.path.abspath(pkg.__file__)))
-    return [sys.executable, "-c", _BPY_WORKER, root, pkg.__name__]
+    return [sys.executable, "-c", _BPY_WORKER, os.path.dirname(package_dir), PACKAGE]
 
 
 def _error_of(log_path, code):
@@ -308,11 +281,7 @@ def write_csv(path, rows):
     os.replace(tmp, path)
 
 
-def write_contact_sheet(pkg, path, plans, tile_width=340):
-    import importlib
-
-    sheet = importlib.import_module(pkg.__name__ + ".contact_sheet")
-    images = importlib.import_module(pkg.__name__ + ".blender.images")
+def write_contact_sheet(path, plans, tile_width=340):
     tiles = []
     for plan in plans:
         entry = None if plan.error else _report(plan)
@@ -322,25 +291,25 @@ def write_contact_sheet(pkg, path, plans, tile_width=340):
         note = "failed" if entry is None else (
             f"{'no' if not parts else parts} part{'' if parts == 1 else 's'}, {entry['n_faces']} faces")
         tiles.append((os.path.basename(plan.path), canvas, note))
-    images.save_png(sheet.contact_sheet(tiles, tile_width=tile_width), os.path.abspath(path))
+    images.save_png(contact_sheet.contact_sheet(tiles, tile_width=tile_width), os.path.abspath(path))
 
 
-def run(pkg, args, meshes, stream=None):
+def run(args, meshes, stream=None):
     """Process the folder; returns the exit code (0, or 1 when a mesh failed)."""
     stream = stream or sys.stderr
     out_dir = os.path.abspath(args.out_dir)
     os.makedirs(out_dir, exist_ok=True)
     sheet_path = args.contact_sheet or args.preview
     plans = [Plan(name, path, out_dir, bool(sheet_path), args.plots) for name, path in meshes.items()]
-    overrides = _overrides(args)
+    overrides = parameters.given(args)
     todo = [p for p in plans if args.force or not p.is_done(overrides)]
     for plan in plans:
         plan.skipped = plan not in todo
     jobs = max(1, min(args.jobs or _cores(), len(todo) or 1))
     print(f"pcaseg: {len(plans)} meshes in {args.input}: {len(plans) - len(todo)} already done, "
           f"{len(todo)} to do with {jobs} worker{'s' if jobs != 1 else ''}", file=stream, flush=True)
-    worker = worker_command(pkg)
-    params = _parameter_argv(args)
+    worker = worker_command()
+    params = parameters.to_argv(overrides)
     progress = Progress(len(plans), len(plans) - len(todo), stream)
     # Largest first: the long ones start early and the workers end together.
     queue = sorted(todo, key=lambda p: -os.path.getsize(p.path))
@@ -398,7 +367,7 @@ def run(pkg, args, meshes, stream=None):
     write_csv(csv_path, summary_rows(plans))
     print(f"wrote {csv_path}")
     if sheet_path:
-        write_contact_sheet(pkg, sheet_path, plans)
+        write_contact_sheet(sheet_path, plans)
         print(f"wrote {sheet_path}")
     failed = [p for p in plans if p.error]
     if failed:
@@ -408,7 +377,7 @@ def run(pkg, args, meshes, stream=None):
     return 1 if failed else 0
 
 
-def main(pkg, args):
+def main(args):
     """The batch command on a folder (batch.main hands over when --input is a folder)."""
     try:
         meshes = _check(args)
@@ -416,7 +385,7 @@ def main(pkg, args):
         print(f"pcaseg: error: {exc} (see --help)", file=sys.stderr)
         return 2
     try:
-        return run(pkg, args, meshes)
+        return run(args, meshes)
     except OSError as exc:
         print(f"pcaseg: error: {exc}", file=sys.stderr)
         return 1
