@@ -163,3 +163,151 @@ def test_without_limbs_it_is_all_body():
 def test_bad_arguments(kwargs):
     with pytest.raises(ValueError):
         make_creature(**kwargs)
+
+
+# ---------------------------------------------------------------------------- harder creatures
+
+from pcaseg_addon.core.creatures import HARD_LIMB_RADIUS, hard_creature  # noqa: E402
+
+HARD = range(12)  # a sample of the 40 of the benchmark set: every limb count, with/without head
+
+
+@functools.lru_cache(maxsize=None)
+def hard(index):
+    return hard_creature(index)
+
+
+@functools.lru_cache(maxsize=None)
+def with_hands(seed):
+    return make_creature(n_limbs=2 + 2 * (seed % 2), seed=seed, segments=(2, 3), fingers=(3, 5),
+                         symmetric=seed % 2 == 0, head=seed < 2, max_bend_degrees=45)
+
+
+def tree_creatures():
+    return [("hard", i) for i in HARD] + [("hands", s) for s in range(3)]
+
+
+def get(kind, key):
+    return hard(key) if kind == "hard" else with_hands(key)
+
+
+def mirror_consistency(c, labels):
+    """Share of the area whose mirror image carries the mirrored label (pairs swapped)."""
+    normal, offset = c.mirror_plane[:3], c.mirror_plane[3]
+    centroids = c.vertices[c.faces].mean(axis=1)
+    image = centroids - 2.0 * (centroids @ normal - offset)[:, None] * normal
+    _, nearest = cKDTree(centroids).query(image)
+    swap = np.arange(labels.max() + 1)
+    swap[c.mirror_pairs[:, 0]], swap[c.mirror_pairs[:, 1]] = c.mirror_pairs[:, 1], c.mirror_pairs[:, 0]
+    area = face_areas(c.vertices, c.faces)
+    return area[swap[labels] == labels[nearest]].sum() / area.sum()
+
+
+@pytest.mark.parametrize("kind,key", tree_creatures())
+def test_tree_creatures_are_closed_spheres(kind, key):
+    c = get(kind, key)
+    edges, directed = undirected_edges(c.faces)
+    unique_edges, uses = np.unique(edges, axis=0, return_counts=True)
+    assert np.all(uses == 2)
+    assert len(np.unique(directed, axis=0)) == len(directed)
+    assert len(c.vertices) - len(unique_edges) + len(c.faces) == 2
+    assert face_areas(c.vertices, c.faces).min() > 1e-4 * face_areas(c.vertices, c.faces).mean()
+
+
+@pytest.mark.parametrize("kind,key", tree_creatures())
+def test_leaf_tree_is_consistent(kind, key):
+    c = get(kind, key)
+    n_leaves = len(c.leaf_names)
+    assert c.leaf_parent.shape == c.leaf_part.shape == (n_leaves,) and c.joints.shape == (n_leaves, 3)
+    assert c.leaf_parent[0] == -1 and c.leaf_part[0] == 0 and np.all(np.isnan(c.joints[0]))
+    assert np.all((c.leaf_parent[1:] >= 0) & (c.leaf_parent[1:] < np.arange(1, n_leaves)))
+    # a leaf's parent is the body or a leaf of the same part
+    parent = c.leaf_parent[1:]
+    assert np.all((parent == 0) | (c.leaf_part[parent] == c.leaf_part[1:]))
+    assert np.array_equal(c.labels, c.leaf_part[c.leaf_labels])
+    assert np.array_equal(np.unique(c.leaf_labels), np.arange(n_leaves)), "every leaf has faces"
+    assert np.array_equal(np.unique(c.labels), np.arange(c.n_parts + 1))
+    assert np.all(np.isfinite(c.joints[1:]))
+
+
+@pytest.mark.parametrize("kind,key", tree_creatures())
+def test_joints_lie_on_the_border_with_the_parent(kind, key):
+    """Each joint centre is within about a radius of the faces where the leaf meets its parent."""
+    c = get(kind, key)
+    pairs = face_adjacency(c.faces)
+    la, lb = c.leaf_labels[pairs[:, 0]], c.leaf_labels[pairs[:, 1]]
+    centroids = c.vertices[c.faces].mean(axis=1)
+    extent = np.ptp(c.vertices, axis=0).max()
+    for leaf in range(1, len(c.leaf_names)):
+        parent = c.leaf_parent[leaf]
+        border = ((la == leaf) & (lb == parent)) | ((la == parent) & (lb == leaf))
+        assert border.any(), f"leaf {leaf} ({c.leaf_names[leaf]}) does not touch its parent"
+        ring = centroids[pairs[border, 0]]
+        radius = np.linalg.norm(ring - ring.mean(axis=0), axis=1).max()
+        assert np.linalg.norm(ring.mean(axis=0) - c.joints[leaf]) < radius + 0.05 * extent
+
+
+@pytest.mark.parametrize("index", HARD)
+def test_hard_creatures_have_what_the_issue_asks(index):
+    c = hard(index)
+    n_limbs = 2 + index % 7
+    has_head = index % 2 == 0
+    assert c.n_parts == n_limbs + has_head
+    names = set(c.leaf_names)
+    assert ("head" in names and "neck" in names) == has_head
+    assert c.symmetric == (index % 4 != 3)
+
+
+def test_hard_set_spans_thick_short_and_bent_limbs():
+    """Over the sample: some limb is at least 0.45 body radii thick, some sticks out at most
+    2.5 of its radii, some has three segments."""
+    thick = short = three = False
+    for index in HARD:
+        c = hard(index)
+        centroids = c.vertices[c.faces].mean(axis=1)
+        for leaf in np.flatnonzero((c.leaf_parent == 0) & (np.char.startswith(c.leaf_names, "segment"))):
+            part = c.leaf_part[leaf]
+            ring_faces = c.leaf_labels == leaf
+            root = c.joints[leaf]
+            radius = np.median(np.linalg.norm(centroids[ring_faces] - root, axis=1)[:50])
+            reach = np.linalg.norm(centroids[c.labels == part] - root, axis=1).max()
+            thick |= radius >= 0.4 * HARD_LIMB_RADIUS[1] * 2
+            short |= reach <= 2.5 * radius
+        three |= "segment 3" in c.leaf_names
+    assert thick and short and three
+
+
+@pytest.mark.parametrize("kind,key", [k for k in tree_creatures() if get(*k).symmetric])
+def test_symmetric_creatures_are_mirror_images(kind, key):
+    c = get(kind, key)
+    normal, offset = c.mirror_plane[:3], c.mirror_plane[3]
+    assert abs(np.linalg.norm(normal) - 1) < 1e-12
+    image = c.vertices - 2.0 * (c.vertices @ normal - offset)[:, None] * normal
+    gap, _ = cKDTree(c.vertices).query(image)
+    edge = np.linalg.norm(c.vertices[c.faces[:, 0]] - c.vertices[c.faces[:, 1]], axis=1).mean()
+    assert np.percentile(gap, 99) < edge
+    assert mirror_consistency(c, c.labels) >= 0.97
+    assert mirror_consistency(c, c.leaf_part[c.leaf_labels]) >= 0.97
+    assert len(c.mirror_pairs) == (c.n_parts - ("head" in c.leaf_names)) // 2
+
+
+def test_hands_have_three_to_five_fingers_on_palms():
+    for seed in range(3):
+        c = with_hands(seed)
+        names = np.array(c.leaf_names)
+        for palm in np.flatnonzero(names == "palm"):
+            fingers = np.flatnonzero(c.leaf_parent == palm)
+            assert 3 <= len(fingers) <= 5
+            assert all(names[f].startswith("finger") for f in fingers)
+            assert c.leaf_names[c.leaf_parent[palm]].startswith("segment")
+
+
+def test_tree_creatures_are_deterministic():
+    a, b = hard_creature(5), hard(5)
+    assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.leaf_labels, b.leaf_labels)
+
+
+def test_legacy_creatures_get_a_one_level_tree():
+    c = creature(3)
+    assert len(c.leaf_names) == c.n_parts + 1 and np.array_equal(c.leaf_labels, c.labels)
+    assert np.all(c.leaf_parent[1:] == 0) and c.mirror_plane is None
