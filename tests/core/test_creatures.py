@@ -167,7 +167,7 @@ def test_bad_arguments(kwargs):
 
 # ---------------------------------------------------------------------------- harder creatures
 
-from pcaseg_addon.core.creatures import HARD_LIMB_RADIUS, hard_creature  # noqa: E402
+from bench.creatures import HARD_LIMB_RADIUS, hard_creature  # noqa: E402
 
 HARD = range(12)  # a sample of the 40 of the benchmark set: every limb count, with/without head
 
