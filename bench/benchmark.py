@@ -75,7 +75,7 @@ def subdivide(vertices, faces):
 
 def load_size(name):
     """(vertices, faces, description) of a benchmark size."""
-    from pcaseg_addon.core.meshio import read_mesh
+    from bench.meshes import read_mesh
 
     if name not in SIZES:
         raise SystemExit(f"unknown size {name!r}; choose from {', '.join(SIZES)}")

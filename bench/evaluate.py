@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pcaseg_addon.core.meshio import read_mesh, read_seg
+from pcaseg_addon.psb_io import read_off, read_seg
 from bench.metrics import METRIC_NAMES, SegmentationEvaluator, rand_index_error
 
 DEFAULT_PSB = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "psb"
@@ -44,7 +44,7 @@ def load_manifest(psb_dir):
 def load_model(psb_dir, model_id):
     """(vertices, faces, list of ground-truth label arrays) of one benchmark model."""
     psb_dir = Path(psb_dir)
-    vertices, faces = read_mesh(psb_dir / "off" / f"{model_id}.off")
+    vertices, faces = read_off(psb_dir / "off" / f"{model_id}.off")
     seg_paths = sorted((psb_dir / "seg" / str(model_id)).glob("*.seg*"))
     if not seg_paths:
         raise FileNotFoundError(f"no ground-truth segmentation for model {model_id} in {psb_dir / 'seg'}")

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import pcaseg_addon  # noqa: E402
-from pcaseg_addon.core.meshio import read_mesh  # noqa: E402
+from bench.meshes import import_object  # noqa: E402
 from pcaseg_addon.operators.decompose import PCASEG_OT_decompose  # noqa: E402
 
 args = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
@@ -44,13 +44,7 @@ PCASEG_OT_decompose._status = _timed_status
 
 
 def load():
-    vertices, faces = read_mesh(mesh_path)
-    for obj in list(bpy.data.objects):
-        bpy.data.objects.remove(obj)
-    mesh = bpy.data.meshes.new(Path(mesh_path).stem)
-    mesh.from_pydata(vertices.tolist(), [], faces.tolist())
-    obj = bpy.data.objects.new(mesh.name, mesh)
-    bpy.context.scene.collection.objects.link(obj)
+    obj = import_object(mesh_path)
     bpy.context.view_layer.objects.active = obj
     obj.select_set(True)
     return obj

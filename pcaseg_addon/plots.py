@@ -8,6 +8,8 @@ float array, top row first. Imports no bpy.
 
 import numpy as np
 
+from .font import text
+
 # sRGB colours: a light neutral body and well-separated hues for the parts (Tableau 10).
 BODY = "#d8d4cc"
 PALETTE = ("#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#b07aa1", "#edc948",
@@ -40,37 +42,6 @@ def to_linear(srgb):
     """sRGB to scene-linear (what material and attribute colours hold)."""
     srgb = np.asarray(srgb, np.float64)
     return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
-
-
-# A 5x7 pixel font, just the characters the plots write.
-_GLYPHS = {
-    "0": "01110 10001 10011 10101 11001 10001 01110", "1": "00100 01100 00100 00100 00100 00100 01110",
-    "2": "01110 10001 00001 00110 01000 10000 11111", "3": "11110 00001 00001 01110 00001 00001 11110",
-    "4": "00010 00110 01010 10010 11111 00010 00010", "5": "11111 10000 11110 00001 00001 10001 01110",
-    "6": "00110 01000 10000 11110 10001 10001 01110", "7": "11111 00001 00010 00100 01000 01000 01000",
-    "8": "01110 10001 10001 01110 10001 10001 01110", "9": "01110 10001 10001 01111 00001 00010 01100",
-    ".": "00000 00000 00000 00000 00000 01100 01100", "%": "11001 11010 00010 00100 01000 01011 10011",
-    "P": "11110 10001 10001 11110 10000 10000 10000", "C": "01110 10001 10000 10000 10000 10001 01110",
-    "p": "00000 11110 10001 10001 11110 10000 10000", "r": "00000 10110 11001 10000 10000 10000 10000",
-    "o": "00000 01110 10001 10001 10001 10001 01110", "t": "01000 11110 01000 01000 01000 01001 00110",
-    "u": "00000 10001 10001 10001 10001 10011 01101", "s": "00000 01111 10000 01110 00001 00001 11110",
-    "i": "00100 00000 01100 00100 00100 00100 01110", "n": "00000 10110 11001 10001 10001 10001 10001",
-    "a": "00000 01110 00001 01111 10001 10011 01101", "e": "00000 01110 10001 11111 10000 10001 01110",
-    "f": "00110 01001 01000 11100 01000 01000 01000", "c": "00000 01110 10000 10000 10000 10001 01110",
-    "/": "00001 00010 00010 00100 01000 01000 10000", " ": "00000 00000 00000 00000 00000 00000 00000",
-}
-_FONT = {ch: np.array([[c == "1" for c in row] for row in rows.split()]) for ch, rows in _GLYPHS.items()}
-
-
-def _text(canvas, text, x, y, colour=(0.15, 0.15, 0.15), scale=2):
-    """Write `text` with its top-left corner at pixel (x, y)."""
-    for ch in text:
-        glyph = _FONT.get(ch, _FONT[" "])
-        big = np.kron(glyph, np.ones((scale, scale), bool))
-        h, w = big.shape
-        region = canvas[y:y + h, x:x + w]
-        region[big[:region.shape[0], :region.shape[1]]] = colour
-        x += (glyph.shape[1] + 1) * scale
 
 
 def _frame(canvas, x0, y0, x1, y1, colour=(0.55, 0.55, 0.55)):
@@ -113,7 +84,7 @@ def pca_plot(projection, labels, explained, size=(1000, 460), max_points=40000):
     for i, k in enumerate((1, 2)):
         left = i * half + 20
         box = (left, 50, left + half - 40, height - 20)
-        _text(canvas, f"PC1 {pct[0]:.1f}%  /  PC{k + 1} {pct[k]:.1f}%", left, 16)
+        text(canvas, f"PC1 {pct[0]:.1f}%  /  PC{k + 1} {pct[k]:.1f}%", left, 16)
         _scatter(canvas, box, projection[order, 0], projection[order, k], colours)
     return canvas
 
@@ -126,7 +97,7 @@ def protrusion_histogram(protrusion, area=None, size=(600, 360), bins=40):
     weights = None if area is None else np.asarray(area, np.float64)
     counts, _ = np.histogram(p, bins=bins, range=(0.0, 1.0), weights=weights)
     x0, y0, x1, y1 = 30, 50, width - 20, height - 40
-    _text(canvas, "protrusion", x0, 16)
+    text(canvas, "protrusion", x0, 16)
     _frame(canvas, x0, y0, x1, y1)
     peak = counts.max() if len(counts) and counts.max() > 0 else 1.0
     edges = np.linspace(x0 + 2, x1 - 1, bins + 1).astype(int)
@@ -134,6 +105,6 @@ def protrusion_histogram(protrusion, area=None, size=(600, 360), bins=40):
     for b in range(bins):
         top = y1 - int((y1 - y0 - 4) * counts[b] / peak)
         canvas[top:y1, edges[b]:max(edges[b + 1] - 1, edges[b] + 1)] = colours[b]
-    _text(canvas, "0", x0, y1 + 8)
-    _text(canvas, "1", x1 - 10, y1 + 8)
+    text(canvas, "0", x0, y1 + 8)
+    text(canvas, "1", x1 - 10, y1 + 8)
     return canvas

@@ -27,6 +27,17 @@ def _display(self, context):
     display.apply(self.id_data, context)
 
 
+# The optional outputs of Decompose: (name, label, tooltip); a property write_<name> each.
+OUTPUTS = (
+    ("vertex_groups", "Vertex Groups", "One vertex group per part, weighted by face area so borders blend"),
+    ("materials", "Materials", "One coloured material per part, added as new slots"),
+    ("face_sets", "Face Sets", "One sculpt face set per part"),
+    ("face_masks", "Face Attributes", "One boolean face attribute per part (and face maps before Blender 4.0)"),
+    ("analysis", "Analysis Attributes", "Float face attributes pcaseg_protrusion and pcaseg_c1"),
+    ("plots", "Plots", "A PCA plot and a protrusion histogram as images packed in the .blend"),
+)
+
+
 def parameter_properties():
     """{name: bpy property} of every parameter shown in the N-panel, from the table."""
     props = {}
@@ -72,24 +83,6 @@ class PCASegPart(bpy.types.PropertyGroup):
 class PCASegSettings(bpy.types.PropertyGroup):
     """PCASeg parameters and the last result of one object."""
 
-    write_vertex_groups: BoolProperty(
-        name="Vertex Groups", default=True,
-        description="One vertex group per part, weighted by face area so borders blend")
-    write_materials: BoolProperty(
-        name="Materials", default=True,
-        description="One coloured material per part, added as new slots")
-    write_face_sets: BoolProperty(
-        name="Face Sets", default=True, description="One sculpt face set per part")
-    write_face_masks: BoolProperty(
-        name="Face Attributes", default=True,
-        description="One boolean face attribute per part (and face maps before Blender 4.0)")
-    write_analysis: BoolProperty(
-        name="Analysis Attributes", default=True,
-        description="Float face attributes pcaseg_protrusion and pcaseg_c1")
-    write_plots: BoolProperty(
-        name="Plots", default=True,
-        description="A PCA plot and a protrusion histogram as images packed in the .blend")
-
     display: EnumProperty(
         name="Show", default="OFF", update=_display,
         items=[("OFF", "Off", "Your own viewport shading"),
@@ -127,12 +120,16 @@ class PCASegSettings(bpy.types.PropertyGroup):
 
     def outputs(self):
         """Which optional outputs to write, as a set of names."""
-        names = ("vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots")
-        return {n for n in names if getattr(self, "write_" + n)}
+        return {name for name, _, _ in OUTPUTS if getattr(self, "write_" + name)}
 
 
-# The parameters first (Blender reads the annotations when the class is registered).
-PCASegSettings.__annotations__ = {**parameter_properties(), **PCASegSettings.__annotations__}
+# The parameters and outputs first (Blender reads the annotations at registration).
+PCASegSettings.__annotations__ = {
+    **parameter_properties(),
+    **{"write_" + name: BoolProperty(name=label, description=tooltip, default=True)
+       for name, label, tooltip in OUTPUTS},
+    **PCASegSettings.__annotations__,
+}
 classes = (PCASegPart, PCASegSettings)
 
 

@@ -15,6 +15,11 @@ import json
 import os
 import re
 
+try:
+    from .parameters import CLI, PARAMETERS
+except ImportError:  # run as a script: python3 pcaseg_addon/report_schema.py
+    from parameters import CLI, PARAMETERS
+
 SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "report_schema.json")
 ANNOTATIONS = {"$schema", "$id", "title", "description", "$defs"}
 KEYWORDS = {"type", "const", "enum", "pattern", "minLength", "minimum", "maximum", "required",
@@ -22,9 +27,36 @@ KEYWORDS = {"type", "const", "enum", "pattern", "minLength", "minimum", "maximum
 
 
 def load():
-    """The report schema as a dict."""
+    """The report schema as a dict, its parameters and overrides made from the table in
+    parameters.py (report_schema.json holds the same, for other validators; a test keeps
+    the file in step)."""
     with open(SCHEMA_PATH, encoding="utf-8") as fh:
-        return json.load(fh)
+        schema = json.load(fh)
+    schema["$defs"].update(parameter_defs())
+    return schema
+
+
+def parameter_defs():
+    """The schema's "parameters" and "overrides" definitions, from the parameter table."""
+    def value(p):
+        if p.choices:
+            return {"enum": [c[0] for c in p.choices]}
+        if p.type is bool:
+            return {"type": "boolean"}
+        if p.type is float and (p.low, p.high) == (0.0, 1.0):
+            return {"$ref": "#/$defs/fraction"}
+        bounds = {k: v for k, v in (("minimum", p.low), ("maximum", p.high)) if v is not None}
+        return {"type": "integer" if p.type is int else "number", **bounds}
+
+    return {
+        "overrides": {"type": "object", "additionalProperties": False,
+                      "properties": {p.name: value(p) for p in CLI}},
+        "parameters": {
+            "description": "Every parameter the core ran with (the preset's values with the "
+                           "object's settings and the overrides applied).",
+            "type": "object", "required": [p.name for p in PARAMETERS], "additionalProperties": False,
+            "properties": {p.name: value(p) for p in PARAMETERS}},
+    }
 
 
 def _is_type(value, name):

@@ -39,7 +39,7 @@ EXPORTERS = {
     ".obj": (("wm.obj_export", None, {}), ("export_scene.obj", "io_scene_obj", {})),
     ".ply": (("wm.ply_export", None, {}), ("export_mesh.ply", "io_mesh_ply", {})),
     ".stl": (("wm.stl_export", None, {}), ("export_mesh.stl", "io_mesh_stl", {})),
-    ".abc": (("wm.alembic_export", None, {}),),
+    ".abc": (("wm.alembic_export", None, {"face_sets": True}),),
     ".dae": (("wm.collada_export", None, {}),),
 }
 OWN_READERS = (".off", ".blend")  # psb_io.read_off; a .blend is opened

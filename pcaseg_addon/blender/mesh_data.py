@@ -5,33 +5,19 @@ changes the user's mesh.
 """
 
 import contextlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import bmesh
 import bpy
 import numpy as np
 
+from ..core.mesh import PolygonMesh, flatten_faces
+
 
 @dataclass
-class MeshArrays:
-    """A mesh's polygons stored flat, in Blender's vertex and face order."""
-
-    vertices: np.ndarray  # (n, 3) float64
-    corner_vertex: np.ndarray  # (c,) int64, the corners of face f are face_start[f]:face_start[f+1]
-    face_start: np.ndarray  # (m + 1,) int64
-    notes: list = field(default_factory=list)  # what the user should know about the input
-
-    @property
-    def n_faces(self):
-        return len(self.face_start) - 1
-
-    @property
-    def face_size(self):
-        return np.diff(self.face_start)
-
-    @property
-    def corner_face(self):
-        return np.repeat(np.arange(self.n_faces), self.face_size)
+class MeshArrays(PolygonMesh):
+    """A mesh's polygons as the core stores them, in Blender's vertex and face order;
+    `messages` holds what the user should know about the input."""
 
     def faces(self):
         """Faces in the form decompose() takes: one (m, k) array when all have k corners."""
@@ -43,15 +29,7 @@ class MeshArrays:
     @classmethod
     def of_faces(cls, vertices, faces):
         """MeshArrays of vertices and faces (an (m, k) array or a list of polygons)."""
-        if isinstance(faces, np.ndarray) and faces.ndim == 2:
-            sizes = np.full(len(faces), faces.shape[1], np.int64)
-            flat = faces.reshape(-1).astype(np.int64)
-        else:
-            sizes = np.array([len(f) for f in faces], np.int64)
-            flat = np.concatenate([np.asarray(f, np.int64) for f in faces]) if len(faces) else np.zeros(0, np.int64)
-        face_start = np.zeros(len(sizes) + 1, np.int64)
-        np.cumsum(sizes, out=face_start[1:])
-        return cls(np.asarray(vertices, np.float64), flat, face_start)
+        return cls(np.asarray(vertices, np.float64), *flatten_faces(faces))
 
 
 def _arrays(mesh, positions=None):
@@ -92,11 +70,11 @@ def read_object(obj):
     else:
         arrays = _arrays(mesh, _basis_positions(mesh))
     if mesh.shape_keys is not None and len(mesh.shape_keys.key_blocks) > 1:
-        arrays.notes.append(f"{obj.name} has {len(mesh.shape_keys.key_blocks) - 1} shape keys: "
+        arrays.messages.append(f"{obj.name} has {len(mesh.shape_keys.key_blocks) - 1} shape keys: "
                             "the base mesh was decomposed.")
     modifiers = [md for md in obj.modifiers if md.show_viewport]
     if modifiers:
-        arrays.notes.append(f"{obj.name} has {len(modifiers)} modifier(s): the mesh before "
+        arrays.messages.append(f"{obj.name} has {len(modifiers)} modifier(s): the mesh before "
                             "modifiers was decomposed.")
     return arrays
 

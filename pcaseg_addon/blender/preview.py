@@ -14,7 +14,7 @@ import tempfile
 import bpy
 import numpy as np
 
-from .. import contact_sheet
+from .. import font
 from . import images
 
 # (label, direction from the objects towards the camera), world axes, Z up.
@@ -125,7 +125,7 @@ def render_views(objects, path, size=(800, 600), views=VIEWS, columns=2):
             tile = rgba[..., :3] * alpha + np.asarray(BACKGROUND) * (1 - alpha)
             r, c = divmod(i, columns)
             canvas[r * tile_h:(r + 1) * tile_h, c * tile_w:(c + 1) * tile_w] = tile[:tile_h, :tile_w]
-            contact_sheet.text(canvas[r * tile_h:(r + 1) * tile_h, c * tile_w:(c + 1) * tile_w],
+            font.text(canvas[r * tile_h:(r + 1) * tile_h, c * tile_w:(c + 1) * tile_w],
                         label, 8, 8, colour=(0.35, 0.35, 0.35))
         # thin separators between the tiles
         for c in range(1, columns):

@@ -20,6 +20,7 @@ def core():
     """The core, imported on first use: without scipy the add-on still registers, and
     Decompose says what is missing instead of failing to load."""
     from .. import core as engine
+    from ..core import decompose  # noqa: F401  (the ImportError naming scipy, if it is missing)
 
     return engine
 
@@ -115,7 +116,7 @@ class Decomposition:
             raise engine.MeshError(f"{self.name} has no faces.")
         result = engine.decompose(arrays.vertices, arrays.corner_vertex, face_sizes=arrays.face_size,
                                 progress=progress, **self.params)
-        result.messages[:0] = arrays.notes
+        result.messages[:0] = arrays.messages
         if self.kept is not None and not self.kept.all():
             result.messages.append(f"{int((~self.kept).sum())} faces with repeated vertices were "
                                    "left out of the Blender object (they are in --seg).")

@@ -38,19 +38,6 @@ def geodesic_rows(matrix, sources):
     return csgraph.dijkstra(matrix, directed=True, indices=np.asarray(sources))
 
 
-def base_patches(matrix, area, centroid, k, progress=None):
-    """k base faces by farthest-point sampling on the dual graph, and their distance rows.
-
-    The first base is the face farthest (in space) from the area-weighted centre, so that
-    the choice does not depend on the order of the faces. Each new Dijkstra both places the
-    next base and gives the distances that Eq. 4 needs, so sampling costs nothing extra.
-    """
-    m = matrix.shape[0]
-    k = int(max(1, min(k, m)))
-    bases, rows, _ = _farthest_point_rows(matrix, first_base(area, centroid), k, progress)
-    return bases, rows
-
-
 def first_base(area, centroid):
     """The face farthest (in space) from the area-weighted centre."""
     centre = (area[:, None] * centroid).sum(0) / max(area.sum(), 1e-300)

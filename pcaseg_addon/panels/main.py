@@ -4,6 +4,7 @@ import bpy
 
 from ..blender import run
 from ..parameters import PANEL
+from ..properties import OUTPUTS
 
 
 class _PCASegPanel:
@@ -65,7 +66,7 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
             row.enabled = not (p.auto_toggle and getattr(settings, p.auto_toggle[0]))
             row.prop(settings, p.name)
         col = layout.column(heading="Write", align=True)
-        for name in ("vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots"):
+        for name, _, _ in OUTPUTS:
             col.prop(settings, "write_" + name)
 
 

@@ -79,7 +79,7 @@ def test_shape_keys_read_the_base_mesh_in_both_modes(addon):
     obj.active_shape_key_index = 1
     arrays = mesh_data.read_object(obj)
     np.testing.assert_array_equal(arrays.vertices, base)
-    assert any("shape keys" in n for n in arrays.notes)
+    assert any("shape keys" in n for n in arrays.messages)
     _edit(obj)
     np.testing.assert_allclose(mesh_data.read_object(obj).vertices, base)
     bpy.ops.object.mode_set(mode="OBJECT")
@@ -92,4 +92,4 @@ def test_modifiers_are_not_applied_and_said_so(addon):
     obj.modifiers.new("Subdivision", "SUBSURF")
     arrays = mesh_data.read_object(obj)
     assert arrays.n_faces == len(obj.data.polygons)
-    assert any("modifier" in n for n in arrays.notes)
+    assert any("modifier" in n for n in arrays.messages)

@@ -246,7 +246,7 @@ def _peer_one_segment_scores(path):
 @pytest.mark.shared_data
 @pytest.mark.slow
 def test_one_segment_baseline_matches_peer_scores(shared_data):
-    from pcaseg_addon.core.meshio import read_mesh, read_seg
+    from pcaseg_addon.psb_io import read_off, read_seg
 
     psb = shared_data / "psb"
     expected = _peer_one_segment_scores(psb / "peer-scores.md")
@@ -254,7 +254,7 @@ def test_one_segment_baseline_matches_peer_scores(shared_data):
         models = list(csv.DictReader(fh, delimiter="\t"))
     per_category = {}
     for row in models:
-        v, f = read_mesh(psb / "off" / f"{row['model_id']}.off")
+        v, f = read_off(psb / "off" / f"{row['model_id']}.off")
         area = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
         one = np.zeros(len(f), int)
         scores = []
@@ -276,7 +276,7 @@ def test_one_segment_baseline_matches_peer_scores(shared_data):
 
 def _fake_benchmark(tmp_path):
     """Two cube 'models' in categories Human (a limb category) and Cup, two truths each."""
-    from pcaseg_addon.core.meshio import write_seg
+    from pcaseg_addon.psb_io import write_seg
 
     v, f = subdivided_cube()
     centroid = v[f].mean(1)
@@ -289,8 +289,8 @@ def _fake_benchmark(tmp_path):
         lines += ["3 " + " ".join(map(str, t)) for t in f]
         (tmp_path / "off" / f"{model_id}.off").write_text("\n".join(lines) + "\n")
         (tmp_path / "seg" / str(model_id)).mkdir(parents=True)
-        write_seg(tmp_path / "seg" / str(model_id) / f"{model_id}_0.seg.gz", halves)
-        write_seg(tmp_path / "seg" / str(model_id) / f"{model_id}_1.seg.gz", sides)
+        write_seg(tmp_path / "seg" / str(model_id) / f"{model_id}_0.seg", halves)
+        write_seg(tmp_path / "seg" / str(model_id) / f"{model_id}_1.seg", sides)
         rows.append(f"{model_id}\t{category}\t{len(f)}\t2")
     (tmp_path / "MANIFEST.tsv").write_text("\n".join(rows) + "\n")
     return halves, sides

@@ -8,7 +8,7 @@ from pcaseg_addon.core import PRESETS, MeshError, decompose, protrusion
 from bench.creatures import make_creature
 from pcaseg_addon.core.dual_graph import build_dual_graph
 from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
-from pcaseg_addon.core.meshio import read_mesh
+from pcaseg_addon.psb_io import read_off
 from bench.metrics import rand_index_error
 
 
@@ -64,7 +64,7 @@ TABLE_2 = {1: (44.9424, 70.4799, 93.2395), 1 / 2: (57.5293, 82.7140, 95.8670),
 @pytest.mark.shared_data
 @pytest.mark.parametrize("lam", list(TABLE_2), ids=["1", "1/2", "1/3", "1/4"])
 def test_table_2_of_the_paper_on_the_dinopet(shared_file, lam):
-    v, f = read_mesh(shared_file("paper/dinopet.off"))
+    v, f = read_off(shared_file("paper/dinopet.off"))
     r = decompose(v, f, lam=lam, preset="paper")
     cumulative = np.cumsum(r.explained_variance_ratio)[:3] * 100
     assert np.all(np.abs(cumulative - TABLE_2[lam]) <= 2.0), (cumulative, TABLE_2[lam])
@@ -82,7 +82,7 @@ def max_relative_protrusion_error(vertices, faces):
 
 @pytest.mark.shared_data
 def test_sampled_protrusion_is_within_one_percent_of_the_exact_sum(shared_file):
-    assert max_relative_protrusion_error(*read_mesh(shared_file("paper/dinopet.off"))) <= 0.01
+    assert max_relative_protrusion_error(*read_off(shared_file("paper/dinopet.off"))) <= 0.01
 
 
 def test_sampled_protrusion_on_a_creature_is_within_one_percent():

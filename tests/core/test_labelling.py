@@ -1,0 +1,58 @@
+"""Neighbourhood labelling along c1 (core/labelling.py, §2.4) on a chain of faces."""
+
+import numpy as np
+
+from pcaseg_addon.core import labelling
+
+# Faces 0..12 in a chain (face i touches i + 1); c1 has a low peak at 3 and a high one at 9.
+C1 = np.array([0, 1, 2, 3, 2, 1, -1, 1, 2, 5, 2, 1, 0], np.float64)
+FACE_A = np.arange(len(C1) - 1)
+FACE_B = FACE_A + 1
+
+
+def test_descending_rank_breaks_ties_by_index():
+    np.testing.assert_array_equal(labelling.descending_rank(np.array([1.0, 3.0, 1.0, 2.0])), [2, 0, 3, 1])
+
+
+def test_merge_tree_finds_the_two_peaks_and_their_persistence():
+    tree = labelling.merge_tree(FACE_A, FACE_B, C1)
+    assert sorted(tree.basin_peak.tolist()) == [3, 9]
+    peak = {int(p): i for i, p in enumerate(tree.basin_peak)}
+    assert np.all(tree.basin[:6] == peak[3]) and np.all(tree.basin[7:] == peak[9])
+    assert tree.persistence[peak[3]] == 3 - (-1)  # dies at the saddle, face 6
+    assert np.isinf(tree.persistence[peak[9]])
+
+
+def test_kept_maxima_filters_by_share_of_the_range():
+    tree = labelling.merge_tree(FACE_A, FACE_B, C1)
+    span = C1.max() - C1.min()
+    assert len(labelling.kept_maxima(tree, C1, 3.9 / span)) == 2
+    [kept] = labelling.kept_maxima(tree, C1, 4.1 / span)
+    assert tree.basin_peak[kept] == 9
+
+
+def test_neighbourhoods_stop_where_they_meet_or_at_zero():
+    tree = labelling.merge_tree(FACE_A, FACE_B, C1)
+    kept = labelling.kept_maxima(tree, C1, 0.1)
+    low, high = sorted(labelling.merge_level_neighbourhoods(tree, C1, kept),
+                       key=lambda mask: C1[mask].max())
+    np.testing.assert_array_equal(np.flatnonzero(low), [0, 1, 2, 3, 4, 5])
+    np.testing.assert_array_equal(np.flatnonzero(high), [7, 8, 9, 10, 11, 12])
+    zero = labelling.zero_level_neighbourhoods(tree, C1, kept)
+    assert sorted(np.flatnonzero(m).tolist() for m in zero) == [[1, 2, 3, 4, 5], [7, 8, 9, 10, 11]]
+
+
+def test_neck_cut_and_border_ratio_on_a_tube_that_widens():
+    # Faces 0..5 of a chain of 7, c1 falling from face 0: the border is short (a thin
+    # tube) for the top three faces, then long (the limb's root widens into the body).
+    region = np.r_[np.ones(6, bool), False]
+    c1 = np.array([6.0, 5, 4, 3, 2, 1, 0])
+    face_a, face_b = np.arange(6), np.arange(1, 7)
+    length = np.array([1.0, 1, 1, 10, 10, 10])
+    area = np.ones(7)
+    shrunk = labelling.neck_cut(region, c1, face_a, face_b, length, area)
+    np.testing.assert_array_equal(np.flatnonzero(shrunk), [0, 1, 2])
+    assert labelling.border_ratio(shrunk, face_a, face_b, length, area) == 1 / 3
+    assert labelling.border_ratio(region, face_a, face_b, length, area) == 100 / 6
+    tiny = np.array([True, True, False, False, False, False, False])
+    assert labelling.neck_cut(tiny, c1, face_a, face_b, length, area) is tiny

@@ -1,0 +1,39 @@
+"""The protrusion degree mu (Eq. 4) and its normalisation (Eq. 5) (core/protrusion.py)."""
+
+import numpy as np
+import scipy.sparse as sp
+
+from pcaseg_addon.core import protrusion
+
+
+def _path(n):
+    """A chain of n faces one unit apart, as a dual-graph adjacency matrix."""
+    i = np.arange(n - 1)
+    w = np.ones(n - 1)
+    return sp.csr_matrix((np.r_[w, w], (np.r_[i, i + 1], np.r_[i + 1, i])), shape=(n, n))
+
+
+def test_exact_mu_is_the_area_weighted_sum_of_geodesics():
+    mu = protrusion.exact_mu(_path(5), np.ones(5))
+    np.testing.assert_allclose(mu, [10, 7, 6, 7, 10])  # sum_j |i - j|
+
+
+def test_sampled_mu_with_every_face_as_a_base_is_exact():
+    n = 9
+    centroid = np.column_stack([np.arange(n), np.zeros(n), np.zeros(n)]).astype(float)
+    area = np.linspace(1, 2, n)
+    approx = protrusion.protrusion_mu(_path(n), area, centroid, k=n)
+    exact = protrusion.exact_mu(_path(n), area)
+    np.testing.assert_allclose(approx / approx.max(), exact / exact.max(), rtol=1e-9)
+
+
+def test_the_first_base_is_the_face_farthest_from_the_centre():
+    centroid = np.array([(0, 0, 0), (1, 0, 0), (5, 0, 0), (-2, 0, 0)], float)
+    assert protrusion.first_base(np.ones(4), centroid) == 2
+
+
+def test_normalisation_by_range_or_by_max():
+    mu = np.array([2.0, 3.0, 6.0])
+    np.testing.assert_allclose(protrusion.normalise_protrusion(mu), [0, 0.25, 1])
+    np.testing.assert_allclose(protrusion.normalise_protrusion(mu, "max"), [0, 1 / 6, 4 / 6])
+    np.testing.assert_array_equal(protrusion.normalise_protrusion(np.full(3, 4.0)), np.zeros(3))

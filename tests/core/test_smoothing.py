@@ -1,0 +1,53 @@
+"""Umbrella-operator smoothing (core/smoothing.py, paper Eq. 1-2) on small meshes."""
+
+import numpy as np
+
+from pcaseg_addon.core.mesh import prepare_mesh
+from pcaseg_addon.core.smoothing import smooth_vertices, umbrella_operator
+
+# A regular tetrahedron centred at the origin: every vertex neighbours the other three.
+TETRA_V = np.array([(1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)], np.float64)
+TETRA_F = np.array([(0, 1, 2), (0, 3, 1), (0, 2, 3), (1, 3, 2)])
+
+
+def _mesh(vertices=TETRA_V, faces=TETRA_F):
+    return prepare_mesh(vertices, faces)[0]
+
+
+def test_umbrella_operator_averages_the_neighbours():
+    mesh = _mesh()
+    v = mesh.vertices
+    w = umbrella_operator(mesh)
+    np.testing.assert_allclose(np.asarray(w.sum(axis=1)).ravel(), 1.0)
+    np.testing.assert_allclose(w @ v, -v / 3)  # the mean of the other three
+    assert w.diagonal().max() == 0
+
+
+def test_one_full_step_moves_each_vertex_to_its_neighbours_mean():
+    mesh = _mesh()
+    v = mesh.vertices
+    np.testing.assert_allclose(smooth_vertices(mesh, 1.0, 1), -v / 3)
+    np.testing.assert_allclose(smooth_vertices(mesh, 0.5, 1), 0.5 * v + 0.5 * (-v / 3))
+
+
+def test_smoothing_shrinks_towards_the_centre_and_keeps_it():
+    out = smooth_vertices(_mesh(), 0.5, 10)
+    np.testing.assert_allclose(out.mean(0), 0.0, atol=1e-12)
+    assert np.linalg.norm(out, axis=1).max() < np.linalg.norm(TETRA_V, axis=1).min()
+
+
+def test_no_smoothing_returns_a_copy_and_the_input_is_never_modified():
+    mesh = _mesh()
+    before = mesh.vertices.copy()
+    for delta, iterations in ((0.0, 10), (0.5, 0)):
+        out = smooth_vertices(mesh, delta, iterations)
+        np.testing.assert_array_equal(out, before)
+        assert out is not mesh.vertices
+    smooth_vertices(mesh, 0.5, 5)
+    np.testing.assert_array_equal(mesh.vertices, before)
+
+
+def test_progress_is_reported_with_fractions_below_one():
+    seen = []
+    smooth_vertices(_mesh(), 0.5, 45, progress=seen.append)
+    assert seen == [0 / 45, 20 / 45, 40 / 45]
