@@ -20,7 +20,7 @@ import pytest
 from conftest import REPO, RUN_TIMEOUT
 from bench.local_cluster import Process, batch_command, wait_for
 
-from pcaseg_addon import batch_task
+from pcaseg_addon.blender import batch_task
 
 
 def rows_of(out):
