@@ -199,7 +199,7 @@ class Plan:
         if self.error and result.get("log"):
             os.makedirs(self.work, exist_ok=True)
             with open(os.path.join(self.work, "log.txt"), "w", encoding="utf-8") as fh:
-                fh.write(result["log"])
+                fh.write(f"# {os.path.basename(self.path)} on {result['host']}\n{result['log']}")
 
     def deliver(self, contents):
         """Each file written whole, then renamed into place (_being_written), the report

@@ -59,8 +59,8 @@ def run_mesh(command, file_name, mesh, options, wanted, stop=None, poll=1.0):
     that ends the process early, looked at every poll seconds.
 
     Returns a dict: files {output: bytes} (all of json, seg and wanted, or empty when it
-    failed), error (None or one line), seconds (the process's run time), log (its output),
-    host.
+    failed), error (None or one line), seconds (the process's run time), log (its output,
+    when it failed), host (where it ran).
     """
     command = worker_command(command)
     work = tempfile.mkdtemp(prefix="pcaseg-task-")
@@ -126,6 +126,8 @@ def run_mesh(command, file_name, mesh, options, wanted, stop=None, poll=1.0):
                 for key, p in found.items():
                     with open(p, "rb") as fh:
                         result["files"][key] = fh.read()
+        if not result["error"]:
+            result["log"] = ""  # nobody reads it: not worth sending back
         return result
     finally:
         shutil.rmtree(work, ignore_errors=True)

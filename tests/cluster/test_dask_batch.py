@@ -81,8 +81,8 @@ def test_forty_meshes_on_two_workers_one_killed(cluster, blender, meshes, refere
     assert sorted(progress_names(log)) == names  # each mesh finished once
     only_results_in(out, names)
     assert_same_labels(out, reference, names)
-    assert rows == rows_of(reference) or [r["parts"] for r in rows] == \
-        [r["parts"] for r in rows_of(reference)]
+    same = [k for k in rows[0] if k != "seconds"]
+    assert [[r[k] for k in same] for r in rows] == [[r[k] for k in same] for r in rows_of(reference)]
 
 
 def test_interrupted_submitter_resumes(cluster, blender, meshes, reference, tmp_path):
@@ -148,10 +148,9 @@ def test_poisoned_meshes_fail_and_the_rest_finish(cluster, blender, meshes, refe
     assert len(crash_log.read_text().split()) == 1  # not run again
     assert len(poison_log.read_text().splitlines()) == 4  # allowed-failures 3, then failed
     assert_same_labels(out, reference, good)
-    assert sorted(os.listdir(out / ".pcaseg-work")) == ["crash", "poison"] or \
-        sorted(os.listdir(out / ".pcaseg-work")) == ["crash"]
-    assert "Blender crashed" in (out / ".pcaseg-work" / "crash" / "log.txt").read_text() or \
-        (out / ".pcaseg-work" / "crash" / "log.txt").read_text()
+    # Blender's output for the crash is kept; the poisoned mesh never got to say anything.
+    assert os.listdir(out / ".pcaseg-work") == ["crash"]
+    assert (out / ".pcaseg-work" / "crash" / "log.txt").read_text().strip()
 
 
 @pytest.mark.parametrize("code, words", [(-11, "Blender crashed (SIGSEGV)"),
