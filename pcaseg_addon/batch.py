@@ -8,9 +8,14 @@ if __name__ == "__main__":
     import os
     import sys
 
+    import bpy
+
     package_dir = os.path.dirname(os.path.abspath(__file__))
     sys.path.insert(0, os.path.dirname(package_dir))
-    code = importlib.import_module(os.path.basename(package_dir) + ".blender.batch").main()
+    package = importlib.import_module(os.path.basename(package_dir))
+    if not hasattr(bpy.types.Object, "pcaseg"):  # not enabled as an add-on already
+        package.register()
+    code = importlib.import_module(package.__name__ + ".blender.batch").main()
     sys.stdout.flush()
     if code:
         sys.exit(code)

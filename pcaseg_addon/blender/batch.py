@@ -3,8 +3,9 @@
     blender -b [FILE.blend] -P pcaseg_addon/batch.py -- [options]
     blender -c pcaseg [options]          (Blender 4.2+, with the extension enabled)
 
-From a script: ``pcaseg_addon.blender.batch.main(["--input", "cow.off", "--json", "cow.json"])``
-returns the exit code. Errors are one line on stderr and a non-zero exit code:
+From a script, with the add-on registered (``pcaseg_addon.register()``; the -P entry
+script does that): ``pcaseg_addon.blender.batch.main(["--input", "cow.off"])`` returns
+the exit code. Errors are one line on stderr and a non-zero exit code:
 2 for a bad option or path, 1 when the work itself fails.
 """
 
@@ -142,15 +143,14 @@ def _inputs(args, overrides):
 
 
 def _run(args):
-    from .. import blender_registration
-
+    if not hasattr(bpy.types.Object, "pcaseg"):
+        raise BatchError("PCASeg is not registered in this Blender: enable the add-on, or "
+                         "call pcaseg_addon.register() before batch.main()")
     source = args.input
     if (args.input or "").lower().endswith(".blend"):
         args.blend, args.input = args.input, None  # a .blend is opened, not imported
     if args.blend:
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
-    if not blender_registration.is_registered():
-        blender_registration.register()
     overrides = parameters.given(args)
     jobs = _inputs(args, overrides)
     if args.seg and len(jobs) != 1:

@@ -37,6 +37,7 @@ PACKAGE = __name__.rsplit(".", 2)[0]
 _BPY_WORKER = """\
 import importlib, os, sys
 sys.path.insert(0, sys.argv[1])
+importlib.import_module(sys.argv[2]).register()
 batch = importlib.import_module(sys.argv[2] + ".blender.batch")
 code = batch.main(sys.argv[3:])
 sys.stdout.flush()

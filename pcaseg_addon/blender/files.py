@@ -66,11 +66,9 @@ def _operator(table, ext):
         if op is None and addon:
             import addon_utils
 
-            try:
+            if addon in {m.__name__ for m in addon_utils.modules()}:  # else not in this build
                 addon_utils.enable(addon, default_set=False)
-            except Exception:  # not in this build: try the next candidate
-                pass
-            op = _exists(idname)
+                op = _exists(idname)
         if op is not None:
             return op, kwargs
     return None
