@@ -35,6 +35,12 @@ class Process:
     def text(self):
         return self.log.read_text(errors="replace")
 
+    def alive(self):
+        """True while it runs; an AssertionError with the end of its log once it has stopped."""
+        if self.proc.poll() is None:
+            return True
+        raise AssertionError(f"{self.log.stem} stopped ({self.proc.returncode}): {self.text()[-2000:]}")
+
     def group(self):
         """(pid, command name) of every live process of its group."""
         found = []
@@ -116,7 +122,8 @@ class Cluster:
 
     def wait_for_workers(self, timeout=90):
         for name, w in self.workers.items():
-            wait_for(f"worker {name} to register", lambda w=w: "Registered to" in w.text(), timeout)
+            wait_for(f"worker {name} to register", lambda w=w: w.alive() and "Registered to" in w.text(),
+                     timeout)
 
     def close(self):
         for p in reversed(self.processes):

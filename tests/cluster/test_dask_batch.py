@@ -14,13 +14,16 @@ import re
 import shutil
 import signal
 import subprocess
+from pathlib import Path
 
 import pytest
 
-from conftest import REPO, RUN_TIMEOUT
+from conftest import RUN_TIMEOUT
 from bench.local_cluster import Process, batch_command, wait_for
 
 from pcaseg_addon.blender import batch_task
+
+HERE = Path(__file__).resolve().parent
 
 
 def rows_of(out):
@@ -126,13 +129,13 @@ def test_poisoned_meshes_fail_and_the_rest_finish(cluster, blender, meshes, refe
     worker lives on. poison.off kills the worker process that runs it: Dask gives it to
     another worker, and after allowed-failures (3) + 1 dead workers marks it failed."""
     crash_log, poison_log = tmp_path / "crashes.txt", tmp_path / "poisonings.txt"
-    command = [str(REPO / "tests" / "distributed" / "crashing_blender.sh")] + \
+    command = [str(HERE / "crashing_blender.sh")] + \
         batch_command(blender)[:-1] + ["--"]
     env = {batch_task.WORKER_COMMAND_ENV: " ".join(command), "PCASEG_TEST_CRASH_LOG": str(crash_log),
            "PCASEG_TEST_POISON": "poison", "PCASEG_TEST_POISON_LOG": str(poison_log)}
     c = cluster()
     for name in ("w1", "w2"):
-        c.add_worker(name, env=env, preload=REPO / "tests" / "distributed" / "poison_worker.py")
+        c.add_worker(name, env=env, preload=HERE / "poison_worker.py")
     c.wait_for_workers()
     good = {f"creature{i:02d}": f"creature{i:02d}" for i in range(4)}
     folder = copy_meshes(meshes, tmp_path / "six", dict(good, crash="creature04", poison="creature05"))
