@@ -36,6 +36,26 @@ def load():
     return schema
 
 
+def write_parameter_defs(path=SCHEMA_PATH):
+    """Rewrite the "overrides" and "parameters" definitions of report_schema.json from the
+    table (after a parameter was added): ``python3 pcaseg_addon/report_schema.py --update``."""
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    start, end = text.index('    "overrides": {\n'), text.index('    "part": {\n')
+    blocks = []
+    for name, definition in parameter_defs().items():
+        lines = []
+        for key, value in definition.items():
+            if key == "properties":
+                inner = ",\n".join(f'        "{k}": {json.dumps(v)}' for k, v in value.items())
+                lines.append(f'      "properties": {{\n{inner}\n      }}')
+            else:
+                lines.append(f'      "{key}": {json.dumps(value)}')
+        blocks.append(f'    "{name}": {{\n' + ",\n".join(lines) + "\n    },\n")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text[:start] + "".join(blocks) + text[end:])
+
+
 def parameter_defs():
     """The schema's "parameters" and "overrides" definitions, from the parameter table."""
     def value(p):
@@ -160,9 +180,12 @@ def consistency(document):
     return errors
 
 
-if __name__ == "__main__":  # python3 pcaseg_addon/report_schema.py REPORT.json ...
+if __name__ == "__main__":  # python3 pcaseg_addon/report_schema.py [--update] REPORT.json ...
     import sys
 
+    if sys.argv[1:] == ["--update"]:
+        write_parameter_defs()
+        sys.exit(0)
     status = 0
     for name in sys.argv[1:]:
         with open(name, encoding="utf-8") as fh:

@@ -68,4 +68,13 @@ def test_the_schema_file_matches_the_table():
     with open(report_schema.SCHEMA_PATH, encoding="utf-8") as fh:
         written = json.load(fh)["$defs"]
     for name, generated in report_schema.parameter_defs().items():
-        assert written[name] == generated, f"report_schema.json's {name} differ from parameters.py"
+        assert written[name] == generated, (f"report_schema.json's {name} differ from parameters.py: "
+                                            "python3 pcaseg_addon/report_schema.py --update")
+
+
+def test_updating_the_schema_file_rewrites_only_those_definitions(tmp_path):
+    copy = tmp_path / "schema.json"
+    original = open(report_schema.SCHEMA_PATH, encoding="utf-8").read()
+    copy.write_text(original.replace('"minimum": 0, "maximum": 10000', '"minimum": 3'), encoding="utf-8")
+    report_schema.write_parameter_defs(str(copy))
+    assert copy.read_text(encoding="utf-8") == original
