@@ -1,12 +1,14 @@
 """Score PCASeg on the Princeton Segmentation Benchmark development subset.
 
     python -m bench.evaluate [--psb DIR] [--presets default,paper] [--models 1,2,21-24]
-                             [--jobs 2] [--csv OUT]
+                             [--depth N] [--jobs 2] [--csv OUT]
 
 Each model is segmented once per preset and compared with every human segmentation;
 metrics are averaged over the ground truths, then over the models of each category, then
 over all models and over the limb categories. ``one-segment`` is a built-in preset that
-labels every face 0 (the trivial baseline of peer-scores.md). Nothing is cached.
+labels every face 0 (the trivial baseline of peer-scores.md). With ``--depth N`` (N > 1)
+each preset gets a second column, ``PRESET leaves:N``: the leaves of the part tree of that
+depth, side by side with level 1 (the same run gives both). Nothing is cached between runs.
 """
 
 import os
@@ -55,17 +57,41 @@ def load_model(psb_dir, model_id):
     return vertices, faces, truths
 
 
-def segment(vertices, faces, preset):
-    """(labels, n_parts) of one preset; ``one-segment`` is the every-face-0 baseline."""
+LEAVES = " leaves:"
+_last_run = {}
+
+
+def leaves_column(preset, depth):
+    """The column name of the part tree's leaves: 'default leaves:3'."""
+    return f"{preset}{LEAVES}{int(depth)}"
+
+
+def segment(vertices, faces, preset, depth=1):
+    """(labels, n_parts) of one column; ``one-segment`` is the every-face-0 baseline,
+    'PRESET leaves:N' the leaves of the part tree of depth N (n_parts: leaves - 1).
+
+    The column PRESET at depth N and 'PRESET leaves:N' come from one decompose() run (level
+    1 does not depend on the depth), kept for the next call on the same mesh."""
     if preset == ONE_SEGMENT:
         return np.zeros(len(faces), np.int64), 0
     from pcaseg_addon.core import decompose
 
-    result = decompose(vertices, faces, preset=preset)
+    name, _, tree_depth = preset.partition(LEAVES)
+    run_depth = int(tree_depth) if tree_depth else int(depth)
+    key = (name, run_depth)
+    # The arrays themselves are kept with the result (an id alone could be reused).
+    if (_last_run.get("key") != key or _last_run.get("vertices") is not vertices
+            or _last_run.get("faces") is not faces):
+        _last_run.clear()
+        _last_run.update(key=key, vertices=vertices, faces=faces,
+                         result=decompose(vertices, faces, preset=name, depth=run_depth))
+    result = _last_run["result"]
+    if tree_depth:
+        return np.asarray(result.leaves), len(np.unique(result.leaves)) - 1
     return np.asarray(result.labels), int(result.n_parts)
 
 
-def evaluate_model(psb_dir, model_id, presets, segmenter=segment):
+def evaluate_model(psb_dir, model_id, presets, segmenter=segment, depth=1):
     """Metrics of one model for each preset, averaged over its ground truths.
 
     Returns {'model_id', 'n_faces', 'n_truths', 'one_segment_RI', 'presets': {preset:
@@ -85,7 +111,8 @@ def evaluate_model(psb_dir, model_id, presets, segmenter=segment):
     for preset in presets:
         t0 = time.perf_counter()
         try:
-            labels, n_parts = segmenter(vertices, faces, preset)
+            labels, n_parts = (segmenter(vertices, faces, preset) if depth == 1
+                               else segmenter(vertices, faces, preset, depth))
             seconds = time.perf_counter() - t0
             scores = evaluator.evaluate_mean(labels, truths)
             scores.update(seconds=seconds, n_parts=n_parts, error="")
@@ -100,10 +127,21 @@ def _evaluate_task(args):
     return evaluate_model(*args)
 
 
-def run(psb_dir, models, presets, jobs=2, log=sys.stderr):
-    """evaluate_model over ``models`` (manifest rows), biggest first, in ``jobs`` processes."""
+def columns(presets, depth=1):
+    """The presets, each followed by its leaves column when depth > 1."""
+    out = []
+    for preset in presets:
+        out.append(preset)
+        if depth > 1 and preset != ONE_SEGMENT:
+            out.append(leaves_column(preset, depth))
+    return out
+
+
+def run(psb_dir, models, presets, jobs=2, log=sys.stderr, depth=1):
+    """evaluate_model over ``models`` (manifest rows), biggest first, in ``jobs`` processes.
+    With depth > 1, ``presets`` should come from columns(presets, depth)."""
     order = sorted(models, key=lambda m: -m["faces"])  # big ones first balances the workers
-    tasks = [(str(psb_dir), m["model_id"], tuple(presets)) for m in order]
+    tasks = [(str(psb_dir), m["model_id"], tuple(presets), segment, depth) for m in order]
     category = {m["model_id"]: m["category"] for m in models}
     results = {}
 
@@ -219,6 +257,8 @@ def main(argv=None):
     parser.add_argument("--presets", default="default,paper",
                         help=f"comma-separated decompose presets, or {ONE_SEGMENT} (default: default,paper)")
     parser.add_argument("--models", default="", help="model ids, e.g. 1,2,21-24 (default: every model)")
+    parser.add_argument("--depth", type=int, default=1,
+                        help="part-tree depth; above 1 each preset also gets its leaves column")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--csv", default=None, help="also write per-model scores to this CSV file")
     args = parser.parse_args(argv)
@@ -243,8 +283,11 @@ def main(argv=None):
             parser.error(f"model(s) {', '.join(map(str, missing))} are not in {psb_dir / 'MANIFEST.tsv'}")
         models = [m for m in models if m["model_id"] in set(wanted)]
 
+    if args.depth < 1:
+        parser.error("--depth must be at least 1")
+    presets = columns(presets, args.depth)
     t0 = time.perf_counter()
-    results = run(psb_dir, models, presets, jobs=args.jobs)
+    results = run(psb_dir, models, presets, jobs=args.jobs, depth=args.depth)
     print(format_table(summarise(results, models, presets), presets))
     print(f"{len(models)} models, presets {', '.join(presets)}, {args.jobs} jobs, "
           f"{time.perf_counter() - t0:.1f} s wall time.")

@@ -7,12 +7,13 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from . import boolean, boundary, features, labelling, protrusion
+from . import boolean, boundary, features, labelling, part_tree, protrusion
 from .dual_graph import DualGraph, build_dual_graph, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
 
-STAGES = ("smoothing", "dual_graph", "protrusion", "pca", "labelling", "boolean", "boundary")
+STAGES = ("smoothing", "dual_graph", "protrusion", "pca", "labelling", "boolean", "boundary",
+          "tree")
 
 # "paper" is the literal reading, with only the fixes it cannot run without: p normalised
 # by (max - min) as its text says (Eq. 5 as printed divides by max), the first component's
@@ -49,6 +50,8 @@ SMALL_PIECE_SHARE = 0.1
 MIN_PROTRUSION_CONTRAST = 0.05
 # A part whose surface faces inwards (score below this) is a hollow, not a salient part.
 CAVITY_SCORE = -0.5
+# Levels of the part tree decompose() builds unless told (1 = the paper's one level).
+DEFAULT_DEPTH = 1
 
 
 class Cancelled(Exception):
@@ -69,13 +72,24 @@ class DecomposeResult:
     messages: list
     parameters: dict
     principal_axes: np.ndarray = field(default=None, repr=False)
+    # The part tree (core/part_tree.py): the finest node of every face, each node's parent
+    # and level (nodes 0..n_parts are the body and the level-1 parts, as in labels), and
+    # per node but the body the ring where it meets its parent.
+    leaves: np.ndarray = field(default=None, repr=False)
+    parent: np.ndarray = field(default=None, repr=False)
+    level: np.ndarray = field(default=None, repr=False)
+    joints: list = field(default_factory=list, repr=False)
+
+    @property
+    def node_names(self):
+        return part_tree.node_names(self.parent)
 
 
 class _Progress:
     """Maps per-stage progress to one overall fraction; the callback may cancel."""
 
     WEIGHTS = dict(smoothing=0.1, dual_graph=0.05, protrusion=0.6, pca=0.02,
-                   labelling=0.08, boolean=0.02, boundary=0.13)
+                   labelling=0.08, boolean=0.02, boundary=0.13, tree=0.0)
 
     def __init__(self, callback):
         self.callback = callback
@@ -101,11 +115,13 @@ class _Progress:
 
 def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="default",
               n_base=None, persistence=None, boundary_cleanup=None, progress=None,
-              face_sizes=None, **options):
+              face_sizes=None, depth=DEFAULT_DEPTH, **options):
     """Split a mesh into its main body (label 0) and salient parts (labels 1..K).
 
     `faces` is an (m, k) index array, a sequence of polygons, or (with `face_sizes`, the
     corner count of each face) one flat array of every face's vertex indices in turn.
+    `depth` is the number of levels of the part tree (1: the parts only; 2: also their
+    joints and sub-parts; ...): result.leaves, .parent, .level, .joints.
     """
     if preset not in PRESETS:
         raise MeshError(f"Unknown preset {preset!r}; choose one of {', '.join(PRESETS)}.")
@@ -117,7 +133,9 @@ def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="def
         if value is not None:
             params[key] = value
     _check_parameters(delta, iterations, lam, params)
-    params.update(preset=preset, delta=float(delta), iterations=int(iterations), lam=float(lam))
+    depth = _check_depth(depth)
+    params.update(preset=preset, delta=float(delta), iterations=int(iterations), lam=float(lam),
+                  depth=depth)
 
     tracker = _Progress(progress)
     mesh, valid = prepare_mesh(vertices, faces, face_sizes)
@@ -182,15 +200,20 @@ def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="def
             projection[small] = projection[big_faces[nearest]]
 
     labels = _number_by_area(labels, area_orig, centroid_orig)
+    tree = tracker.run("tree", _part_tree, labels, depth, graph, mesh.vertices, area,
+                       centroid, area_orig, centroid_orig, normal_orig, params, tracker)
     # Back to the input's faces: degenerate ones take their nearest valid neighbour's values.
     full_labels = np.zeros(m_in, np.int64)
+    full_leaves = np.zeros(m_in, np.int64)
     full_p = np.zeros(m_in)
     full_proj = np.zeros((m_in, 4))
     full_labels[valid], full_p[valid], full_proj[valid] = labels, p_all, projection
+    full_leaves[valid] = tree.leaves
     if not valid.all():
         input_centroid = _input_centroids(vertices, faces, face_sizes, ~valid)
         _, nearest = cKDTree(centroid_orig).query(input_centroid)
         full_labels[~valid] = labels[nearest]
+        full_leaves[~valid] = tree.leaves[nearest]
         full_p[~valid] = p_all[nearest]
         full_proj[~valid] = projection[nearest]
     face_area = np.zeros(m_in)
@@ -213,7 +236,34 @@ def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="def
         messages=messages,
         parameters=params,
         principal_axes=axes_main,
+        leaves=full_leaves.astype(np.int32),
+        parent=tree.parent,
+        level=tree.level,
+        joints=tree.joints,
     )
+
+
+def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centroid_orig,
+               normal_orig, params, tracker):
+    """The part tree below `labels`; its sub-parts come from stages 3-7 run on a node's
+    faces with fewer base patches (part_tree.TREE_BASE_PATCHES), under one progress
+    stage that can still be cancelled."""
+    m = len(labels)
+    sub_params = dict(params, n_base=min(params["n_base"], part_tree.TREE_BASE_PATCHES))
+    inner = _Progress(None if tracker.callback is None else
+                      (lambda fraction, stage: tracker.report("tree", 0.0)))
+
+    def salient_parts(idx):
+        sub = _subgraph(graph, idx, m)
+        out = _decompose_piece(sub, area[idx], centroid[idx], area_orig[idx],
+                               centroid_orig[idx], normal_orig[idx], vertices, sub_params,
+                               inner, 0.0, [])
+        return out[0]
+
+    mid = 0.5 * (vertices[graph.vertex_a] + vertices[graph.vertex_b])
+    length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+    return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
+                                centroid_orig, area_orig, depth, salient_parts)
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,
@@ -377,6 +427,16 @@ def _input_centroids(vertices, faces, face_sizes, mask):
     face_of = np.repeat(np.arange(len(sizes)), sizes)
     sums = np.stack([np.bincount(face_of, v[cv, k], minlength=len(sizes)) for k in range(3)], 1)
     return (sums / np.maximum(sizes, 1)[:, None])[mask]
+
+
+def _check_depth(depth):
+    try:
+        value = float(depth)
+    except (TypeError, ValueError):
+        raise MeshError(f"depth must be a whole number >= 1, got {depth!r}.") from None
+    if not np.isfinite(value) or value < 1 or value != int(value):
+        raise MeshError(f"depth must be a whole number >= 1, got {depth!r}.")
+    return int(value)
 
 
 def _check_parameters(delta, iterations, lam, params):

@@ -28,7 +28,7 @@ def test_result_fields(creature):
     evr = r.explained_variance_ratio
     assert evr.shape == (4,) and np.all(np.diff(evr) <= 1e-12) and abs(evr.sum() - 1) < 1e-9
     assert set(r.stage_seconds) == {"smoothing", "dual_graph", "protrusion", "pca",
-                                    "labelling", "boolean", "boundary"}
+                                    "labelling", "boolean", "boundary", "tree"}
     assert [p["label"] for p in r.parts] == list(range(r.n_parts + 1))
     assert r.parts[0]["name"] == "Body" and r.parts[1]["name"] == "Part 1"
     assert sum(p["n_faces"] for p in r.parts) == m

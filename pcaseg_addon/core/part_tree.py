@@ -1,0 +1,436 @@
+"""The part tree: level-1 parts split at their joints and into their own salient parts.
+
+Level 1 is the paper's decomposition (body 0, parts 1..K). Every node below the requested
+depth is then refined once, and its children in turn:
+
+- **Along its length** (a tube: an arm, a leg, a finger). Faces are binned by their
+  geodesic distance t from the node's border (the ring where it meets its parent); each
+  bin is a ring around the limb. A ring's perimeter is dA/dt (the bin's area over its
+  width: exact for a geodesic distance) and its centre the bin's area-weighted centroid.
+  A *narrowing* (wrist, ankle, neck) is a perimeter minimum with the limb at least
+  NARROWING wider on both sides; a *bend* (elbow, knee) is a turn of the centre line by at
+  least BEND_DEGREES. Only rings that are one loop count (not the fingers of a palm, not
+  the two arms of a mug's handle). The first joint from the border splits the node: the
+  node keeps the part before it, a child takes the rest (so a limb is a chain, as bones
+  are: upper arm -> forearm -> hand).
+- **Into salient parts** (a hand's fingers, a head's ears), when it has no joint: the same
+  pipeline runs on the node's faces with the node in the role of the body. A part found
+  there is kept only if it is salient at this scale: it does not touch the node's border
+  (that is where the node itself sticks out of its parent), it is at least
+  MIN_SUBPART_SHARE of the node's area, and its neck is under SUBPART_NECK_RATIO of the
+  node's widest ring (the tip of a plain tube is cut off by a whole cross-section, a finger
+  of a palm by a fraction of it).
+
+Thresholds were set on the PSB development models (Hand 181-184, Human 1-4, Fourleg,
+Armadillo, Teddy, Ant) and the paper's Hand1 and feline; bench/evaluate.py --depth N
+measures them.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+
+# A ring is a narrowing when the limb's perimeter within JOINT_REACH radii on both sides
+# exceeds the ring's by this share (wrists and ankles: 25-60%, PSB elbows and knees
+# 10-20%, the noise of a 10k-face limb's profile about 5%).
+NARROWING = 0.15
+# A bend of the centre line by at least this angle is a joint (elbows and knees of bent
+# limbs 40-90 degrees; a gently curving tail or tentacle turns 10-25 degrees per
+# JOINT_REACH radii).
+BEND_DEGREES = 35.0
+# A narrowing is the smallest ring within NARROWING_WINDOW radii on each side, and the
+# limb is compared with it up to JOINT_REACH radii away (a foot widens over 2-4 ankle
+# radii). The centre line's turn is measured over BEND_REACH radii on each side.
+NARROWING_WINDOW = 1.0
+JOINT_REACH = 4.0
+BEND_REACH = 2.5
+# Both pieces of a split limb are at least this many ring radii long (a hand beyond its
+# wrist is ~3, a finger's last phalanx ~2; a shorter piece is the limb's rounded tip).
+MIN_SEGMENT_RADII = 1.5
+# Profile bins are at least BIN_RADII of the part's mean radius wide, and the perimeter is
+# smoothed over SMOOTHING_RADII (a Gaussian's sigma): what is left of a 10k-face limb's
+# noise is 2-5%, of a regular tube's rows under 1%.
+BIN_RADII = 0.2
+SMOOTHING_RADII = 0.4
+MAX_BINS = 240
+# Rings of several loops (fingers beyond a palm, both sides of a handle) are no joints:
+# the largest piece on each side of the ring must hold this share of that side's area.
+SINGLE_LOOP_SHARE = 0.9
+# Salient sub-parts: at least this share of the node's area ...
+MIN_SUBPART_SHARE = 0.02
+# ... and a neck under this share of the node's widest ring.
+SUBPART_NECK_RATIO = 0.6
+# Protrusion inside a node with fewer base patches than level 1 (a sub-part only has to
+# stand out from its node; 32 keeps mu within 1-3%).
+TREE_BASE_PATCHES = 32
+
+
+@dataclass
+class Joint:
+    """The ring where a node meets its parent, in input coordinates; normal points into the
+    node. ``joint["centre"]`` works as well as ``joint.centre``."""
+
+    node: int
+    parent: int
+    centre: np.ndarray
+    normal: np.ndarray
+    radius: float
+
+    def __getitem__(self, key):
+        return getattr(self, key)
+
+    def as_dict(self):
+        return dict(node=self.node, parent=self.parent, centre=self.centre.tolist(),
+                    normal=self.normal.tolist(), radius=self.radius)
+
+
+@dataclass
+class PartTree:
+    leaves: np.ndarray  # (m,) finest node of each face
+    parent: np.ndarray  # (n_nodes,) -1 for the body
+    level: np.ndarray  # (n_nodes,)
+    joints: list  # Joint per node 1..n_nodes-1
+
+
+class _Surface:
+    """What the refinement needs of the mesh, in input coordinates."""
+
+    def __init__(self, face_a, face_b, edge_mid, edge_length, centroid, area):
+        self.face_a, self.face_b = face_a, face_b
+        self.edge_mid, self.edge_length = edge_mid, edge_length
+        self.centroid, self.area = centroid, area
+        m = len(area)
+        step = np.linalg.norm(centroid[face_a] - centroid[face_b], axis=1)
+        self.step = np.maximum(step, 1e-12 * max(float(step.max(initial=0.0)), 1e-300))
+        self.matrix = sp.csr_matrix((np.r_[self.step, self.step],
+                                     (np.r_[face_a, face_b], np.r_[face_b, face_a])), shape=(m, m))
+
+
+def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, depth,
+               salient_parts):
+    """The tree below the level-1 `labels` (0 = body), down to level `depth`.
+
+    face_a/face_b: dual edges; edge_mid/edge_length: their shared mesh edge's midpoint and
+    length; centroid/area: per face, input coordinates. salient_parts(idx) returns the
+    labels 0..k of the pipeline run on the faces idx (one connected piece) as a body.
+    """
+    surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area)
+    leaves = np.asarray(labels, np.int64).copy()
+    k = int(leaves.max()) if len(leaves) else 0
+    parent = [-1] + [0] * k
+    level = [0] + [1] * k
+    queue = list(range(1, k + 1))
+    while queue:
+        node = queue.pop(0)
+        if level[node] >= depth:
+            continue
+        children = _refine(surface, leaves, node, salient_parts)
+        for mask in children:
+            child = len(parent)
+            leaves[mask] = child
+            parent.append(node)
+            level.append(level[node] + 1)
+            queue.append(child)
+    parent = np.array(parent, np.int64)
+    level = np.array(level, np.int64)
+    joints = [_joint(surface, leaves, parent, n) for n in range(1, len(parent))]
+    return PartTree(leaves, parent, level, joints)
+
+
+def node_names(parent):
+    """'Body', 'Part 2', 'Part 2.1', 'Part 2.1.1': a node's number among its siblings
+    (in node order) appended to its parent's name."""
+    names = ["Body"]
+    count = {}
+    for n in range(1, len(parent)):
+        p = int(parent[n])
+        count[p] = count.get(p, 0) + 1
+        names.append(f"Part {count[p]}" if p == 0 else f"{names[p]}.{count[p]}")
+    return names
+
+
+def subtree_mask(leaves, parent, node):
+    """(m,) True for the faces of `node` and of all its descendants."""
+    parent = np.asarray(parent)
+    inside = np.zeros(len(parent), bool)
+    inside[node] = True
+    for n in range(len(parent)):  # parents come before their children
+        if parent[n] >= 0 and inside[parent[n]]:
+            inside[n] = True
+    return inside[leaves]
+
+
+# --- refinement of one node ---------------------------------------------------------------
+
+def _refine(surface, leaves, node, salient_parts):
+    """Face masks of the children of `node` (possibly none)."""
+    own = leaves == node
+    idx = np.flatnonzero(own)
+    if len(idx) < 20:
+        return []
+    fa, fb = surface.face_a, surface.face_b
+    crossing = own[fa] != own[fb]
+    border = np.zeros(len(leaves), bool)
+    border[fa[crossing]] = True
+    border[fb[crossing]] = True
+    border &= own
+    sub = surface.matrix[idx][:, idx]
+    profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
+    if profile is not None:
+        child = _split_at_joint(surface, sub, idx, border[idx], profile)
+        if child is not None:
+            mask = np.zeros(len(leaves), bool)
+            mask[idx[child]] = True
+            return [mask]
+    return _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
+
+
+@dataclass
+class _Profile:
+    distance: np.ndarray  # (n,) from the border, per face of the node
+    width: float  # of a bin
+    perimeter: np.ndarray  # (B,) smoothed
+    centre: np.ndarray  # (B, 3)
+    radius: np.ndarray  # (B,)
+    graph: sp.csr_matrix  # the node's dual graph
+    area: np.ndarray  # (n,)
+
+    def one_loop(self, i):
+        """Whether the ring at bin i is one loop: the faces before it and the faces beyond
+        it are each (SINGLE_LOOP_SHARE of their area) one connected piece. Beyond the
+        palm the fingers are several pieces; a handle's two ends are two pieces before."""
+        level = i * self.width
+        for side in (self.distance < level, self.distance >= level):
+            if not side.any():
+                return False
+            comp = _components(self.graph, side)
+            share = np.bincount(comp[side], self.area[side])
+            if share.max() < SINGLE_LOOP_SHARE * share.sum():
+                return False
+        return True
+
+
+def _main_border(sub, border):
+    """The border faces of the node's widest attachment (a hand resting on a thigh
+    touches the body a second time: that is not where the arm starts)."""
+    comp = _components(sub, border)
+    sizes = np.bincount(comp[border])
+    return border & (comp == int(np.argmax(sizes)))
+
+
+def _profile(surface, sub, idx, border):
+    """Rings of equal geodesic distance from the border, binned."""
+    d = csgraph.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    finite = np.isfinite(d)
+    if not finite.any():
+        return None
+    d = np.where(finite, d, d[finite].max())
+    length = float(d.max())
+    typical_step = float(np.median(sub.data)) if sub.nnz else 0.0
+    if length <= 0 or typical_step <= 0:
+        return None
+    area = surface.area[idx]
+    x = surface.centroid[idx]
+    # Bins a fraction of the limb's radius wide, whatever the triangles' size (smoothing
+    # takes care of a coarse mesh's rows).
+    spread = float(area.sum() / (2 * np.pi * length))  # the radius of a cylinder as big
+    n_bins = int(np.clip(np.ceil(length / (BIN_RADII * spread)), 8, MAX_BINS))
+    width = length / n_bins
+    b = np.minimum((d / width).astype(np.int64), n_bins - 1)
+    bin_area = np.bincount(b, area, n_bins)
+    safe = np.where(bin_area > 0, bin_area, 1.0)
+    centre = np.stack([np.bincount(b, area * x[:, j], n_bins) for j in range(3)], 1) / safe[:, None]
+    radius = np.bincount(b, area * np.linalg.norm(x - centre[b], axis=1), n_bins) / safe
+    # Near the tip the rings shrink to a point; joints are measured with radii no smaller
+    # than half the typical one.
+    radius = np.maximum(radius, 0.5 * float(np.median(radius)))
+    sigma = max(1.0, SMOOTHING_RADII * float(np.median(radius)) / width)
+    perimeter = _smooth(bin_area / width, sigma)
+    # The centre line, smoothed alike (area-weighted, so that thin bins count less).
+    weight = _smooth(bin_area, sigma)
+    centre = np.stack([_smooth(bin_area * centre[:, j], sigma) for j in range(3)], 1) \
+        / np.maximum(weight, 1e-300)[:, None]
+    return _Profile(d, width, perimeter, centre, radius, sub, area)
+
+
+def _smooth(values, sigma):
+    """Gaussian smoothing of a 1-D profile, edges reflected."""
+    half = int(np.ceil(3 * sigma))
+    kernel = np.exp(-0.5 * (np.arange(-half, half + 1) / sigma) ** 2)
+    kernel /= kernel.sum()
+    padded = np.pad(values, half, mode="reflect") if len(values) > half else \
+        np.pad(values, half, mode="edge")
+    return np.convolve(padded, kernel, mode="valid")
+
+
+def joint_candidates(profile, first=False):
+    """(bin, kind) of every joint of a profile (or only the first), nearest the border
+    first; kind is 'narrowing' or 'bend'."""
+    p, c, r, w = profile.perimeter, profile.centre, profile.radius, profile.width
+    n = len(p)
+    window = np.maximum(1, np.round(NARROWING_WINDOW * r / w)).astype(np.int64)
+    reach = np.maximum(1, np.round(JOINT_REACH * r / w)).astype(np.int64)
+    bend_reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
+    t = (np.arange(n) + 0.5) * w
+    length = n * w
+    turn = np.array([_turn(c, i, int(bend_reach[i])) for i in range(n)])
+    bending = turn >= BEND_DEGREES
+    run_id = np.cumsum(np.r_[True, bending[1:] != bending[:-1]])
+    run_of = [np.flatnonzero(run_id == run_id[i]) for i in range(n)]
+    found = []
+    for i in range(1, n - 1):
+        if t[i] < MIN_SEGMENT_RADII * r[i] or length - t[i] < MIN_SEGMENT_RADII * r[i]:
+            continue
+        lo, hi = max(0, i - window[i]), min(n, i + window[i] + 1)
+        kind = None
+        if p[i] <= p[lo:hi].min() and p[i] > 0:
+            lo, hi = max(0, i - reach[i]), min(n, i + reach[i] + 1)
+            if min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= NARROWING:
+                kind = "narrowing"
+        if kind is None and turn[i] >= BEND_DEGREES and turn[i] == turn[run_of[i]].max():
+            kind = "bend"  # the sharpest turn of its stretch above BEND_DEGREES
+        if kind is None:
+            continue
+        # The centre line only means something where the rings are one loop.
+        a = int(bend_reach[i]) if kind == "bend" else 0
+        if all(profile.one_loop(j) for j in {max(1, i - a), i, min(n - 1, i + a)}):
+            found.append((i, kind))
+            if first:
+                break
+    return found
+
+
+def _turn(centre, i, a):
+    """Angle (degrees) between the centre line's direction before and after bin i."""
+    if i - a < 0 or i + a >= len(centre):
+        return 0.0
+    before, after = centre[i] - centre[i - a], centre[i + a] - centre[i]
+    norm = np.linalg.norm(before) * np.linalg.norm(after)
+    if norm <= 0:
+        return 0.0
+    return float(np.degrees(np.arccos(np.clip(before @ after / norm, -1.0, 1.0))))
+
+
+def _split_at_joint(surface, sub, idx, border, profile):
+    """Mask (over idx) of the node's part beyond its first joint, or None."""
+    found = joint_candidates(profile, first=True)
+    if not found:
+        return None
+    i, _ = found[0]
+    c, r, w = profile.centre, profile.radius, profile.width
+    n = len(c)
+    a = max(1, int(round(BEND_REACH * r[i] / w)))
+    direction = c[min(n - 1, i + a)] - c[max(0, i - a)]
+    norm = np.linalg.norm(direction)
+    if norm <= 0:
+        return None
+    direction /= norm
+    level = (i + 0.5) * w
+    d = profile.distance
+    # Across the joint the cut is the plane through the ring's centre, perpendicular to
+    # the centre line (an iso-distance ring would copy the slant of the node's border).
+    band = np.abs(d - level) <= r[i]
+    side = (surface.centroid[idx] - c[i]) @ direction > 0
+    child = np.where(band, side, d > level)
+    child = _tidy(sub, child, border)
+    if child is None:
+        return None
+    return child
+
+
+def _tidy(sub, child, border):
+    """The largest connected piece of `child`; pieces of the rest cut off from the border
+    join the child. None when nothing sensible is left on either side."""
+    n = len(child)
+    if child.sum() < 3 or (~child).sum() < 3:
+        return None
+    comp = _components(sub, child)
+    sizes = np.bincount(comp[child])
+    keep = comp == int(np.argmax(sizes))
+    keep &= child
+    rest = ~keep
+    comp = _components(sub, rest)
+    anchored = np.zeros(int(comp.max()) + 1, bool)
+    anchored[comp[rest & border]] = True
+    keep |= rest & ~anchored[comp]
+    if keep.all() or keep.sum() < 3 or not (~keep & border).any():
+        return None
+    return keep
+
+
+def _components(sub, mask):
+    """Component of every face within the faces of `mask` (faces outside: their own)."""
+    coo = sp.triu(sub).tocoo()
+    inside = mask[coo.row] & mask[coo.col]
+    n = len(mask)
+    g = sp.csr_matrix((np.ones(int(inside.sum())), (coo.row[inside], coo.col[inside])),
+                      shape=(n, n))
+    return csgraph.connected_components(g, directed=False)[1]
+
+
+def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts):
+    """The node's own salient parts, as face masks over all faces."""
+    n = len(idx)
+    comp = csgraph.connected_components(sub, directed=False)[1]
+    main = comp == np.argmax(np.bincount(comp))
+    if main.sum() < 20:
+        return []
+    piece = idx[main]
+    sub_labels = np.asarray(salient_parts(piece))
+    k = int(sub_labels.max()) if len(sub_labels) else 0
+    if k == 0:
+        return []
+    node_area = surface.area[idx].sum()
+    widest = float(profile.perimeter.max()) if profile is not None else np.inf
+    in_piece = np.full(len(leaves), -1, np.int64)
+    in_piece[piece] = sub_labels
+    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
+    la, lb = in_piece[fa], in_piece[fb]
+    children = []
+    for j in range(1, k + 1):
+        mask = in_piece == j
+        if (mask & border).any():
+            continue  # where the node itself sticks out of its parent
+        if surface.area[mask].sum() < MIN_SUBPART_SHARE * node_area:
+            continue
+        neck = length[(la == j) != (lb == j)].sum()
+        if neck >= SUBPART_NECK_RATIO * widest:
+            continue  # cut off by a whole cross-section: the node's own tip
+        children.append(mask)
+    # Siblings by decreasing area (ties by face count), as level 1 numbers its parts.
+    children.sort(key=lambda mk: (-round(float(surface.area[mk].sum()), 12), -int(mk.sum())))
+    return children
+
+
+# --- joints ---------------------------------------------------------------------------------
+
+def _joint(surface, leaves, parent, node):
+    """The ring between `node`'s subtree and its parent's own faces (or, if they do not
+    touch, anything outside the subtree)."""
+    inside = subtree_mask(leaves, parent, node)
+    fa, fb = surface.face_a, surface.face_b
+    outside = leaves == parent[node]
+    ring = (inside[fa] & outside[fb]) | (inside[fb] & outside[fa])
+    if not ring.any():
+        ring = inside[fa] != inside[fb]
+    area = surface.area[inside]
+    node_centre = (area @ surface.centroid[inside]) / max(area.sum(), 1e-300)
+    if not ring.any():
+        return Joint(int(node), int(parent[node]), node_centre, np.zeros(3), 0.0)
+    w = surface.edge_length[ring]
+    w = w / w.sum() if w.sum() > 0 else np.full(len(w), 1.0 / len(w))
+    mid = surface.edge_mid[ring]
+    centre = w @ mid
+    rel = mid - centre
+    radius = float(w @ np.linalg.norm(rel, axis=1))
+    _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
+    normal = axes[:, 0]
+    toward = node_centre - centre
+    if normal @ toward < 0:
+        normal = -normal
+    if len(mid) < 3 or not np.isfinite(normal).all():
+        norm = np.linalg.norm(toward)
+        normal = toward / norm if norm > 0 else np.zeros(3)
+    return Joint(int(node), int(parent[node]), centre, normal, radius)

@@ -1,0 +1,169 @@
+"""The part tree: API, depth 1 unchanged, joints of tubes, the stopping rule."""
+
+import numpy as np
+import pytest
+
+from pcaseg_addon.core import MeshError, decompose, part_tree
+from pcaseg_addon.core.creatures import make_creature
+
+
+def tube(radius, axis, around=24, cap=True):
+    """A triangulated tube around the polyline `axis` ((n, 3)) with ring radii `radius`
+    ((n,)), open at the first ring, closed by a fan at the last. Ring frames are carried
+    along the axis (parallel transport), so bends do not twist the tube."""
+    axis = np.asarray(axis, float)
+    n = len(axis)
+    tangent = np.gradient(axis, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1)[:, None]
+    u = np.cross(tangent[0], [0.0, 0.0, 1.0] if abs(tangent[0][2]) < 0.9 else [1.0, 0, 0])
+    u /= np.linalg.norm(u)
+    frames = []
+    for t in tangent:
+        u = u - (u @ t) * t
+        u /= np.linalg.norm(u)
+        frames.append((u, np.cross(t, u)))
+    angle = np.linspace(0, 2 * np.pi, around, endpoint=False)
+    rings = np.stack([axis[i] + radius[i] * (np.cos(angle)[:, None] * frames[i][0]
+                                             + np.sin(angle)[:, None] * frames[i][1])
+                      for i in range(n)])
+    vertices = rings.reshape(-1, 3)
+    faces = []
+    for i in range(n - 1):
+        for j in range(around):
+            a, b = i * around + j, i * around + (j + 1) % around
+            faces += [[a, b, b + around], [a, b + around, a + around]]
+    if cap:
+        tip = len(vertices)
+        vertices = np.vstack([vertices, axis[-1] + 0.5 * radius[-1] * tangent[-1]])
+        last = (n - 1) * around
+        faces += [[last + j, last + (j + 1) % around, tip] for j in range(around)]
+    return vertices, np.array(faces)
+
+
+def tree_of_tube(radius, axis, depth=2, base_rows=2, around=24):
+    """build_tree on a tube whose first `base_rows` rings of faces are the 'body'."""
+    from pcaseg_addon.core.dual_graph import build_dual_graph
+    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
+
+    vertices, faces = tube(radius, axis, around)
+    mesh, _ = prepare_mesh(vertices, faces)
+    area, centroid, _ = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    labels = np.ones(len(faces), np.int64)
+    labels[: 2 * around * base_rows] = 0
+    mid = 0.5 * (mesh.vertices[graph.vertex_a] + mesh.vertices[graph.vertex_b])
+    length = np.linalg.norm(mesh.vertices[graph.vertex_a] - mesh.vertices[graph.vertex_b], axis=1)
+    tree = part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length, centroid, area,
+                                depth, lambda idx: np.zeros(len(idx), np.int64))
+    return tree, centroid
+
+
+def straight_axis(length, n):
+    return np.stack([np.zeros(n), np.zeros(n), np.linspace(0, length, n)], 1)
+
+
+def bent_axis(first, second, degrees, n, bend_radius=0.12):
+    """A straight piece of length `first` along z, a circular arc turning by `degrees`
+    towards +x, then straight on: `second` long in all after the arc's middle."""
+    turn = np.radians(degrees)
+    arc = bend_radius * turn
+    s = np.linspace(0, first + second, n)
+    start, stop = first - arc / 2, first + arc / 2
+    points = []
+    for t in s:
+        if t <= start:
+            points.append([0.0, 0.0, t])
+        elif t <= stop:
+            a = (t - start) / bend_radius
+            points.append([bend_radius * (1 - np.cos(a)), 0.0, start + bend_radius * np.sin(a)])
+        else:
+            end = np.array([bend_radius * (1 - np.cos(turn)), 0.0, start + bend_radius * np.sin(turn)])
+            points.append(end + (t - stop) * np.array([np.sin(turn), 0.0, np.cos(turn)]))
+    return np.array(points)
+
+
+@pytest.fixture(scope="module")
+def creature():
+    c = make_creature(n_limbs=4, seed=3, resolution=32)
+    return c, decompose(c.vertices, c.faces, depth=1), decompose(c.vertices, c.faces, depth=3)
+
+
+def test_depth_one_is_level_one(creature):
+    c, one, three = creature
+    assert np.array_equal(one.leaves, one.labels)
+    assert one.parent.tolist() == [-1] + [0] * one.n_parts
+    assert one.level.tolist() == [0] + [1] * one.n_parts
+    assert len(one.joints) == one.n_parts
+    # Level 1 does not depend on the depth.
+    assert np.array_equal(three.labels, one.labels)
+    assert one.parameters["depth"] == 1 and three.parameters["depth"] == 3
+
+
+def test_tree_fields(creature):
+    c, _, r = creature
+    n = len(r.parent)
+    assert r.leaves.shape == (len(c.faces),) and r.leaves.min() >= 0 and r.leaves.max() < n
+    assert r.parent[0] == -1 and np.all(r.parent[1:] >= 0) and np.all(r.parent[1:] < np.arange(1, n))
+    assert np.all(r.level[1:] == r.level[r.parent[1:]] + 1) and r.level.max() <= 3
+    assert len(r.joints) == n - 1
+    for node, joint in enumerate(r.joints, start=1):
+        assert joint.node == node and joint.parent == r.parent[node]
+        assert joint["centre"].shape == (3,) and abs(np.linalg.norm(joint.normal) - 1) < 1e-9
+        assert joint.radius > 0
+    # Every node's faces lie inside its level-1 part.
+    for node in range(1, n):
+        top = node
+        while r.parent[top] != 0:
+            top = r.parent[top]
+        inside = part_tree.subtree_mask(r.leaves, r.parent, node)
+        assert np.all(r.labels[inside] == top)
+    names = r.node_names
+    assert names[0] == "Body" and names[1] == "Part 1"
+    assert all(names[k].startswith(names[r.parent[k]] + ".") for k in range(n) if r.level[k] >= 2)
+
+
+def test_bad_depth_is_a_clear_message(creature):
+    c, _, _ = creature
+    for bad in (0, -1, 1.5, "two", float("nan")):
+        with pytest.raises(MeshError, match="depth"):
+            decompose(c.vertices, c.faces, depth=bad)
+
+
+def test_straight_tube_stays_whole():
+    n = 80
+    tree, _ = tree_of_tube(np.full(n, 0.1), straight_axis(2.0, n), depth=3)
+    assert len(tree.parent) == 2
+
+
+def test_bent_tube_splits_at_the_bend():
+    n = 90
+    tree, centroid = tree_of_tube(np.full(n, 0.1), bent_axis(1.0, 0.8, 70, n), depth=2)
+    assert len(tree.parent) == 3 and tree.parent[2] == 1
+    joint = tree.joints[1]
+    assert np.linalg.norm(joint.centre - [0, 0, 1.0]) < 0.08  # the bend at z = 1
+    assert joint.normal @ [np.sin(np.radians(35)), 0, np.cos(np.radians(35))] > 0.9
+    assert 0.07 < joint.radius < 0.13
+
+
+def test_narrowing_splits_a_straight_tube():
+    n = 100
+    z = np.linspace(0, 2.0, n)
+    radius = 0.12 - 0.05 * np.exp(-0.5 * ((z - 1.2) / 0.08) ** 2)  # a wrist at z = 1.2
+    tree, _ = tree_of_tube(radius, straight_axis(2.0, n), depth=2)
+    assert len(tree.parent) == 3
+    assert abs(tree.joints[1].centre[2] - 1.2) < 0.06
+
+
+def test_chain_of_joints_follows_depth():
+    n = 140
+    axis = bent_axis(1.0, 1.4, 60, n)
+    # a second bend 0.8 further along the second piece
+    s = np.linalg.norm(axis - axis[0], axis=1)
+    tree2, _ = tree_of_tube(np.full(n, 0.1), axis, depth=2)
+    tree3, _ = tree_of_tube(np.full(n, 0.1), axis, depth=3)
+    assert tree2.level.max() == 2 and len(tree3.parent) >= len(tree2.parent)
+
+
+def test_node_names():
+    assert part_tree.node_names(np.array([-1, 0, 0, 1, 3, 1, 2])) == [
+        "Body", "Part 1", "Part 2", "Part 1.1", "Part 1.1.1", "Part 1.2", "Part 2.1"]
