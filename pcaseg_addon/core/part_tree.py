@@ -46,6 +46,10 @@ BEND_DEGREES = 35.0
 NARROWING_WINDOW = 1.0
 JOINT_REACH = 4.0
 BEND_REACH = 2.5
+# A bend is a joint when the centre line turns at most this share as much one reach
+# before and after it (an elbow between a straight upper arm and forearm: 0.1-0.4; a
+# tentacle's or an ant's leg's steady curl: 0.7-1).
+BEND_LOCALITY = 0.6
 # Both pieces of a split limb are at least this many ring radii long (a hand beyond its
 # wrist is ~3, a finger's last phalanx ~2; a shorter piece is the limb's rounded tip).
 MIN_SEGMENT_RADII = 1.5
@@ -77,13 +81,15 @@ class Joint:
     centre: np.ndarray
     normal: np.ndarray
     radius: float
+    # How the node was found: "part" (level 1), "sub-part", "narrowing" or "bend".
+    kind: str = "part"
 
     def __getitem__(self, key):
         return getattr(self, key)
 
     def as_dict(self):
         return dict(node=self.node, parent=self.parent, centre=self.centre.tolist(),
-                    normal=self.normal.tolist(), radius=self.radius)
+                    normal=self.normal.tolist(), radius=self.radius, kind=self.kind)
 
 
 @dataclass
@@ -121,21 +127,23 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     k = int(leaves.max()) if len(leaves) else 0
     parent = [-1] + [0] * k
     level = [0] + [1] * k
+    kinds = ["body"] + ["part"] * k
     queue = list(range(1, k + 1))
     while queue:
         node = queue.pop(0)
         if level[node] >= depth:
             continue
         children = _refine(surface, leaves, node, salient_parts)
-        for mask in children:
+        for mask, kind in children:
             child = len(parent)
             leaves[mask] = child
+            kinds.append(kind)
             parent.append(node)
             level.append(level[node] + 1)
             queue.append(child)
     parent = np.array(parent, np.int64)
     level = np.array(level, np.int64)
-    joints = [_joint(surface, leaves, parent, n) for n in range(1, len(parent))]
+    joints = [_joint(surface, leaves, parent, n, kinds[n]) for n in range(1, len(parent))]
     return PartTree(leaves, parent, level, joints)
 
 
@@ -179,11 +187,12 @@ def _refine(surface, leaves, node, salient_parts):
     sub = surface.matrix[idx][:, idx]
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
     if profile is not None:
-        child = _split_at_joint(surface, sub, idx, border[idx], profile)
-        if child is not None:
+        split = _split_at_joint(surface, sub, idx, border[idx], profile)
+        if split is not None:
+            child, kind = split
             mask = np.zeros(len(leaves), bool)
             mask[idx[child]] = True
-            return [mask]
+            return [(mask, kind)]
     return _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
 
 
@@ -290,7 +299,11 @@ def joint_candidates(profile, first=False):
             if min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= NARROWING:
                 kind = "narrowing"
         if kind is None and turn[i] >= BEND_DEGREES and turn[i] == turn[run_of[i]].max():
-            kind = "bend"  # the sharpest turn of its stretch above BEND_DEGREES
+            # The sharpest turn of its stretch, between straighter pieces (a tentacle's
+            # steady curl turns as much everywhere).
+            a = int(bend_reach[i])
+            if max(_turn(c, i - a, a), _turn(c, i + a, a)) <= BEND_LOCALITY * turn[i]:
+                kind = "bend"
         if kind is None:
             continue
         # The centre line only means something where the rings are one loop.
@@ -318,7 +331,7 @@ def _split_at_joint(surface, sub, idx, border, profile):
     found = joint_candidates(profile, first=True)
     if not found:
         return None
-    i, _ = found[0]
+    i, kind = found[0]
     c, r, w = profile.centre, profile.radius, profile.width
     n = len(c)
     a = max(1, int(round(BEND_REACH * r[i] / w)))
@@ -337,7 +350,7 @@ def _split_at_joint(surface, sub, idx, border, profile):
     child = _tidy(sub, child, border)
     if child is None:
         return None
-    return child
+    return child, kind
 
 
 def _tidy(sub, child, border):
@@ -401,12 +414,12 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
         children.append(mask)
     # Siblings by decreasing area (ties by face count), as level 1 numbers its parts.
     children.sort(key=lambda mk: (-round(float(surface.area[mk].sum()), 12), -int(mk.sum())))
-    return children
+    return [(mask, "sub-part") for mask in children]
 
 
 # --- joints ---------------------------------------------------------------------------------
 
-def _joint(surface, leaves, parent, node):
+def _joint(surface, leaves, parent, node, kind):
     """The ring between `node`'s subtree and its parent's own faces (or, if they do not
     touch, anything outside the subtree)."""
     inside = subtree_mask(leaves, parent, node)
@@ -418,7 +431,7 @@ def _joint(surface, leaves, parent, node):
     area = surface.area[inside]
     node_centre = (area @ surface.centroid[inside]) / max(area.sum(), 1e-300)
     if not ring.any():
-        return Joint(int(node), int(parent[node]), node_centre, np.zeros(3), 0.0)
+        return Joint(int(node), int(parent[node]), node_centre, np.zeros(3), 0.0, kind)
     w = surface.edge_length[ring]
     w = w / w.sum() if w.sum() > 0 else np.full(len(w), 1.0 / len(w))
     mid = surface.edge_mid[ring]
@@ -433,4 +446,4 @@ def _joint(surface, leaves, parent, node):
     if len(mid) < 3 or not np.isfinite(normal).all():
         norm = np.linalg.norm(toward)
         normal = toward / norm if norm > 0 else np.zeros(3)
-    return Joint(int(node), int(parent[node]), centre, normal, radius)
+    return Joint(int(node), int(parent[node]), centre, normal, radius, kind)
