@@ -66,6 +66,9 @@ def _parser():
                           "range (0.08)")
     par.add_argument("--no-boundary-cleanup", dest="boundary_cleanup", action="store_false",
                      default=None, help="keep the saw-toothed part borders")
+    par.add_argument("--depth", type=int, metavar="N",
+                     help="levels of the part tree: 1 parts only, 2 also joints and sub-parts, ... "
+                          "(the report lists the tree; --seg stays level 1)")
     _folder().add_options(p)
     return p
 
@@ -107,7 +110,8 @@ def _check(args):
     for option, value, low, high in (("--delta", args.delta, 0, 1), ("--lambda", args.lam, 0, 1),
                                      ("--iterations", args.iterations, 0, None),
                                      ("--base-patches", args.n_base, 1, None),
-                                     ("--part-filtering", args.persistence, 0, 1)):
+                                     ("--part-filtering", args.persistence, 0, 1),
+                                     ("--depth", args.depth, 1, None)):
         if value is not None and not (low <= value and (high is None or value <= high)):
             bounds = f"between {low} and {high}" if high is not None else f"at least {low}"
             raise BatchError(f"{option} must be {bounds}, got {value}")
@@ -167,7 +171,8 @@ def _run(pkg, args):
     overrides = {k: v for k, v in dict(delta=args.delta, iterations=args.iterations, lam=args.lam,
                                        preset=args.preset, n_base=args.n_base,
                                        persistence=args.persistence,
-                                       boundary_cleanup=args.boundary_cleanup).items()
+                                       boundary_cleanup=args.boundary_cleanup,
+                                       depth=args.depth).items()
                  if v is not None}
     done = []  # (object, result, seconds)
     if args.input:
@@ -279,7 +284,8 @@ def _subset(result, kept):
 
     if kept.all():
         return result
-    return dataclasses.replace(result, labels=result.labels[kept], protrusion=result.protrusion[kept],
+    return dataclasses.replace(result, labels=result.labels[kept], leaves=result.leaves[kept],
+                               protrusion=result.protrusion[kept],
                                c1=result.c1[kept], projection=result.projection[kept],
                                face_area=result.face_area[kept])
 
@@ -308,6 +314,7 @@ def report(pkg, done, overrides, source=None):
                                for k, v in result.parameters.items()},
                 "parts": [dict(info, name=part.name)
                           for info, part in zip(result.parts, obj.pcaseg.parts)],
+                "tree": tree_report(obj, result),
                 "explained_variance_ratio": [float(x) for x in result.explained_variance_ratio],
                 "stage_seconds": result.stage_seconds,
                 "seconds": round(seconds, 4),
@@ -316,6 +323,23 @@ def report(pkg, done, overrides, source=None):
             for obj, result, seconds in done
         ],
     }
+
+
+def tree_report(obj, result):
+    """The part tree's nodes: names as in Blender, parent, level, faces (with sub-parts),
+    and the joint (the ring where the node meets its parent; none for the body)."""
+    nodes = []
+    for part in obj.pcaseg.parts:
+        node = {"node": int(part.label), "name": part.name, "parent": int(part.parent),
+                "level": int(part.level), "n_faces": int(part.n_faces),
+                "area_fraction": float(part.area_fraction), "joint": None}
+        nodes.append(node)
+    for joint in getattr(result, "joints", None) or []:
+        if joint.node < len(nodes):
+            nodes[joint.node]["joint"] = {"centre": [float(x) for x in joint.centre],
+                                          "normal": [float(x) for x in joint.normal],
+                                          "radius": float(joint.radius), "kind": joint.kind}
+    return nodes
 
 
 def render_preview(objects, path, size=(800, 600)):

@@ -32,7 +32,7 @@ WORK = ".pcaseg-work"  # in the output folder: each worker's files until they ar
 # How each parameter option of the one-file batch is given back to a worker.
 _PARAMETERS = (("delta", "--delta"), ("iterations", "--iterations"), ("lam", "--lambda"),
                ("preset", "--preset"), ("n_base", "--base-patches"),
-               ("persistence", "--part-filtering"))
+               ("persistence", "--part-filtering"), ("depth", "--depth"))
 
 _BPY_WORKER = """\
 import importlib, os, sys
@@ -123,7 +123,7 @@ def _check(args):
     if args.plots and not os.path.isdir(args.plots):
         raise FolderError(f"--plots {args.plots!r} is not a folder")
     checks = dict(delta=(0, 1), lam=(0, 1), iterations=(0, None), n_base=(1, None),
-                  persistence=(0, 1))
+                  persistence=(0, 1), depth=(1, None))
     for dest, option in _PARAMETERS:
         value = getattr(args, dest)
         if dest in checks and value is not None:

@@ -26,14 +26,29 @@ def _display(self, context):
     display.apply(self.id_data, context)
 
 
+# The part tree's depth Decompose uses unless told (core.pipeline.DEFAULT_DEPTH; a test
+# keeps the two equal: this module may not import the core, which needs scipy).
+DEFAULT_DEPTH = 1
+
+
 class PCASegPart(bpy.types.PropertyGroup):
-    """One part found by Decompose and the names of what was written for it."""
+    """One node of the part tree found by Decompose (the body, a part, a sub-part or a
+    segment) and the names of what was written for it."""
 
     # `name` is the label shown and edited in the panel; renaming it renames the
     # part's vertex group, face attribute, face map and material.
     name: StringProperty(name="Name", description="Name of the part, used for its vertex group, "
                          "face attribute and material", update=_rename_part)
-    label: IntProperty(name="Label", description="Value of this part in the pcaseg_part attribute")
+    label: IntProperty(name="Node", description="Value of this node in the pcaseg_leaf attribute "
+                       "(for the body and the parts also in pcaseg_part)")
+    parent: IntProperty(name="Parent", default=-1, description="The parent node, -1 for the body")
+    level: IntProperty(name="Level", description="0 body, 1 part, 2 sub-part or segment, ...")
+    expanded: BoolProperty(name="Expanded", default=True,
+                           description="Show this node's sub-parts in the list")
+    joint_centre: FloatVectorProperty(name="Joint Centre", size=3, subtype="XYZ",
+                                      description="Centre of the ring where it meets its parent")
+    joint_normal: FloatVectorProperty(name="Joint Normal", size=3, subtype="XYZ")
+    joint_radius: FloatProperty(name="Joint Radius", min=0.0)
     colour: FloatVectorProperty(name="Colour", subtype="COLOR", size=4, min=0.0, max=1.0,
                                 description="Viewport colour of the part's material")
     n_faces: IntProperty(name="Faces")
@@ -43,6 +58,7 @@ class PCASegPart(bpy.types.PropertyGroup):
     vertex_group: StringProperty(options={"HIDDEN"})
     attribute: StringProperty(options={"HIDDEN"})
     face_map: StringProperty(options={"HIDDEN"})
+    subtree_group: StringProperty(options={"HIDDEN"})
 
 
 class PCASegSettings(bpy.types.PropertyGroup):
@@ -60,6 +76,10 @@ class PCASegSettings(bpy.types.PropertyGroup):
         name="Coordinate Weight λ", default=1 / 3, min=0.0, max=1.0,
         description="Weight of the face positions against the protrusion degree in the PCA "
                     "features; lower lets protrusion alone decide what sticks out")
+    depth: IntProperty(
+        name="Depth", default=DEFAULT_DEPTH, min=1, max=8, soft_max=4,
+        description="Levels of the part tree: 1 finds the parts; 2 also splits each part at "
+                    "its joints and into its own parts (a hand into fingers); more goes deeper")
     # Advanced.
     preset: EnumProperty(
         name="Preset", default="default",
@@ -82,7 +102,12 @@ class PCASegSettings(bpy.types.PropertyGroup):
         description="Replace the saw-toothed border of each part by a shortest path")
     write_vertex_groups: BoolProperty(
         name="Vertex Groups", default=True,
-        description="One vertex group per part, weighted by face area so borders blend")
+        description="One vertex group per leaf of the part tree, weighted by face area so "
+                    "borders blend (the weights of every vertex sum to 1)")
+    write_part_groups: BoolProperty(
+        name="Part Groups", default=False,
+        description="Also one vertex group per part with all its sub-parts (when the depth "
+                    "is above 1)")
     write_materials: BoolProperty(
         name="Materials", default=True,
         description="One coloured material per part, added as new slots")
@@ -128,11 +153,12 @@ class PCASegSettings(bpy.types.PropertyGroup):
         return dict(delta=self.delta, iterations=self.iterations, lam=self.lam,
                     preset=self.preset, n_base=self.n_base or None,
                     persistence=None if self.use_auto_filtering else self.persistence,
-                    boundary_cleanup=self.boundary_cleanup)
+                    boundary_cleanup=self.boundary_cleanup, depth=self.depth)
 
     def outputs(self):
         """Which optional outputs to write, as a set of names."""
-        names = ("vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots")
+        names = ("vertex_groups", "part_groups", "materials", "face_sets", "face_masks",
+                 "analysis", "plots")
         return {n for n in names if getattr(self, "write_" + n)}
 
 

@@ -114,7 +114,8 @@ def validate(document, schema=None):
 
 
 def consistency(document):
-    """Checks a schema cannot express: parts labelled 0..n_parts, face counts adding up."""
+    """Checks a schema cannot express: parts labelled 0..n_parts, face counts adding up,
+    tree nodes numbered 0..n with every parent before its children."""
     errors = []
     for i, obj in enumerate(document.get("objects", [])):
         labels = [p.get("label") for p in obj.get("parts", [])]
@@ -125,6 +126,17 @@ def consistency(document):
         share = sum(p.get("area_fraction", 0) for p in obj.get("parts", []))
         if abs(share - 1) > 1e-6:
             errors.append(f"/objects/{i}: the parts' area fractions add up to {share}, not 1")
+        tree = obj.get("tree", [])
+        nodes = [n.get("node") for n in tree]
+        if nodes != list(range(len(tree))) or len(tree) < len(labels):
+            errors.append(f"/objects/{i}: tree nodes {nodes} are not 0..n, the parts first")
+        for n in tree:
+            parent, node = n.get("parent", -1), n.get("node", 0)
+            if (node == 0) != (parent == -1) or not -1 <= parent < max(node, 1) \
+                    or (node > 0 and (n.get("joint") is None
+                                      or n.get("level") != tree[parent].get("level", 0) + 1)):
+                errors.append(f"/objects/{i}/tree/{node}: parent {parent}, level or joint "
+                              "do not fit the tree")
     return errors
 
 

@@ -29,7 +29,10 @@ def face_colours(obj, mode):
         return np.zeros(len(mesh.polygons), dtype)
 
     if mode == "PARTS":
-        labels = face_attribute(results.PART_ATTRIBUTE, np.int32)
+        # Every leaf of the part tree in its colour (the leaves are the parts at depth 1).
+        name = results.LEAF_ATTRIBUTE if results.LEAF_ATTRIBUTE in mesh.attributes \
+            else results.PART_ATTRIBUTE
+        labels = face_attribute(name, np.int32)
         palette = np.array([results.part_colour(k) for k in range(int(labels.max(initial=0)) + 1)])
         return palette[labels]
     if mode == "PROTRUSION":

@@ -15,10 +15,12 @@ from .. import plots
 from . import images
 
 PART_ATTRIBUTE = "pcaseg_part"
+LEAF_ATTRIBUTE = "pcaseg_leaf"  # the finest node of the part tree of every face
 PROTRUSION_ATTRIBUTE = "pcaseg_protrusion"
 C1_ATTRIBUTE = "pcaseg_c1"
 DISPLAY_ATTRIBUTE = "pcaseg_display"  # corner colours for the viewport (display.py)
-OWN_ATTRIBUTES = (PART_ATTRIBUTE, PROTRUSION_ATTRIBUTE, C1_ATTRIBUTE, DISPLAY_ATTRIBUTE)
+OWN_ATTRIBUTES = (PART_ATTRIBUTE, LEAF_ATTRIBUTE, PROTRUSION_ATTRIBUTE, C1_ATTRIBUTE,
+                  DISPLAY_ATTRIBUTE)
 PREV_MATERIAL = ".pcaseg_prev_material_index"
 PREV_FACE_SET = ".pcaseg_prev_face_set"
 PREV_FACE_MAP = ".pcaseg_prev_face_map"
@@ -37,6 +39,51 @@ def part_colour(label):
 def mask_attribute_name(part_name):
     """Name of a part's boolean face attribute (vertex groups already use the bare name)."""
     return f"{part_name} faces"
+
+
+def subtree_group_name(part_name):
+    """Name of the vertex group of a part with all its sub-parts."""
+    return f"{part_name} (all)"
+
+
+def tree_of(result):
+    """(leaves, parent, level, names, joints) of a result; a result without a tree (made
+    by hand) is the one-level tree of its labels."""
+    labels = np.asarray(result.labels, np.int32)
+    if getattr(result, "leaves", None) is None:
+        k = int(result.n_parts)
+        parent = np.r_[-1, np.zeros(k, np.int64)]
+        names = ["Body"] + [f"Part {i}" for i in range(1, k + 1)]
+        return labels, parent, np.r_[0, np.ones(k, np.int64)], names, []
+    from ..core import part_tree
+
+    parent = np.asarray(result.parent, np.int64)
+    return (np.asarray(result.leaves, np.int32), parent, np.asarray(result.level, np.int64),
+            part_tree.node_names(parent), list(result.joints))
+
+
+def in_subtree(parent, node):
+    """(n_nodes,) True for `node` and its descendants (parents come before children)."""
+    inside = np.zeros(len(parent), bool)
+    inside[node] = True
+    for n in range(len(parent)):
+        if parent[n] >= 0 and inside[parent[n]]:
+            inside[n] = True
+    return inside
+
+
+def subtree_faces(obj, node):
+    """(n_faces,) True for the faces of part-tree node `node` and of its sub-parts (for
+    the body, node 0: its own faces)."""
+    mesh = obj.data
+    parts = obj.pcaseg.parts
+    if LEAF_ATTRIBUTE not in mesh.attributes:  # a result from before the part tree
+        return face_values(mesh, PART_ATTRIBUTE) == node
+    parent = np.array([p.parent for p in parts], np.int64)
+    leaves = face_values(mesh, LEAF_ATTRIBUTE)
+    if node == 0 or not 0 < node < len(parent):
+        return leaves == node
+    return in_subtree(parent, node)[leaves]
 
 
 # --- small attribute helpers ------------------------------------------------------------
@@ -113,17 +160,37 @@ def write(obj, result, arrays, outputs):
     active = ActiveIndices(obj)
     n_parts = int(result.n_parts)
 
+    leaves, parent, level, names, joints = tree_of(result)
+    n_nodes = len(parent)
+    area = np.asarray(result.face_area, np.float64)
+    own_faces = np.bincount(leaves, minlength=n_nodes)
+    own_area = np.bincount(leaves, weights=area, minlength=n_nodes)
+    faces, area_of = own_faces.copy(), own_area.copy()
+    # A part counts with its sub-parts; the body only its own faces (else it is everything).
+    for n in reversed(range(1, n_nodes)):  # children come after their parents
+        if parent[n] > 0:
+            faces[parent[n]] += faces[n]
+            area_of[parent[n]] += area_of[n]
+    total = area.sum() or 1.0
     state.parts.clear()
-    for info in result.parts:
+    for n in range(n_nodes):
         part = state.parts.add()
-        part.label = info["label"]
-        part["name"] = info["name"]  # item assignment: no rename callback yet
-        part.applied_name = info["name"]
-        part.colour = part_colour(info["label"])
-        part.n_faces = info["n_faces"]
-        part.area_fraction = info["area_fraction"]
+        part.label = n
+        part.parent = int(parent[n])
+        part.level = int(level[n])
+        part["name"] = names[n]  # item assignment: no rename callback yet
+        part.applied_name = names[n]
+        part.colour = part_colour(n)
+        part.n_faces = int(faces[n])
+        part.area_fraction = float(min(area_of[n] / total, 1.0))
+    for joint in joints:
+        part = state.parts[joint.node]
+        part.joint_centre = [float(x) for x in joint.centre]
+        part.joint_normal = [float(x) for x in joint.normal]
+        part.joint_radius = float(joint.radius)
 
     _write(mesh, PART_ATTRIBUTE, "INT", labels)
+    _write(mesh, LEAF_ATTRIBUTE, "INT", leaves)
     if "analysis" in outputs:
         _write(mesh, PROTRUSION_ATTRIBUTE, "FLOAT", np.asarray(result.protrusion, np.float32))
         _write(mesh, C1_ATTRIBUTE, "FLOAT", np.asarray(result.c1, np.float32))
@@ -132,20 +199,22 @@ def write(obj, result, arrays, outputs):
     if "face_masks" in outputs:
         for part in state.parts:
             part.attribute = _write(mesh, mask_attribute_name(part.name), "BOOLEAN",
-                                    labels == part.label)
+                                    in_subtree(parent, part.label)[leaves])
         if HAS_FACE_MAPS:
-            _write_face_maps(obj, state, labels)
+            _write_face_maps(obj, state, leaves)
     if "face_sets" in outputs:
         if FACE_SET in mesh.attributes:
             _write(mesh, PREV_FACE_SET, "INT", face_values(mesh, FACE_SET))
             _remove(mesh, FACE_SET)
         # Face set ids start at 1.
-        _write(mesh, FACE_SET, "INT", labels + 1)
+        _write(mesh, FACE_SET, "INT", leaves + 1)
         state.wrote_face_sets = True
     if "vertex_groups" in outputs:
-        _write_vertex_groups(obj, state, labels, arrays, result.face_area, n_parts)
+        _write_vertex_groups(obj, state, leaves, arrays, result.face_area, n_nodes - 1)
+    if "part_groups" in outputs and level.max(initial=0) > 1:
+        _write_part_groups(obj, state, labels, arrays, result.face_area, n_parts)
     if "materials" in outputs:
-        _write_materials(obj, state, labels)
+        _write_materials(obj, state, leaves)
 
     state.has_result = True
     state.explained_variance = [float(x) for x in result.explained_variance_ratio[:4]]
@@ -177,21 +246,37 @@ def vertex_weights(labels, arrays, face_area, n_parts):
     return np.divide(share, total, out=np.zeros_like(share), where=total > 0)
 
 
-def _write_vertex_groups(obj, state, labels, arrays, face_area, n_parts):
-    weights = vertex_weights(labels, arrays, face_area, n_parts)
+def _write_vertex_groups(obj, state, leaves, arrays, face_area, n_nodes):
+    """One group per node of the tree, over the faces it owns (its leaf faces): the
+    groups of a vertex sum to 1, the set an armature deforms with."""
+    weights = vertex_weights(leaves, arrays, face_area, n_nodes)
     for part in state.parts:
         group = obj.vertex_groups.new(name=part.name)
         part.vertex_group = group.name
-        w = weights[:, part.label]
-        inside = np.flatnonzero(w >= 1.0)
-        if len(inside):
-            group.add(inside.tolist(), 1.0, "REPLACE")
-        # VertexGroup.add takes one weight per call, so border vertices go by distinct weight.
-        border = np.flatnonzero((w > 0.0) & (w < 1.0))
-        values, which = np.unique(w[border], return_inverse=True)
-        order = np.argsort(which, kind="stable")
-        for value, members in zip(values, np.split(border[order], np.cumsum(np.bincount(which))[:-1])):
-            group.add(members.tolist(), float(value), "REPLACE")
+        _fill_group(group, weights[:, part.label])
+
+
+def _write_part_groups(obj, state, labels, arrays, face_area, n_parts):
+    """One more group per level-1 part, over the part with all its sub-parts."""
+    weights = vertex_weights(labels, arrays, face_area, n_parts)
+    for part in state.parts:
+        if part.level == 1:
+            group = obj.vertex_groups.new(name=subtree_group_name(part.name))
+            part.subtree_group = group.name
+            _fill_group(group, weights[:, part.label])
+
+
+def _fill_group(group, w):
+    """Add the vertices with weight w > 0 to `group`."""
+    inside = np.flatnonzero(w >= 1.0)
+    if len(inside):
+        group.add(inside.tolist(), 1.0, "REPLACE")
+    # VertexGroup.add takes one weight per call, so border vertices go by distinct weight.
+    border = np.flatnonzero((w > 0.0) & (w < 1.0))
+    values, which = np.unique(w[border], return_inverse=True)
+    order = np.argsort(which, kind="stable")
+    for value, members in zip(values, np.split(border[order], np.cumsum(np.bincount(which))[:-1])):
+        group.add(members.tolist(), float(value), "REPLACE")
 
 
 def _write_face_maps(obj, state, labels):
@@ -255,6 +340,10 @@ def rename_part(obj, part):
     if group is not None:
         group.name = new
         part.vertex_group = group.name
+    group = obj.vertex_groups.get(part.subtree_group) if part.subtree_group else None
+    if group is not None:
+        group.name = subtree_group_name(new)
+        part.subtree_group = group.name
     attr = _get(mesh, part.attribute) if part.attribute else None
     if attr is not None:
         attr.name = mask_attribute_name(new)
@@ -293,9 +382,10 @@ def clear(obj):
     display.switch_off(obj, bpy.context)
     active = ActiveIndices(obj)
     for part in state.parts:
-        group = obj.vertex_groups.get(part.vertex_group) if part.vertex_group else None
-        if group is not None:
-            obj.vertex_groups.remove(group)
+        for name in (part.vertex_group, part.subtree_group):
+            group = obj.vertex_groups.get(name) if name else None
+            if group is not None:
+                obj.vertex_groups.remove(group)
         if part.attribute:
             _remove(mesh, part.attribute)
     if HAS_FACE_MAPS:

@@ -39,7 +39,7 @@ NARROWING = 0.15
 # A bend of the centre line by at least this angle is a joint (elbows and knees of bent
 # limbs 40-90 degrees; a gently curving tail or tentacle turns 10-25 degrees per
 # JOINT_REACH radii).
-BEND_DEGREES = 35.0
+BEND_DEGREES = 25.0
 # A narrowing is the smallest ring within NARROWING_WINDOW radii on each side, and the
 # limb is compared with it up to JOINT_REACH radii away (a foot widens over 2-4 ankle
 # radii). The centre line's turn is measured over BEND_REACH radii on each side.

@@ -22,13 +22,14 @@ def set_face_selection(mesh, faces):
 
 
 class PCASEG_OT_select_part(bpy.types.Operator):
-    """Select the faces of a part in Edit Mode"""
+    """Select the faces of a part and its sub-parts in Edit Mode"""
 
     bl_idname = "pcaseg.select_part"
     bl_label = "Select Part"
     bl_options = {"REGISTER", "UNDO"}
 
-    part: bpy.props.IntProperty(name="Part", description="Label of the part (0 is the body)",
+    part: bpy.props.IntProperty(name="Part", description="Node of the part tree (0 is the body, "
+                                "1.. the parts as in pcaseg_part, then their sub-parts)",
                                 default=0, min=0)
     extend: bpy.props.BoolProperty(name="Extend", description="Add to the current selection")
 
@@ -40,8 +41,8 @@ class PCASEG_OT_select_part(bpy.types.Operator):
         obj = context.active_object
         with mesh_data.object_mode(obj):
             mesh = obj.data
-            labels = results.face_values(mesh, results.PART_ATTRIBUTE)
-            faces = labels == self.part
+            faces = results.subtree_faces(obj, self.part)
+            count = int(np.count_nonzero(faces))
             if self.extend:
                 old = np.empty(len(mesh.polygons), bool)
                 mesh.polygons.foreach_get("select", old)
@@ -50,7 +51,7 @@ class PCASEG_OT_select_part(bpy.types.Operator):
         if obj.mode != "EDIT":
             bpy.ops.object.mode_set(mode="EDIT")
         context.tool_settings.mesh_select_mode = (False, False, True)
-        self.report({"INFO"}, f"Selected {int(np.count_nonzero(labels == self.part))} faces")
+        self.report({"INFO"}, f"Selected {count} faces")
         return {"FINISHED"}
 
 

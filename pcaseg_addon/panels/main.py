@@ -37,6 +37,7 @@ class PCASEG_PT_main(_PCASegPanel, bpy.types.Panel):
         col.prop(settings, "delta")
         col.prop(settings, "iterations")
         col.prop(settings, "lam")
+        col.prop(settings, "depth")
         row = layout.row(align=True)
         row.scale_y = 1.4
         row.operator("pcaseg.decompose", icon="MOD_EXPLODE")
@@ -63,15 +64,28 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
         sub.prop(settings, "persistence")
         layout.prop(settings, "boundary_cleanup")
         col = layout.column(heading="Write", align=True)
-        for name in ("vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots"):
-            col.prop(settings, "write_" + name)
+        for name in ("vertex_groups", "part_groups", "materials", "face_sets", "face_masks",
+                     "analysis", "plots"):
+            sub = col.row()
+            sub.enabled = name != "part_groups" or (settings.write_vertex_groups
+                                                    and settings.depth > 1)
+            sub.prop(settings, "write_" + name)
 
 
 class PCASEG_UL_parts(bpy.types.UIList):
-    """The parts found: colour, name (editable), faces, share of the area"""
+    """The part tree: colour, name (editable), faces with sub-parts, share of the area"""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
         row = layout.row(align=True)
+        # Indented by level (the parts under the body one step in), with a triangle that
+        # folds a node's sub-parts away.
+        for _ in range(max(item.level - 1, 0)):
+            row.label(icon="BLANK1")
+        if any(p.parent == item.label for p in data.parts) and item.level > 0:
+            row.prop(item, "expanded", text="", emboss=False,
+                     icon="DISCLOSURE_TRI_DOWN" if item.expanded else "DISCLOSURE_TRI_RIGHT")
+        elif item.level > 0:
+            row.label(icon="BLANK1")
         swatch = row.row()
         swatch.enabled = False  # the colour belongs to the material; shown, not edited here
         swatch.ui_units_x = 1
@@ -79,6 +93,21 @@ class PCASEG_UL_parts(bpy.types.UIList):
         row.prop(item, "name", text="", emboss=False)
         row.label(text=f"{item.n_faces}")
         row.label(text=f"{100 * item.area_fraction:.1f}%")
+
+    def filter_items(self, context, data, propname):
+        """Hide the sub-parts of folded nodes (and, with a name filter, non-matching ones)."""
+        parts = getattr(data, propname)
+        shown = [True] * len(parts)
+        for i, part in enumerate(parts):  # parents come before their children
+            p = part.parent
+            if 0 < p < len(parts):
+                shown[i] = shown[p] and parts[p].expanded
+        flags = [self.bitflag_filter_item if s else 0 for s in shown]
+        if self.filter_name:
+            by_name = bpy.types.UI_UL_list.filter_items_by_name(
+                self.filter_name, self.bitflag_filter_item, parts, "name")
+            flags = [f & n for f, n in zip(flags, by_name)]
+        return flags, []
 
 
 class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
@@ -101,9 +130,10 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
                              rows=min(max(len(settings.parts), 2), 8))
         layout.prop(settings, "display")
         row = layout.row(align=True)
-        op = row.operator("pcaseg.select_part", icon="RESTRICT_SELECT_OFF")
-        op.part = settings.parts[settings.active_part].label if len(settings.parts) else 0
-        row.operator("pcaseg.split_parts", icon="MOD_EDGESPLIT")
+        node = settings.parts[settings.active_part].label \
+            if 0 <= settings.active_part < len(settings.parts) else 0
+        row.operator("pcaseg.select_part", icon="RESTRICT_SELECT_OFF").part = node
+        row.operator("pcaseg.split_parts", icon="MOD_EDGESPLIT").node = node
         ev = settings.explained_variance
         box = layout.box()
         box.label(text="PCA explained variance")

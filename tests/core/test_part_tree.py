@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pcaseg_addon.core import MeshError, decompose, part_tree
-from pcaseg_addon.core.creatures import make_creature
+from bench.creatures import make_creature
 
 
 def tube(radius, axis, around=24, cap=True):

@@ -1,0 +1,189 @@
+"""The part tree in Blender: the leaf attribute, the tree in the results list, Select Part
+and Split Parts on a node and its subtree, leaf vertex groups, depth in the batch report."""
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import bpy, face_values, link
+
+
+def tree_object(name="Arms"):
+    """A creature with three limbs of two segments bent at their joints (about 5.8k
+    triangles), as a Blender object."""
+    from bench.creatures import make_creature
+
+    import bmesh
+
+    c = make_creature(n_limbs=3, seed=1, resolution=24, max_bend_degrees=70.0, segments=2)
+    # Built with bmesh: bpy 5.0.1 crashes in edges.foreach_set("select") on a mesh fresh
+    # from from_pydata (which Select Part and Split Parts use).
+    bm = bmesh.new()
+    verts = [bm.verts.new(v) for v in c.vertices.tolist()]
+    for f in c.faces.tolist():
+        bm.faces.new([verts[i] for i in f])
+    mesh = bpy.data.meshes.new(name)
+    bm.to_mesh(mesh)
+    bm.free()
+    return link(mesh, name)
+
+
+@pytest.fixture
+def tree(addon):
+    obj = tree_object()
+    obj.pcaseg.depth = 2
+    obj.pcaseg.write_part_groups = True
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    return obj
+
+
+def _selected(mesh):
+    selected = np.empty(len(mesh.polygons), bool)
+    mesh.polygons.foreach_get("select", selected)
+    return selected
+
+
+def _subtree(obj, node):
+    parts = obj.pcaseg.parts
+    inside = {node}
+    for p in parts:
+        if p.parent in inside:
+            inside.add(p.label)
+    return np.isin(face_values(obj.data, "pcaseg_leaf"), sorted(inside))
+
+
+def test_default_depth_is_the_cores(addon):
+    from pcaseg_addon import properties
+    from pcaseg_addon.core import pipeline
+
+    assert properties.DEFAULT_DEPTH == pipeline.DEFAULT_DEPTH
+    assert tree_object().pcaseg.depth == pipeline.DEFAULT_DEPTH
+
+
+def test_tree_is_written_beside_the_parts(tree):
+    from pcaseg_addon.core import decompose
+
+    mesh = tree.data
+    parts = tree.pcaseg.parts
+    labels, leaves = face_values(mesh, "pcaseg_part"), face_values(mesh, "pcaseg_leaf")
+    n_parts = int(labels.max())
+    assert len(parts) > n_parts + 1  # some part was split
+    assert [p.label for p in parts] == list(range(len(parts)))
+    assert parts[0].name == "Body" and parts[0].parent == -1 and parts[0].level == 0
+    for p in parts[1:]:
+        assert p.level == parts[p.parent].level + 1
+        if p.level == 1:
+            assert p.name == f"Part {p.label}" and p.parent == 0
+        else:
+            assert p.name.startswith(parts[p.parent].name + ".")
+            top = p
+            while top.level > 1:
+                top = parts[top.parent]
+            assert np.all(labels[leaves == p.label] == top.label)  # inside its level-1 part
+        assert p.joint_radius > 0 and abs(np.linalg.norm(p.joint_normal) - 1) < 1e-5
+        assert p.n_faces == int(_subtree(tree, p.label).sum())
+    assert parts[0].n_faces == int((leaves == 0).sum())  # the body: its own faces
+    # The same as the core's result on the same mesh.
+    v = np.empty(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", v)
+    f = np.empty(len(mesh.polygons) * 3, np.int64)
+    mesh.polygons.foreach_get("vertices", f)
+    r = decompose(v.reshape(-1, 3), f.reshape(-1, 3), depth=2)
+    np.testing.assert_array_equal(leaves, r.leaves)
+    np.testing.assert_array_equal(labels, r.labels)
+    assert [p.name for p in parts] == r.node_names
+
+
+def test_leaf_vertex_groups_sum_to_one_and_part_groups_cover_parts(tree):
+    parts = tree.pcaseg.parts
+    n = len(tree.data.vertices)
+    total = np.zeros(n)
+    for p in parts:
+        group = tree.vertex_groups[p.vertex_group]
+        for v in tree.data.vertices:
+            for g in v.groups:
+                if g.group == group.index:
+                    total[v.index] += g.weight
+    np.testing.assert_allclose(total, 1.0, atol=1e-5)
+    level1 = [p for p in parts if p.level == 1]
+    assert all(p.subtree_group == f"{p.name} (all)" for p in level1)
+    assert all(not p.subtree_group for p in parts if p.level != 1)
+
+
+def test_select_part_takes_the_subtree(tree):
+    parts = tree.pcaseg.parts
+    split = next(p for p in parts if p.level == 1 and any(q.parent == p.label for q in parts))
+    for node in (split.label, next(q.label for q in parts if q.parent == split.label)):
+        assert bpy.ops.pcaseg.select_part(part=node) == {"FINISHED"}
+        bpy.ops.object.mode_set(mode="OBJECT")
+        np.testing.assert_array_equal(_selected(tree.data), _subtree(tree, node))
+    labels = face_values(tree.data, "pcaseg_part")
+    np.testing.assert_array_equal(_subtree(tree, split.label), labels == split.label)
+
+
+def test_split_parts_of_a_node(tree):
+    parts = tree.pcaseg.parts
+    split = next(p for p in parts if p.level == 1 and any(q.parent == p.label for q in parts))
+    children = [q for q in parts if q.parent == split.label]
+    n_faces = len(tree.data.polygons)
+    assert bpy.ops.pcaseg.split_parts(node=split.label) == {"FINISHED"}
+    assert len(tree.data.polygons) == n_faces
+    own = bpy.data.objects[f"Arms {split.name}"]
+    assert len(own.data.polygons) == split.n_faces - sum(c.n_faces for c in children)
+    for child in children:
+        piece = bpy.data.objects[f"Arms {child.name}"]
+        assert len(piece.data.polygons) == child.n_faces
+
+
+def test_rename_a_node_renames_its_groups(tree):
+    parts = tree.pcaseg.parts
+    arm = next(p for p in parts if p.level == 1)
+    arm.name = "Arm"
+    assert "Arm" in tree.vertex_groups and "Arm (all)" in tree.vertex_groups
+    assert "Arm faces" in tree.data.attributes
+
+
+def test_results_list_folds_sub_parts(tree):
+    from pcaseg_addon.panels.main import PCASEG_UL_parts
+
+    class Stub:  # what filter_items reads of the list
+        filter_name = ""
+        bitflag_filter_item = 1 << 30
+
+    parts = tree.pcaseg.parts
+    flags, order = PCASEG_UL_parts.filter_items(Stub(), bpy.context, tree.pcaseg, "parts")
+    assert all(flags) and order == []
+    split = next(p for p in parts if p.level == 1 and any(q.parent == p.label for q in parts))
+    split.expanded = False
+    flags, _ = PCASEG_UL_parts.filter_items(Stub(), bpy.context, tree.pcaseg, "parts")
+    hidden = {p.label for p in parts if not flags[p.label]}
+    assert hidden == {p.label for p in parts if _ancestor(parts, p, split.label)}
+
+
+def _ancestor(parts, p, node):
+    while p.parent > 0:
+        if p.parent == node:
+            return True
+        p = parts[p.parent]
+    return False
+
+
+def test_batch_depth_flag_and_report_tree(addon, tmp_path):
+    from pcaseg_addon import batch, report_schema
+
+    obj = tree_object("Arms")
+    path = tmp_path / "arms.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    out = tmp_path / "arms.json"
+    assert batch.main(["--blend", str(path), "--depth", "2", "--json", str(out)]) == 0
+    report = json.load(open(out))
+    assert report_schema.validate(report) == [] and report_schema.consistency(report) == []
+    assert report["overrides"] == {"depth": 2}
+    [obj] = report["objects"]
+    assert obj["parameters"]["depth"] == 2
+    tree = obj["tree"]
+    assert len(tree) > obj["n_parts"] + 1 and tree[0]["joint"] is None
+    assert {n["joint"]["kind"] for n in tree[1:]} >= {"part"}
+    assert any(n["level"] == 2 for n in tree)
