@@ -4,8 +4,8 @@
 
 Creature i (bench/creatures.py): 2-5 limbs of two or three segments bending by 30-60
 degrees at their joints, every third with hands of 3-5 fingers, a head on a neck on every
-other one, mirror-symmetric on every other one. Per creature: the leaves' Rand index error
-against the true leaves, the number of leaves found and true, and for every joint inside a
+other one, mirror-symmetric on every other one. Per creature: the Rand index error against
+the true leaves of level 1 (what depth 1 gives) and of the tree's leaves, the number of leaves found and true, and for every joint inside a
 limb (segment to segment, palm to finger) the distance from the nearest joint the tree
 found in the same level-1 part, over that limb's length (1.0 when the part has none).
 """
@@ -79,7 +79,7 @@ def evaluate_one(args):
     return dict(creature=i, faces=len(c.faces), true_leaves=len(np.unique(c.leaf_labels)),
                 leaves=len(np.unique(r.leaves)), parts=int(r.n_parts), true_parts=int(c.n_parts),
                 leaf_RI=rand_index_error(r.leaves, c.leaf_labels),
-                level1_RI=rand_index_error(r.labels, c.labels),
+                level1_RI=rand_index_error(r.labels, c.leaf_labels),
                 joint_errors=joint_errors(c, r), seconds=seconds)
 
 

@@ -1,7 +1,7 @@
 """Seconds per core stage, peak memory and Blender-side overhead, at 10k to 1M faces.
 
     python -m bench.benchmark [--sizes 10k,100k,300k,1M] [--exact] [--repeat 3]
-                              [--no-blender] [--json OUT.json]
+                              [--depth 2] [--no-blender] [--json OUT.json]
 
 Every size runs in fresh subprocesses (one for the core, one with bpy for the Blender
 side), so that peak memory is the peak of that size alone. Meshes are real meshes from
@@ -21,6 +21,8 @@ run is shown (the machine is shared: take the best). Printed:
   its seconds and the approximation's max relative error. Up to ``--exact-limit`` faces
   the full sum is computed; above, the exact sum at a sample of faces (random ones plus
   the approximation's minimum and maximum), with the full sum's seconds extrapolated;
+- with ``--depth N`` (default 2): decompose(depth=N) on the same mesh, its seconds, the
+  part tree's own, the nodes it made and the ratio to depth 1;
 - Blender-side overhead (bpy from this interpreter, the add-on's own functions): reading
   the mesh out of Blender (``mesh_data.read_object`` and the faces array) and writing every
   output back (``run.write_result`` with all outputs), in Object Mode.
@@ -38,7 +40,8 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-DATA = REPO.parent / "shared" / "data"
+# ../shared/data, or $PCASEG_SHARED_DATA (as for the tests).
+DATA = Path(os.environ.get("PCASEG_SHARED_DATA") or REPO.parent / "shared" / "data")
 
 # name -> (file under ../shared/data, number of 1-to-4 subdivisions)
 SIZES = {
@@ -50,7 +53,7 @@ SIZES = {
 }
 DEFAULT_SIZES = "10k,100k,200k,300k,1M"
 STAGES = ("prepare", "smoothing", "dual_graph", "protrusion", "pca", "labelling", "boolean",
-          "boundary")
+          "boundary", "tree")
 ALL_OUTPUTS = {"vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots"}
 
 
@@ -121,7 +124,7 @@ def peak_mb():
 
 # --- workers (run in a subprocess each) ----------------------------------------------------
 
-def core_worker(name, repeat, exact, exact_limit, samples):
+def core_worker(name, repeat, exact, exact_limit, samples, depth=1):
     from pcaseg_addon.core import decompose
 
     vertices, faces, label = load_size(name)
@@ -149,6 +152,18 @@ def core_worker(name, repeat, exact, exact_limit, samples):
     out.update(best)
     out["peak_mb"] = max(r["peak_mb"] or 0 for r in runs)
     out["all_totals"] = [r["total"] for r in runs]
+    if depth > 1:
+        # The part tree on top: the same mesh decomposed to `depth` levels, best of the repeats.
+        tree_runs = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            result = decompose(vertices, faces, depth=depth)
+            tree_runs.append((time.perf_counter() - t0, result.stage_seconds["tree"],
+                              len(result.parent)))
+            del result
+        total, tree, nodes = min(tree_runs)
+        out["tree"] = dict(depth=depth, total=total, tree=tree, nodes=nodes,
+                           ratio=total / best["total"])
     if exact:
         out["exact"] = exact_check(vertices, faces, exact_limit, samples)
     return out
@@ -327,6 +342,17 @@ def print_report(core, blender, exact):
         if any(r.get("exact", {}).get("extrapolated") for r in core):
             print("  * extrapolated from the sampled rows")
         print()
+    trees = [r for r in core if r.get("tree")]
+    if trees:
+        print("The part tree: decompose(depth=N) against depth 1 (best of the repeats)")
+        print(f"{'size':>5} {'faces':>9} {'depth':>5} {'depth 1 s':>9} {'depth N s':>9} "
+              f"{'tree s':>7} {'nodes':>5} {'ratio':>6}")
+        for r in trees:
+            t = r["tree"]
+            print(f"{r['size']:>5} {r['faces']:>9,} {t['depth']:>5} {_fmt(r['total'], 9)} "
+                  f"{_fmt(t['total'], 9)} {_fmt(t['tree'])} {t['nodes']:>5} {t['ratio']:>6.2f}")
+        print("  target: depth 2 at most 1.5 x depth 1 at 100k faces")
+        print()
     if blender:
         print("Blender-side overhead (bpy, Object Mode): read mesh + write all outputs, seconds")
         print(f"{'size':>5} {'faces':>9} {'read':>7} {'write':>7} {'overhead':>9}")
@@ -348,6 +374,8 @@ def main(argv=None):
     ap.add_argument("--exact-limit", type=int, default=20000,
                     help="largest piece for the full exact sum; above it, sampled faces")
     ap.add_argument("--samples", type=int, default=48, help="sampled faces above --exact-limit")
+    ap.add_argument("--depth", type=int, default=2,
+                    help="also time the part tree to this depth (1: skip; default 2)")
     ap.add_argument("--no-blender", action="store_true", help="skip the Blender-side overhead")
     ap.add_argument("--json", help="also write the numbers to this file")
     ap.add_argument("--worker", choices=("core", "blender"), help=argparse.SUPPRESS)
@@ -359,7 +387,7 @@ def main(argv=None):
 
     if args.worker == "core":
         print(json.dumps(core_worker(sizes[0], args.repeat, args.exact, args.exact_limit,
-                                     args.samples)))
+                                     args.samples, args.depth)))
         return 0
     if args.worker == "blender":
         print(json.dumps(blender_worker(sizes[0], min(args.repeat, 2))))
@@ -369,7 +397,8 @@ def main(argv=None):
     for s in sizes:
         extra = ["--exact", "--exact-limit", str(args.exact_limit), "--samples",
                  str(args.samples)] if args.exact else []
-        row = _spawn(["--worker", "core", "--sizes", s, "--repeat", str(args.repeat), *extra])
+        row = _spawn(["--worker", "core", "--sizes", s, "--repeat", str(args.repeat),
+                      "--depth", str(args.depth), *extra])
         row.setdefault("size", s)
         core.append(row)
         print(f"[{s}] core {row.get('total', float('nan')):.2f} s", file=sys.stderr, flush=True)

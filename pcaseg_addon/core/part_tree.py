@@ -46,10 +46,10 @@ BEND_DEGREES = 25.0
 NARROWING_WINDOW = 1.0
 JOINT_REACH = 4.0
 BEND_REACH = 2.5
-# A bend is a joint when the centre line turns at most this share as much one reach
-# before and after it (an elbow between a straight upper arm and forearm: 0.1-0.4; a
-# tentacle's or an ant's leg's steady curl: 0.7-1).
-BEND_LOCALITY = 0.6
+# A bend is a joint when it is local: over half the reach the centre line turns at least
+# this share of its turn over the whole reach (a kink between straight pieces: 0.8-1,
+# the smoothing of the centre line taking a little; a steady curl, a tentacle: about 0.5).
+BEND_LOCALITY = 0.7
 # Both pieces of a split limb are at least this many ring radii long (a hand beyond its
 # wrist is ~3, a finger's last phalanx ~2; a shorter piece is the limb's rounded tip).
 MIN_SEGMENT_RADII = 1.5
@@ -299,16 +299,17 @@ def joint_candidates(profile, first=False):
             if min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= NARROWING:
                 kind = "narrowing"
         if kind is None and turn[i] >= BEND_DEGREES and turn[i] == turn[run_of[i]].max():
-            # The sharpest turn of its stretch, between straighter pieces (a tentacle's
-            # steady curl turns as much everywhere).
+            # The sharpest turn of its stretch, and a kink rather than a steady curl.
             a = int(bend_reach[i])
-            if max(_turn(c, i - a, a), _turn(c, i + a, a)) <= BEND_LOCALITY * turn[i]:
+            if _turn(c, i, max(1, a // 2)) >= BEND_LOCALITY * turn[i]:
                 kind = "bend"
         if kind is None:
             continue
         # The centre line only means something where the rings are one loop.
+        # (Within a radius of the border, the faces before a ring are a ragged strip.)
         a = int(bend_reach[i]) if kind == "bend" else 0
-        if all(profile.one_loop(j) for j in {max(1, i - a), i, min(n - 1, i + a)}):
+        first_ring = int(np.searchsorted(t, r[i]))
+        if all(profile.one_loop(j) for j in {max(first_ring, i - a), i, min(n - 1, i + a)}):
             found.append((i, kind))
             if first:
                 break
