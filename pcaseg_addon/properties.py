@@ -28,7 +28,7 @@ def _display(self, context):
 
 # The part tree's depth Decompose uses unless told (core.pipeline.DEFAULT_DEPTH; a test
 # keeps the two equal: this module may not import the core, which needs scipy).
-DEFAULT_DEPTH = 1
+DEFAULT_DEPTH = 2
 
 
 class PCASegPart(bpy.types.PropertyGroup):

@@ -63,13 +63,18 @@ def tree_of(result):
 
 
 def in_subtree(parent, node):
-    """(n_nodes,) True for `node` and its descendants (parents come before children)."""
-    inside = np.zeros(len(parent), bool)
-    inside[node] = True
-    for n in range(len(parent)):
-        if parent[n] >= 0 and inside[parent[n]]:
-            inside[n] = True
-    return inside
+    """(n_nodes,) True for `node` and its descendants (core.part_tree.in_subtree)."""
+    from ..core import part_tree
+
+    return part_tree.in_subtree(parent, node)
+
+
+def node_faces(parent, leaves, node):
+    """(n_faces,) True for the faces of `node` with its sub-parts; for the body its own
+    faces (else it would be every face)."""
+    if node == 0:
+        return leaves == 0
+    return in_subtree(parent, node)[leaves]
 
 
 def subtree_faces(obj, node):
@@ -81,9 +86,9 @@ def subtree_faces(obj, node):
         return face_values(mesh, PART_ATTRIBUTE) == node
     parent = np.array([p.parent for p in parts], np.int64)
     leaves = face_values(mesh, LEAF_ATTRIBUTE)
-    if node == 0 or not 0 < node < len(parent):
-        return leaves == node
-    return in_subtree(parent, node)[leaves]
+    if not 0 <= node < len(parent):
+        return np.zeros(len(leaves), bool)
+    return node_faces(parent, leaves, node)
 
 
 # --- small attribute helpers ------------------------------------------------------------
@@ -199,7 +204,7 @@ def write(obj, result, arrays, outputs):
     if "face_masks" in outputs:
         for part in state.parts:
             part.attribute = _write(mesh, mask_attribute_name(part.name), "BOOLEAN",
-                                    in_subtree(parent, part.label)[leaves])
+                                    node_faces(parent, leaves, part.label))
         if HAS_FACE_MAPS:
             _write_face_maps(obj, state, leaves)
     if "face_sets" in outputs:

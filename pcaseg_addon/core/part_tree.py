@@ -8,8 +8,9 @@ depth is then refined once, and its children in turn:
   bin is a ring around the limb. A ring's perimeter is dA/dt (the bin's area over its
   width: exact for a geodesic distance) and its centre the bin's area-weighted centroid.
   A *narrowing* (wrist, ankle, neck) is a perimeter minimum with the limb at least
-  NARROWING wider on both sides; a *bend* (elbow, knee) is a turn of the centre line by at
-  least BEND_DEGREES. Only rings that are one loop count (not the fingers of a palm, not
+  NARROWING wider on both sides; a *bend* (elbow, knee) is a kink of the centre line by at
+  least BEND_DEGREES (a steady curl, a tentacle's, is none). Only rings that are one loop
+  count (not the fingers of a palm, not
   the two arms of a mug's handle). The first joint from the border splits the node: the
   node keeps the part before it, a child takes the rest (so a limb is a chain, as bones
   are: upper arm -> forearm -> hand).
@@ -18,12 +19,12 @@ depth is then refined once, and its children in turn:
   there is kept only if it is salient at this scale: it does not touch the node's border
   (that is where the node itself sticks out of its parent), it is at least
   MIN_SUBPART_SHARE of the node's area, and its neck is under SUBPART_NECK_RATIO of the
-  node's widest ring (the tip of a plain tube is cut off by a whole cross-section, a finger
+  node's typical ring (the tip of a plain tube is cut off by a whole cross-section, a finger
   of a palm by a fraction of it).
 
 Thresholds were set on the PSB development models (Hand 181-184, Human 1-4, Fourleg,
-Armadillo, Teddy, Ant) and the paper's Hand1 and feline; bench/evaluate.py --depth N
-measures them.
+Armadillo, Teddy, Ant, Octopus) and the articulated creatures of bench/articulated.py;
+`python -m bench.evaluate --depth N` and `python -m bench.articulated` measure them.
 """
 
 from dataclasses import dataclass
@@ -36,9 +37,9 @@ import scipy.sparse.csgraph as csgraph
 # exceeds the ring's by this share (wrists and ankles: 25-60%, PSB elbows and knees
 # 10-20%, the noise of a 10k-face limb's profile about 5%).
 NARROWING = 0.15
-# A bend of the centre line by at least this angle is a joint (elbows and knees of bent
-# limbs 40-90 degrees; a gently curving tail or tentacle turns 10-25 degrees per
-# JOINT_REACH radii).
+# A kink of the centre line by at least this angle is a joint (the generator's joints
+# 30-60 degrees, measured 25-55 after the centre line's smoothing; bent elbows and knees
+# of the PSB humans 40-80; a straight arm's elbow under 10).
 BEND_DEGREES = 25.0
 # A narrowing is the smallest ring within NARROWING_WINDOW radii on each side, and the
 # limb is compared with it up to JOINT_REACH radii away (a foot widens over 2-4 ankle
@@ -62,9 +63,14 @@ MAX_BINS = 240
 # Rings of several loops (fingers beyond a palm, both sides of a handle) are no joints:
 # the largest piece on each side of the ring must hold this share of that side's area.
 SINGLE_LOOP_SHARE = 0.9
+# A node of fewer faces is not refined: its rings are a handful of faces, too coarse to
+# show a joint or a part of its own (the PSB limbs have 600-4,000 faces).
+MIN_NODE_FACES = 100
 # Salient sub-parts: at least this share of the node's area ...
 MIN_SUBPART_SHARE = 0.02
-# ... and a neck under this share of the node's widest ring.
+# ... and a neck under this share of the node's typical (median) ring: the tip of a plain
+# tube is cut off by a whole cross-section (0.9-1.1), a finger of a palm by a part of it
+# (0.25-0.45 of a hand's median ring).
 SUBPART_NECK_RATIO = 0.6
 # Protrusion inside a node with fewer base patches than level 1 (a sub-part only has to
 # stand out from its node; 32 keeps mu within 1-3%).
@@ -159,15 +165,20 @@ def node_names(parent):
     return names
 
 
-def subtree_mask(leaves, parent, node):
-    """(m,) True for the faces of `node` and of all its descendants."""
+def in_subtree(parent, node):
+    """(n_nodes,) True for `node` and all its descendants."""
     parent = np.asarray(parent)
     inside = np.zeros(len(parent), bool)
     inside[node] = True
     for n in range(len(parent)):  # parents come before their children
         if parent[n] >= 0 and inside[parent[n]]:
             inside[n] = True
-    return inside[leaves]
+    return inside
+
+
+def subtree_mask(leaves, parent, node):
+    """(m,) True for the faces of `node` and of all its descendants."""
+    return in_subtree(parent, node)[leaves]
 
 
 # --- refinement of one node ---------------------------------------------------------------
@@ -176,7 +187,7 @@ def _refine(surface, leaves, node, salient_parts):
     """Face masks of the children of `node` (possibly none)."""
     own = leaves == node
     idx = np.flatnonzero(own)
-    if len(idx) < 20:
+    if len(idx) < MIN_NODE_FACES:
         return []
     fa, fb = surface.face_a, surface.face_b
     crossing = own[fa] != own[fb]
@@ -219,14 +230,6 @@ class _Profile:
             if share.max() < SINGLE_LOOP_SHARE * share.sum():
                 return False
         return True
-
-
-def _main_border(sub, border):
-    """The border faces of the node's widest attachment (a hand resting on a thigh
-    touches the body a second time: that is not where the arm starts)."""
-    comp = _components(sub, border)
-    sizes = np.bincount(comp[border])
-    return border & (comp == int(np.argmax(sizes)))
 
 
 def _profile(surface, sub, idx, border):
@@ -397,7 +400,7 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
     if k == 0:
         return []
     node_area = surface.area[idx].sum()
-    widest = float(profile.perimeter.max()) if profile is not None else np.inf
+    typical = float(np.median(profile.perimeter)) if profile is not None else np.inf
     in_piece = np.full(len(leaves), -1, np.int64)
     in_piece[piece] = sub_labels
     fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
@@ -410,7 +413,7 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
         if surface.area[mask].sum() < MIN_SUBPART_SHARE * node_area:
             continue
         neck = length[(la == j) != (lb == j)].sum()
-        if neck >= SUBPART_NECK_RATIO * widest:
+        if neck >= SUBPART_NECK_RATIO * typical:
             continue  # cut off by a whole cross-section: the node's own tip
         children.append(mask)
     # Siblings by decreasing area (ties by face count), as level 1 numbers its parts.

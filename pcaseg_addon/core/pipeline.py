@@ -50,8 +50,12 @@ SMALL_PIECE_SHARE = 0.1
 MIN_PROTRUSION_CONTRAST = 0.05
 # A part whose surface faces inwards (score below this) is a hollow, not a salient part.
 CAVITY_SCORE = -0.5
-# Levels of the part tree decompose() builds unless told (1 = the paper's one level).
-DEFAULT_DEPTH = 1
+# Levels of the part tree decompose() builds unless told (1 = the paper's one level). On
+# the PSB development models the leaves score best at depth 2 (Rand index error 0.170 all,
+# 0.112 limbs, against 0.184 and 0.118 at depth 1, 0.169 and 0.114 at depth 3, where the
+# humans' hands split into fingers, which no human segmentation does), at half the cost
+# of depth 3 (python -m bench.evaluate --depth N).
+DEFAULT_DEPTH = 2
 
 
 class Cancelled(Exception):

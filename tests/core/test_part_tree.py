@@ -167,3 +167,19 @@ def test_chain_of_joints_follows_depth():
 def test_node_names():
     assert part_tree.node_names(np.array([-1, 0, 0, 1, 3, 1, 2])) == [
         "Body", "Part 1", "Part 2", "Part 1.1", "Part 1.1.1", "Part 1.2", "Part 2.1"]
+
+
+# Measured (python -m bench.articulated): creatures 16 and 17 get every leaf, leaf RI 0.009
+# and 0.023 (level 1 against the same leaves 0.019 and 0.051), median joint-centre error
+# 0.068 and 0.038 of the limb's length.
+@pytest.mark.parametrize("index, max_ri, max_joint", [(16, 0.02, 0.10), (17, 0.035, 0.06)])
+def test_articulated_creatures(index, max_ri, max_joint):
+    from bench.articulated import articulated_creature, joint_errors
+    from bench.metrics import rand_index_error
+
+    c = articulated_creature(index)
+    r = decompose(c.vertices, c.faces, depth=3)
+    assert len(np.unique(r.leaves)) == len(np.unique(c.leaf_labels))
+    assert rand_index_error(r.leaves, c.leaf_labels) <= max_ri
+    assert rand_index_error(r.leaves, c.leaf_labels) < rand_index_error(r.labels, c.leaf_labels)
+    assert np.median(joint_errors(c, r)) <= max_joint
