@@ -19,7 +19,7 @@ depth is then refined once, and its children in turn:
   there is kept only if it is salient at this scale: it does not touch the node's border
   (that is where the node itself sticks out of its parent), it is at least
   MIN_SUBPART_SHARE of the node's area, and its neck is under SUBPART_NECK_RATIO of the
-  node's typical ring (the tip of a plain tube is cut off by a whole cross-section, a finger
+  node's widest ring (the tip of a plain tube is cut off by a whole cross-section, a finger
   of a palm by a fraction of it).
 
 Thresholds were set on the PSB development models (Hand 181-184, Human 1-4, Fourleg,
@@ -68,9 +68,10 @@ SINGLE_LOOP_SHARE = 0.9
 MIN_NODE_FACES = 100
 # Salient sub-parts: at least this share of the node's area ...
 MIN_SUBPART_SHARE = 0.02
-# ... and a neck under this share of the node's typical (median) ring: the tip of a plain
-# tube is cut off by a whole cross-section (0.9-1.1), a finger of a palm by a part of it
-# (0.25-0.45 of a hand's median ring).
+# ... and a neck under this share of the node's widest ring: the tip of a plain tube is
+# cut off by a whole cross-section (0.8-1), a finger of a palm by a part of it (0.2-0.4).
+# (Against the median ring instead, the PSB leaves lose 0.002: Glasses' and Teddy's
+# wide-based sub-parts go.)
 SUBPART_NECK_RATIO = 0.6
 # Protrusion inside a node with fewer base patches than level 1 (a sub-part only has to
 # stand out from its node; 32 keeps mu within 1-3%).
@@ -400,7 +401,7 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
     if k == 0:
         return []
     node_area = surface.area[idx].sum()
-    typical = float(np.median(profile.perimeter)) if profile is not None else np.inf
+    widest = float(profile.perimeter.max()) if profile is not None else np.inf
     in_piece = np.full(len(leaves), -1, np.int64)
     in_piece[piece] = sub_labels
     fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
@@ -413,7 +414,7 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
         if surface.area[mask].sum() < MIN_SUBPART_SHARE * node_area:
             continue
         neck = length[(la == j) != (lb == j)].sum()
-        if neck >= SUBPART_NECK_RATIO * typical:
+        if neck >= SUBPART_NECK_RATIO * widest:
             continue  # cut off by a whole cross-section: the node's own tip
         children.append(mask)
     # Siblings by decreasing area (ties by face count), as level 1 numbers its parts.
