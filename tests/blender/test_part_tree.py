@@ -54,11 +54,9 @@ def _subtree(obj, node):
 
 
 def test_default_depth_is_the_cores(addon):
-    from pcaseg_addon import properties
     from pcaseg_addon.core import pipeline
 
-    assert properties.DEFAULT_DEPTH == pipeline.DEFAULT_DEPTH
-    assert tree_object().pcaseg.depth == pipeline.DEFAULT_DEPTH
+    assert tree_object().pcaseg.depth == pipeline.DEFAULT_DEPTH == 2
 
 
 def test_tree_is_written_beside_the_parts(tree):
@@ -170,7 +168,8 @@ def _ancestor(parts, p, node):
 
 
 def test_batch_depth_flag_and_report_tree(addon, tmp_path):
-    from pcaseg_addon import batch, report_schema
+    from pcaseg_addon import report_schema
+    from pcaseg_addon.blender import batch
 
     obj = tree_object("Arms")
     path = tmp_path / "arms.blend"
