@@ -53,6 +53,9 @@ def _parser():
                      "top, three-quarter views) tiled into one PNG")
     out.add_argument("--plots", metavar="DIR", help="write <object>_pca.png (faces on PC1 x PC2 and "
                      "PC1 x PC3) and <object>_protrusion.png (histogram) into this folder")
+    out.add_argument("--armature", action="store_true",
+                     help="also build an armature from the parts with smooth skin weights "
+                          "(as the Create Armature button)")
     par = p.add_argument_group("parameters (default: each object's saved settings, else the paper's)")
     par.add_argument("--delta", type=float, metavar="D", help="smoothing step δ in [0, 1] (0.5)")
     par.add_argument("--iterations", type=int, metavar="N", help="smoothing iterations (100)")
@@ -64,6 +67,9 @@ def _parser():
     par.add_argument("--part-filtering", dest="persistence", type=float, metavar="F",
                      help="ignore bumps rising less than this share of the first component's "
                           "range (0.08)")
+    par.add_argument("--blend-width", type=float, metavar="W",
+                     help="with --armature: half-width of the skin weights' blend at each joint, "
+                          "in joint radii (0.75)")
     par.add_argument("--no-boundary-cleanup", dest="boundary_cleanup", action="store_false",
                      default=None, help="keep the saw-toothed part borders")
     _folder().add_options(p)
@@ -107,7 +113,8 @@ def _check(args):
     for option, value, low, high in (("--delta", args.delta, 0, 1), ("--lambda", args.lam, 0, 1),
                                      ("--iterations", args.iterations, 0, None),
                                      ("--base-patches", args.n_base, 1, None),
-                                     ("--part-filtering", args.persistence, 0, 1)):
+                                     ("--part-filtering", args.persistence, 0, 1),
+                                     ("--blend-width", args.blend_width, 0.01, 10)):
         if value is not None and not (low <= value and (high is None or value <= high)):
             bounds = f"between {low} and {high}" if high is not None else f"at least {low}"
             raise BatchError(f"{option} must be {bounds}, got {value}")
@@ -170,6 +177,12 @@ def _run(pkg, args):
                                        boundary_cleanup=args.boundary_cleanup).items()
                  if v is not None}
     done = []  # (object, result, seconds)
+
+    def outputs(obj):
+        if args.blend_width is not None:
+            obj.pcaseg.blend_width = args.blend_width
+        return obj.pcaseg.outputs() | ({"armature"} if args.armature else set())
+
     if args.input:
         t0 = time.perf_counter()
         vertices, faces = meshio.read_mesh(args.input)
@@ -178,7 +191,7 @@ def _run(pkg, args):
         if not kept.all():
             result.messages.append(f"{int((~kept).sum())} faces with repeated vertices were left "
                                    "out of the Blender object (they are in --seg).")
-        results.write(obj, _subset(result, kept), mesh_data.read_object(obj), obj.pcaseg.outputs())
+        run.write_result(obj, _subset(result, kept), mesh_data.read_object(obj), outputs(obj))
         done.append((obj, result, time.perf_counter() - t0))
     else:
         objects = _objects(bpy, run, args.object)
@@ -187,7 +200,7 @@ def _run(pkg, args):
                              "choose one with --object")
         for obj in objects:
             t0 = time.perf_counter()
-            result = run.decompose_object(obj, **overrides)
+            result = run.decompose_object(obj, outputs=outputs(obj), **overrides)
             done.append((obj, result, time.perf_counter() - t0))
 
     for obj, result, seconds in done:
@@ -281,7 +294,8 @@ def _subset(result, kept):
         return result
     return dataclasses.replace(result, labels=result.labels[kept], protrusion=result.protrusion[kept],
                                c1=result.c1[kept], projection=result.projection[kept],
-                               face_area=result.face_area[kept])
+                               face_area=result.face_area[kept],
+                               leaves=None if result.leaves is None else result.leaves[kept])
 
 
 REPORT_VERSION = 1  # of the report's layout: pcaseg_addon/report_schema.json, docs/report-schema.md

@@ -94,6 +94,18 @@ class PCASegSettings(bpy.types.PropertyGroup):
     write_analysis: BoolProperty(
         name="Analysis Attributes", default=True,
         description="Float face attributes pcaseg_protrusion and pcaseg_c1")
+    write_smooth_weights: BoolProperty(
+        name="Smooth Skin Weights", default=False,
+        description="Vertex groups one per node of the part tree, named as the bones Create "
+                    "Armature makes, blending smoothly across each joint and never reaching a "
+                    "part that is not the joint's parent or child")
+    write_armature: BoolProperty(
+        name="Armature", default=False,
+        description="Create PCASeg's armature too (as Create Armature does)")
+    blend_width: FloatProperty(
+        name="Blend Width", default=0.75, min=0.01, max=10.0, soft_max=3.0,
+        description="Half-width of the smooth blend of skin weights on each side of a joint, "
+                    "as a share of the joint's radius (narrowed where the part is shorter)")
     write_plots: BoolProperty(
         name="Plots", default=True,
         description="A PCA plot and a protrusion histogram as images packed in the .blend")
@@ -117,6 +129,11 @@ class PCASegSettings(bpy.types.PropertyGroup):
     report: StringProperty(options={"HIDDEN"})
     pca_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
     protrusion_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
+    # PCASeg's armature (Create Armature), its modifier on this mesh and its vertex groups.
+    armature: PointerProperty(type=bpy.types.Object, options={"HIDDEN"})
+    rig_modifier: StringProperty(options={"HIDDEN"})
+    rig_groups: StringProperty(options={"HIDDEN"})  # one name a line
+    rig_parented: BoolProperty(options={"HIDDEN"})
     # Book-keeping for Clear (what the mesh had before Decompose).
     n_user_slots: IntProperty(options={"HIDDEN"})
     had_material_index: BoolProperty(options={"HIDDEN"})
@@ -132,7 +149,8 @@ class PCASegSettings(bpy.types.PropertyGroup):
 
     def outputs(self):
         """Which optional outputs to write, as a set of names."""
-        names = ("vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots")
+        names = ("vertex_groups", "smooth_weights", "armature", "materials", "face_sets",
+                 "face_masks", "analysis", "plots")
         return {n for n in names if getattr(self, "write_" + n)}
 
 

@@ -142,7 +142,11 @@ def write(obj, result, arrays, outputs):
         # Face set ids start at 1.
         _write(mesh, FACE_SET, "INT", labels + 1)
         state.wrote_face_sets = True
-    if "vertex_groups" in outputs:
+    if "vertex_groups" in outputs and "smooth_weights" in outputs:
+        from . import rigging
+
+        rigging.write_weights(obj, rigging.rig_of_result(obj, result, arrays))
+    elif "vertex_groups" in outputs:
         _write_vertex_groups(obj, state, labels, arrays, result.face_area, n_parts)
     if "materials" in outputs:
         _write_materials(obj, state, labels)
@@ -182,16 +186,20 @@ def _write_vertex_groups(obj, state, labels, arrays, face_area, n_parts):
     for part in state.parts:
         group = obj.vertex_groups.new(name=part.name)
         part.vertex_group = group.name
-        w = weights[:, part.label]
-        inside = np.flatnonzero(w >= 1.0)
-        if len(inside):
-            group.add(inside.tolist(), 1.0, "REPLACE")
-        # VertexGroup.add takes one weight per call, so border vertices go by distinct weight.
-        border = np.flatnonzero((w > 0.0) & (w < 1.0))
-        values, which = np.unique(w[border], return_inverse=True)
-        order = np.argsort(which, kind="stable")
-        for value, members in zip(values, np.split(border[order], np.cumsum(np.bincount(which))[:-1])):
-            group.add(members.tolist(), float(value), "REPLACE")
+        set_weights(group, weights[:, part.label])
+
+
+def set_weights(group, w):
+    """Put the vertices with weight w > 0 (one per vertex) into the vertex group."""
+    inside = np.flatnonzero(w >= 1.0)
+    if len(inside):
+        group.add(inside.tolist(), 1.0, "REPLACE")
+    # VertexGroup.add takes one weight per call, so border vertices go by distinct weight.
+    border = np.flatnonzero((w > 0.0) & (w < 1.0))
+    values, which = np.unique(w[border], return_inverse=True)
+    order = np.argsort(which, kind="stable")
+    for value, members in zip(values, np.split(border[order], np.cumsum(np.bincount(which))[:-1])):
+        group.add(members.tolist(), float(value), "REPLACE")
 
 
 def _write_face_maps(obj, state, labels):
@@ -285,10 +293,12 @@ def clear(obj):
     when there was something to clear."""
     mesh = obj.data
     state = obj.pcaseg
+    from . import display, rigging
+
+    rigged = rigging.remove(obj)
     found = state.has_result or any(n in mesh.attributes for n in OWN_ATTRIBUTES)
     if not found:
-        return False
-    from . import display
+        return rigged
 
     display.switch_off(obj, bpy.context)
     active = ActiveIndices(obj)

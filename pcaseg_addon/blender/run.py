@@ -10,6 +10,8 @@ import threading
 import time
 import traceback
 
+import bpy
+
 from . import mesh_data, results
 
 
@@ -99,9 +101,15 @@ def decompose_object(obj, progress=None, outputs=None, **overrides):
 
 def write_result(obj, result, arrays, outputs=None):
     """Write a finished result onto obj, from Object or Edit Mode (the mode is kept)."""
+    outputs = obj.pcaseg.outputs() if outputs is None else outputs
     with mesh_data.object_mode(obj):
         try:
-            results.write(obj, result, arrays, obj.pcaseg.outputs() if outputs is None else outputs)
+            results.write(obj, result, arrays, outputs)
+            if "armature" in outputs:
+                from . import rigging
+
+                rigging.create_armature(bpy.context, obj,
+                                        rig=rigging.rig_of_result(obj, result, arrays))
         except Exception:
             results.clear(obj)  # never leave half a result behind
             raise

@@ -1,5 +1,5 @@
 """PCASeg's operators, one module each."""
 
-from . import clear, decompose, select_part, show_plot, split_parts
+from . import clear, create_armature, decompose, select_part, show_plot, split_parts
 
-modules = (decompose, clear, select_part, split_parts, show_plot)
+modules = (decompose, clear, select_part, split_parts, create_armature, show_plot)

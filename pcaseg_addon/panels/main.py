@@ -63,7 +63,8 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
         sub.prop(settings, "persistence")
         layout.prop(settings, "boundary_cleanup")
         col = layout.column(heading="Write", align=True)
-        for name in ("vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots"):
+        for name in ("vertex_groups", "smooth_weights", "armature", "materials", "face_sets",
+                     "face_masks", "analysis", "plots"):
             col.prop(settings, "write_" + name)
 
 
@@ -104,6 +105,9 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
         op = row.operator("pcaseg.select_part", icon="RESTRICT_SELECT_OFF")
         op.part = settings.parts[settings.active_part].label if len(settings.parts) else 0
         row.operator("pcaseg.split_parts", icon="MOD_EDGESPLIT")
+        row = layout.row(align=True)
+        row.operator("pcaseg.create_armature", icon="ARMATURE_DATA")
+        row.prop(settings, "blend_width", text="Blend")
         ev = settings.explained_variance
         box = layout.box()
         box.label(text="PCA explained variance")

@@ -1,0 +1,236 @@
+"""PCASeg's armature and smooth skin weights on a decomposed mesh, and their removal.
+
+What is PCASeg's: the armature object recorded in ``obj.pcaseg.armature`` (and marked
+with ARMATURE_MARK), the Armature modifier named in ``obj.pcaseg.rig_modifier`` that
+points at it, and the vertex groups listed in ``obj.pcaseg.rig_groups``. Nothing else is
+touched: a user's own armature, modifiers, parent and vertex groups stay as they are.
+Call these in Object Mode (``mesh_data.object_mode``).
+"""
+
+import bpy
+import numpy as np
+from mathutils import Matrix, Vector
+
+from . import mesh_data, results
+
+ARMATURE_MARK = "pcaseg_armature"  # custom property on PCASeg's armature object
+MODIFIER_NAME = "PCASeg Armature"
+
+
+def tree_of(obj):
+    """(leaves, parent, joints, names) of the part tree Decompose left on obj: the
+    finest level it wrote (the leaves attribute when there is one, else the parts)."""
+    mesh = obj.data
+    state = obj.pcaseg
+    leaf_attribute = getattr(results, "LEAF_ATTRIBUTE", None)
+    if leaf_attribute and leaf_attribute in mesh.attributes and len(getattr(state, "nodes", ())):
+        leaves = results.face_values(mesh, leaf_attribute).astype(np.int64)
+        parent = np.array([node.parent for node in state.nodes], np.int64)
+        names = [node.name for node in state.nodes]
+        return leaves, parent, None, names
+    labels = results.face_values(mesh, results.PART_ATTRIBUTE).astype(np.int64)
+    by_label = {p.label: p.name for p in state.parts}
+    n = int(labels.max(initial=0)) + 1
+    names = [by_label.get(i, "Body" if i == 0 else f"Part {i}") for i in range(n)]
+    return labels, np.r_[-1, np.zeros(n - 1, np.int64)], None, names
+
+
+def names_for(parent, level1_names):
+    """Node names: the level-1 parts' own (user) names, deeper nodes numbered below them
+    as the part tree numbers them ('Arm', 'Arm.1', 'Arm.1.1')."""
+    from ..core.part_tree import node_names
+
+    default = node_names(parent)
+    out = list(default)
+    top = {}
+    for n in range(len(parent)):
+        p = n
+        while p > 0 and parent[p] > 0:
+            p = int(parent[p])
+        top[n] = p
+    for n in range(len(parent)):
+        t = top[n]
+        if t > 0 and t < len(level1_names):
+            out[n] = level1_names[t] + default[n][len(default[t]):]
+        elif n == 0 and len(level1_names):
+            out[n] = level1_names[0]
+    return out
+
+
+def rig_of_result(obj, result, arrays, blend=None):
+    """The core Rig of a Decompose result just written onto obj (its part tree when it has
+    one, else its parts)."""
+    from ..core.rig import build_rig
+
+    labels = np.asarray(result.labels, np.int64)
+    leaves = getattr(result, "leaves", None)
+    parent = getattr(result, "parent", None)
+    joints = getattr(result, "joints", None)
+    if leaves is None or parent is None or len(leaves) != len(labels):
+        leaves, joints = labels, None
+        parent = np.r_[-1, np.zeros(int(labels.max(initial=0)), np.int64)]
+    by_label = {p.label: p.name for p in obj.pcaseg.parts}
+    level1 = [by_label.get(i, f"Part {i}") for i in range(int(labels.max(initial=0)) + 1)]
+    return build_rig(arrays.vertices, arrays.corner_vertex, np.asarray(leaves, np.int64), parent,
+                     joints or None, names_for(parent, level1),
+                     blend=obj.pcaseg.blend_width if blend is None else blend,
+                     face_sizes=arrays.face_size)
+
+
+def build(obj, tree=None, blend=None):
+    """The core Rig of obj (mesh coordinates) for `tree` (leaves, parent, joints, names),
+    default: the tree Decompose left on it."""
+    from ..core.rig import build_rig
+
+    arrays = mesh_data.read_object(obj)
+    leaves, parent, joints, names = tree if tree is not None else tree_of(obj)
+    return build_rig(arrays.vertices, arrays.corner_vertex, leaves, parent, joints, names,
+                     blend=obj.pcaseg.blend_width if blend is None else blend,
+                     face_sizes=arrays.face_size)
+
+
+def create_armature(context, obj, tree=None, blend=None, rig=None):
+    """Build PCASeg's armature for obj, replacing the one it made before; returns it."""
+    rig = rig if rig is not None else build(obj, tree, blend)
+    remove(obj)
+    # The parts' hard vertex groups share the bones' names: the smooth ones replace them.
+    for part in obj.pcaseg.parts:
+        group = obj.vertex_groups.get(part.vertex_group) if part.vertex_group else None
+        if group is not None:
+            obj.vertex_groups.remove(group)
+        part.vertex_group = ""
+    names = write_weights(obj, rig)
+
+    frame = _frame(rig)
+    data = bpy.data.armatures.new(f"{obj.name} Rig")
+    arm = bpy.data.objects.new(f"{obj.name} Rig", data)
+    arm[ARMATURE_MARK] = obj.name
+    for collection in obj.users_collection:
+        collection.objects.link(arm)
+    arm.matrix_world = obj.matrix_world @ frame
+    arm.show_in_front = True
+    if obj.parent is not None:  # next to the mesh in the user's hierarchy
+        arm.parent = obj.parent
+        arm.matrix_world = obj.matrix_world @ frame
+    _edit_bones(context, arm, rig, names, frame.inverted())
+
+    if obj.parent is None:
+        world = obj.matrix_world.copy()
+        obj.parent = arm
+        obj.matrix_parent_inverse = arm.matrix_world.inverted()
+        obj.matrix_world = world
+        obj.pcaseg.rig_parented = True
+    modifier = obj.modifiers.new(MODIFIER_NAME, "ARMATURE")
+    modifier.object = arm
+    modifier.use_vertex_groups = True
+    modifier.use_bone_envelopes = False
+    _move_first(obj, modifier)
+    obj.pcaseg.armature = arm
+    obj.pcaseg.rig_modifier = modifier.name
+    return arm
+
+
+def write_weights(obj, rig):
+    """One vertex group per bone, named as the bone, holding the rig's weights; replaces
+    the groups PCASeg made before. Returns the names used (a user's own group of the same
+    name keeps it, and the bone gets a numbered one)."""
+    _remove_groups(obj)
+    used = []
+    for i, name in enumerate(rig.names):
+        stem, suffix = (name[:-2], name[-2:]) if name.endswith((".L", ".R")) else (name, "")
+        candidate, k = name, 1
+        while candidate in obj.vertex_groups or candidate in used:
+            k += 1
+            candidate = f"{stem} {k}{suffix}"
+        group = obj.vertex_groups.new(name=candidate)
+        results.set_weights(group, rig.weights[:, i])
+        used.append(group.name)
+    obj.pcaseg.rig_groups = "\n".join(used)
+    return used
+
+
+def remove(obj):
+    """Remove PCASeg's armature, modifier and skin weights from obj; True if there were."""
+    state = obj.pcaseg
+    found = False
+    arm = state.armature
+    modifier = obj.modifiers.get(state.rig_modifier) if state.rig_modifier else None
+    if modifier is not None and modifier.type == "ARMATURE" and \
+            (modifier.object is None or modifier.object == arm):
+        obj.modifiers.remove(modifier)
+        found = True
+    if arm is not None and arm.get(ARMATURE_MARK) is not None:
+        if obj.parent == arm:
+            world = obj.matrix_world.copy()
+            obj.parent = arm.parent if not state.rig_parented else None
+            obj.matrix_world = world
+        data = arm.data
+        bpy.data.objects.remove(arm)
+        if data is not None and data.users == 0:
+            bpy.data.armatures.remove(data)
+        found = True
+    state.armature = None
+    state.rig_modifier = ""
+    state.rig_parented = False
+    found |= _remove_groups(obj)
+    return found
+
+
+def _remove_groups(obj):
+    names = [n for n in obj.pcaseg.rig_groups.split("\n") if n]
+    for name in names:
+        group = obj.vertex_groups.get(name)
+        if group is not None:
+            obj.vertex_groups.remove(group)
+    obj.pcaseg.rig_groups = ""
+    return bool(names)
+
+
+def _frame(rig):
+    """The armature object's frame in mesh coordinates: origin at the root's head, X the
+    mirror plane's normal (so that Blender's X-Axis Mirror and Symmetrize see the
+    symmetry), Z along the root bone."""
+    origin = Vector(rig.head[0].tolist())
+    up = rig.tail[0] - rig.head[0]
+    up = up / max(np.linalg.norm(up), 1e-300)
+    if rig.mirror_plane is not None:
+        x = rig.mirror_plane[:3]
+        z = up - (up @ x) * x
+        z = z / max(np.linalg.norm(z), 1e-300)
+        y = np.cross(z, x)
+        rotation = Matrix(np.stack([x, y, z], 1).tolist())
+    else:
+        rotation = Matrix.Identity(3)
+    return Matrix.Translation(origin) @ rotation.to_4x4()
+
+
+def _edit_bones(context, arm, rig, names, to_local):
+    rot = to_local.to_3x3()
+    layer = context.view_layer
+    active = layer.objects.active
+    layer.objects.active = arm  # mode_set acts on the view layer's active object
+    with context.temp_override(active_object=arm, object=arm, selected_objects=[arm],
+                               selected_editable_objects=[arm]):
+        bpy.ops.object.mode_set(mode="EDIT")
+        try:
+            bones = []
+            for i, name in enumerate(names):
+                bone = arm.data.edit_bones.new(name)
+                bone.head = to_local @ Vector(rig.head[i].tolist())
+                bone.tail = to_local @ Vector(rig.tail[i].tolist())
+                bone.align_roll(rot @ Vector(rig.z_axis[i].tolist()))
+                bones.append(bone)
+            for i, p in enumerate(rig.parent):
+                if p >= 0:
+                    bones[i].parent = bones[p]
+                    bones[i].use_connect = bool(rig.connected[i])
+        finally:
+            bpy.ops.object.mode_set(mode="OBJECT")
+            layer.objects.active = active
+
+
+def _move_first(obj, modifier):
+    """The armature deforms first, before the user's own modifiers (Subdivision etc.)."""
+    index = list(obj.modifiers).index(modifier)
+    if index and hasattr(obj.modifiers, "move"):  # Blender 4.0+
+        obj.modifiers.move(index, 0)
