@@ -17,10 +17,11 @@ joint where it meets its parent (part_tree.Joint, or just a centre). Output (`Ri
 - **Weights** (n_vertices, n_nodes), rows summing to 1: every joint gets a blend zone of
   half-width ``blend`` x its ring's radius of geodesic distance on each side of the ring;
   across it the child's share rises from 0 to 1 along a smoothstep. A zone lives only on
-  the joint's parent's own faces and the child's own faces and is narrowed to fit there
-  (under ROOM_SHARE of the distance to any other border), so a bone never weighs a
-  vertex outside its own part, its parent's and its children's: no weight of one leg on
-  the other, nor of one finger on its neighbour.
+  the joint's parent's own faces and the child's own faces, and narrows at each vertex to
+  under ROOM_SHARE of its distance to any other border (a sibling, another limb touching
+  this one, the next joint), so a bone never weighs a vertex outside its own part, its
+  parent's and its children's: no weight of one leg on the other, nor of one finger on
+  its neighbour.
 """
 
 from dataclasses import dataclass
@@ -37,9 +38,8 @@ from .mesh import MeshError, PolygonMesh, face_geometry, flatten_faces, unique_e
 # joints stretch no edge more than ~1.6x and lose least volume at 0.75-1; wider zones
 # also bend the parent's own faces).
 DEFAULT_BLEND = 0.75
-# A zone takes at most this share of the geodesic room on each side of its ring (the
-# distance to the next border of the child's and of the parent's own faces), so zones of
-# neighbouring joints never overlap.
+# At each vertex a zone's half-width is at most this share of the geodesic distance to
+# the nearest other border, so zones of neighbouring joints never overlap.
 ROOM_SHARE = 0.45
 # Mirror symmetry: the 90th percentile of the distance from the reflected surface to the
 # surface must be under this many mean edge lengths ...
@@ -128,8 +128,8 @@ def build_rig(vertices, faces, leaves, parent, joints=None, names=None, blend=DE
             radius[c] = ring.radius
         head[c] = centre[c]
         line_end[c], own_length[c] = _centre_line_end(graph, ring, vertex_node == c, head[c])
-        h = min(blend * radius[c], ROOM_SHARE * ring.room_child, ROOM_SHARE * ring.room_parent)
-        width[c] = max(h, 0.0)
+        # The zone's half-width: blend ring radii, narrowed per vertex near other borders.
+        width[c] = max(blend * radius[c], 0.0)
         tau[c] = _soft_side(ring, width[c], below[c][np.maximum(vertex_node, 0)] & (vertex_node >= 0))
 
     weights = _combine(tau, parent, order, vertex_node)
@@ -210,8 +210,9 @@ class _Ring:
     signed: np.ndarray  # (n_vertices,) geodesic distance from the ring, + on the child's side
     centre: np.ndarray
     radius: float
-    room_child: float  # distance from the ring to the child's next border (or its tip)
-    room_parent: float  # ... and to the parent's own faces' next border
+    room: np.ndarray  # (n_vertices,) distance to the nearest other border (see below)
+    contact: np.ndarray  # (n_vertices,) ... to the nearest border outside subtree and parent
+    own_child: np.ndarray  # (n_vertices,) bool
 
 
 def _joint_field(graph, vertex_node, below, parent, c):
@@ -228,17 +229,21 @@ def _joint_field(graph, vertex_node, below, parent, c):
         crossing = region[a] & region[b] & (child[a] != child[b])
     signed = np.full(n, np.inf)
     if not crossing.any():
-        return _Ring(np.where(child, np.inf, -np.inf), np.full(3, np.nan), 0.0, 0.0, 0.0)
+        return _Ring(np.where(child, np.inf, -np.inf), np.full(3, np.nan), 0.0, np.zeros(n),
+                     np.full(n, np.inf), vertex_node == c)
     idx = np.flatnonzero(region)
     local = np.full(n, -1)
     local[idx] = np.arange(len(idx))
     inner = region[a] & region[b] & ~crossing
-    half = 0.5 * graph.length[crossing]
-    ends = np.r_[a[crossing], b[crossing]]
-    src = len(idx)  # a virtual source joined to the ring's vertices by half their edge
+    # A virtual source joined to each of the ring's vertices by half its shortest crossing
+    # edge (one entry per vertex: a sparse matrix would add up repeated ones).
+    half = np.full(n, np.inf)
+    np.minimum.at(half, np.r_[a[crossing], b[crossing]], np.tile(0.5 * graph.length[crossing], 2))
+    ends = np.flatnonzero(np.isfinite(half))
+    src = len(idx)
     rows = np.r_[local[a[inner]], local[b[inner]], np.full(len(ends), src)]
     cols = np.r_[local[b[inner]], local[a[inner]], local[ends]]
-    vals = np.r_[graph.length[inner], graph.length[inner], np.r_[half, half]]
+    vals = np.r_[graph.length[inner], graph.length[inner], half[ends]]
     m = sp.csr_matrix((vals, (rows, cols)), shape=(src + 1, src + 1))
     d = csgraph.dijkstra(m, directed=True, indices=src)[:src]
     signed[idx] = np.where(child[idx], d, -d)
@@ -248,29 +253,26 @@ def _joint_field(graph, vertex_node, below, parent, c):
     w = graph.length[crossing] / max(graph.length[crossing].sum(), 1e-300)
     centre = w @ mid
     radius = float(w @ np.linalg.norm(mid - centre, axis=1))
-    # Room: where region vertices touch a vertex outside the child's own faces (child side)
-    # or outside the parent's own faces (parent side), other than across this ring.
     own_child = vertex_node == c
-    touches = np.zeros(n, bool)
-    other = ~crossing
-    for u, v in ((a, b), (b, a)):
-        edge = other & region[u]
-        touches[u[edge & own_child[u] & ~own_child[v]]] = True
-        touches[u[edge & (vertex_node[u] == parent[c]) & (vertex_node[v] != parent[c])]] = True
-    finite = np.isfinite(signed)
-    child_border = touches & own_child & finite
-    if child_border.any():
-        room_child = float(signed[child_border].min())
-    else:  # a leaf: its whole length
-        reach = own_child & finite
-        room_child = float(signed[reach].max()) if reach.any() else 0.0
-    parent_border = touches & (vertex_node == parent[c]) & finite
-    if parent_border.any():
-        room_parent = float(-signed[parent_border].max())
-    else:
-        reach = (vertex_node == parent[c]) & finite
-        room_parent = float(-signed[reach].min()) if reach.any() else 0.0
-    return _Ring(signed, centre, radius, room_child, room_parent)
+    # Per vertex: the geodesic distance, over the joint's two own regions, to the nearest
+    # vertex that touches anything else (a sibling, the grandparent, a grandchild, another
+    # limb touching this one): a zone narrows towards it and never crosses it.
+    # `contact` is the same for borders outside the joint's subtree and parent only (where
+    # the child touches another limb, its parent's other children or its grandparent).
+    two = own_child | (vertex_node == parent[c])
+    keep = np.flatnonzero(two)
+    sub = graph.matrix[keep][:, keep]
+    fields = []
+    for outside in (~two, ~region):
+        foreign = np.zeros(n, bool)
+        for u, v in ((a, b), (b, a)):
+            foreign[u[two[u] & outside[v]]] = True
+        field = np.where(two, np.inf, 0.0)
+        if foreign[keep].any():
+            field[keep] = csgraph.dijkstra(sub, directed=False,
+                                           indices=np.flatnonzero(foreign[keep]), min_only=True)
+        fields.append(field)
+    return _Ring(signed, centre, radius, fields[0], fields[1], own_child)
 
 
 def _soft_side(ring, h, child):
@@ -280,9 +282,16 @@ def _soft_side(ring, h, child):
     if h <= 0:
         return tau
     s = ring.signed
-    zone = np.abs(s) < h
-    t = (s[zone] + h) / (2 * h)
+    local = np.minimum(h, ROOM_SHARE * ring.room)  # narrower near another border
+    zone = (np.abs(s) < local) & (local > 0)
+    t = (s[zone] + local[zone]) / (2 * local[zone])
     tau[zone] = t * t * (3 - 2 * t)
+    # Where the child touches another limb (legs at the crotch, fingers side by side), its
+    # share fades to 0 within h of the contact: both sides of it stay with the parent
+    # instead of one moving with each limb.
+    own = ring.own_child
+    x = np.clip(ring.contact[own] / h, 0.0, 1.0)
+    tau[own] *= x * x * (3 - 2 * x)
     return tau
 
 
