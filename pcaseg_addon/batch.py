@@ -69,7 +69,7 @@ def _parser():
                           "range (0.08)")
     par.add_argument("--blend-width", type=float, metavar="W",
                      help="with --armature: half-width of the skin weights' blend at each joint, "
-                          "in joint radii (0.75)")
+                          "in joint radii (1.0)")
     par.add_argument("--no-boundary-cleanup", dest="boundary_cleanup", action="store_false",
                      default=None, help="keep the saw-toothed part borders")
     _folder().add_options(p)

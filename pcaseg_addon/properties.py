@@ -103,7 +103,7 @@ class PCASegSettings(bpy.types.PropertyGroup):
         name="Armature", default=False,
         description="Create PCASeg's armature too (as Create Armature does)")
     blend_width: FloatProperty(
-        name="Blend Width", default=0.75, min=0.01, max=10.0, soft_max=3.0,
+        name="Blend Width", default=1.0, min=0.01, max=10.0, soft_max=3.0,
         description="Half-width of the smooth blend of skin weights on each side of a joint, "
                     "as a share of the joint's radius (narrowed where the part is shorter)")
     write_plots: BoolProperty(

@@ -37,7 +37,7 @@ from .mesh import MeshError, PolygonMesh, face_geometry, flatten_faces, unique_e
 # measurement in bench/rig_blend.py: 60-degree bends of the articulated creatures'
 # joints stretch no edge more than ~1.6x and lose least volume at 0.75-1; wider zones
 # also bend the parent's own faces).
-DEFAULT_BLEND = 0.75
+DEFAULT_BLEND = 1.0
 # At each vertex a zone's half-width is at most this share of the geodesic distance to
 # the nearest other border, so zones of neighbouring joints never overlap.
 ROOM_SHARE = 0.45
@@ -287,10 +287,10 @@ def _soft_side(ring, h, child):
     t = (s[zone] + local[zone]) / (2 * local[zone])
     tau[zone] = t * t * (3 - 2 * t)
     # Where the child touches another limb (legs at the crotch, fingers side by side), its
-    # share fades to 0 within h of the contact: both sides of it stay with the parent
+    # share fades to 0 within 2 h of the contact: both sides of it stay with the parent
     # instead of one moving with each limb.
     own = ring.own_child
-    x = np.clip(ring.contact[own] / h, 0.0, 1.0)
+    x = np.clip(ring.contact[own] / (2 * h), 0.0, 1.0)
     tau[own] *= x * x * (3 - 2 * x)
     return tau
 
