@@ -18,63 +18,20 @@ MODIFIER_NAME = "PCASeg Armature"
 
 
 def tree_of(obj):
-    """(leaves, parent, joints, names) of the part tree Decompose left on obj: the
-    finest level it wrote (the leaves attribute when there is one, else the parts)."""
+    """(leaves, parent, joints, names) of the part tree Decompose left on obj: its nodes
+    (obj.pcaseg.parts, by label, with the user's names and the joints) and the finest node
+    of every face (the leaves attribute; the parts attribute for a result made before the
+    part tree)."""
     mesh = obj.data
-    state = obj.pcaseg
-    leaf_attribute = getattr(results, "LEAF_ATTRIBUTE", None)
-    if leaf_attribute and leaf_attribute in mesh.attributes and len(getattr(state, "nodes", ())):
-        leaves = results.face_values(mesh, leaf_attribute).astype(np.int64)
-        parent = np.array([node.parent for node in state.nodes], np.int64)
-        names = [node.name for node in state.nodes]
-        return leaves, parent, None, names
-    labels = results.face_values(mesh, results.PART_ATTRIBUTE).astype(np.int64)
-    by_label = {p.label: p.name for p in state.parts}
-    n = int(labels.max(initial=0)) + 1
-    names = [by_label.get(i, "Body" if i == 0 else f"Part {i}") for i in range(n)]
-    return labels, np.r_[-1, np.zeros(n - 1, np.int64)], None, names
-
-
-def names_for(parent, level1_names):
-    """Node names: the level-1 parts' own (user) names, deeper nodes numbered below them
-    as the part tree numbers them ('Arm', 'Arm.1', 'Arm.1.1')."""
-    from ..core.part_tree import node_names
-
-    default = node_names(parent)
-    out = list(default)
-    top = {}
-    for n in range(len(parent)):
-        p = n
-        while p > 0 and parent[p] > 0:
-            p = int(parent[p])
-        top[n] = p
-    for n in range(len(parent)):
-        t = top[n]
-        if t > 0 and t < len(level1_names):
-            out[n] = level1_names[t] + default[n][len(default[t]):]
-        elif n == 0 and len(level1_names):
-            out[n] = level1_names[0]
-    return out
-
-
-def rig_of_result(obj, result, arrays, blend=None):
-    """The core Rig of a Decompose result just written onto obj (its part tree when it has
-    one, else its parts)."""
-    from ..core.rig import build_rig
-
-    labels = np.asarray(result.labels, np.int64)
-    leaves = getattr(result, "leaves", None)
-    parent = getattr(result, "parent", None)
-    joints = getattr(result, "joints", None)
-    if leaves is None or parent is None or len(leaves) != len(labels):
-        leaves, joints = labels, None
-        parent = np.r_[-1, np.zeros(int(labels.max(initial=0)), np.int64)]
-    by_label = {p.label: p.name for p in obj.pcaseg.parts}
-    level1 = [by_label.get(i, f"Part {i}") for i in range(int(labels.max(initial=0)) + 1)]
-    return build_rig(arrays.vertices, arrays.corner_vertex, np.asarray(leaves, np.int64), parent,
-                     joints or None, names_for(parent, level1),
-                     blend=obj.pcaseg.blend_width if blend is None else blend,
-                     face_sizes=arrays.face_size)
+    nodes = sorted(obj.pcaseg.parts, key=lambda p: p.label)
+    name = results.LEAF_ATTRIBUTE if results.LEAF_ATTRIBUTE in mesh.attributes \
+        else results.PART_ATTRIBUTE
+    leaves = results.face_values(mesh, name).astype(np.int64)
+    parent = np.array([-1] + [max(p.parent, 0) for p in nodes[1:]], np.int64)
+    joints = [dict(centre=np.array(p.joint_centre), radius=p.joint_radius) for p in nodes[1:]]
+    if not any(j["radius"] > 0 for j in joints):
+        joints = None  # not stored: measure the rings
+    return leaves, parent, joints, [p.name for p in nodes]
 
 
 def build(obj, tree=None, blend=None):
@@ -143,7 +100,7 @@ def write_weights(obj, rig):
             k += 1
             candidate = f"{stem} {k}{suffix}"
         group = obj.vertex_groups.new(name=candidate)
-        results.set_weights(group, rig.weights[:, i])
+        results.fill_group(group, rig.weights[:, i])
         used.append(group.name)
     obj.pcaseg.rig_groups = "\n".join(used)
     return used

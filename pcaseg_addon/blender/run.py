@@ -108,8 +108,7 @@ def write_result(obj, result, arrays, outputs=None):
             if "armature" in outputs:
                 from . import rigging
 
-                rigging.create_armature(bpy.context, obj,
-                                        rig=rigging.rig_of_result(obj, result, arrays))
+                rigging.create_armature(bpy.context, obj)
         except Exception:
             results.clear(obj)  # never leave half a result behind
             raise

@@ -397,7 +397,9 @@ def _rolls(parent, order, head, tail, plane, mirror_of, side):
     n = len(parent)
     z = np.zeros((n, 3))
     reflect = np.eye(3) if plane is None else np.eye(3) - 2 * np.outer(plane[:3], plane[:3])
-    for node in order:
+    # The .R bones after every other: each takes its .L image's Z axis, reflected.
+    later = side < 0
+    for node in np.r_[order[~later[order]], order[later[order]]]:
         y = _unit(tail[node] - head[node])
         if node == 0:
             x = plane[:3] if plane is not None else _perpendicular(y)
