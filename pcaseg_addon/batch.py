@@ -300,8 +300,7 @@ def _subset(result, kept):
     return dataclasses.replace(result, labels=result.labels[kept], leaves=result.leaves[kept],
                                protrusion=result.protrusion[kept],
                                c1=result.c1[kept], projection=result.projection[kept],
-                               face_area=result.face_area[kept],
-                               leaves=None if result.leaves is None else result.leaves[kept])
+                               face_area=result.face_area[kept])
 
 
 REPORT_VERSION = 1  # of the report's layout: pcaseg_addon/report_schema.json, docs/report-schema.md

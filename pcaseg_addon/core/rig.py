@@ -38,6 +38,8 @@ from .mesh import MeshError, PolygonMesh, face_geometry, flatten_faces, unique_e
 # joints stretch no edge more than ~1.6x and lose least volume at 0.75-1; wider zones
 # also bend the parent's own faces).
 DEFAULT_BLEND = 1.0
+# A zone is at least this many edges wide on each side.
+MIN_ZONE_EDGES = 2.0
 # At each vertex a zone's half-width is at most this share of the geodesic distance to
 # the nearest other border, so zones of neighbouring joints never overlap.
 ROOM_SHARE = 0.45
@@ -128,8 +130,9 @@ def build_rig(vertices, faces, leaves, parent, joints=None, names=None, blend=DE
             radius[c] = ring.radius
         head[c] = centre[c]
         line_end[c], own_length[c] = _centre_line_end(graph, ring, vertex_node == c, head[c])
-        # The zone's half-width: blend ring radii, narrowed per vertex near other borders.
-        width[c] = max(blend * radius[c], 0.0)
+        # The zone's half-width: blend ring radii, but at least MIN_ZONE_EDGES of the edges
+        # across the ring (a coarse mesh still blends), narrowed near other borders.
+        width[c] = max(blend * radius[c], MIN_ZONE_EDGES * ring.edge)
         tau[c] = _soft_side(ring, width[c], below[c][np.maximum(vertex_node, 0)] & (vertex_node >= 0))
 
     weights = _combine(tau, parent, order, vertex_node)
@@ -213,6 +216,7 @@ class _Ring:
     room: np.ndarray  # (n_vertices,) distance to the nearest other border (see below)
     contact: np.ndarray  # (n_vertices,) ... to the nearest border outside subtree and parent
     own_child: np.ndarray  # (n_vertices,) bool
+    edge: float = 0.0  # mean length of the edges across the ring
 
 
 def _joint_field(graph, vertex_node, below, parent, c):
@@ -272,7 +276,8 @@ def _joint_field(graph, vertex_node, below, parent, c):
             field[keep] = csgraph.dijkstra(sub, directed=False,
                                            indices=np.flatnonzero(foreign[keep]), min_only=True)
         fields.append(field)
-    return _Ring(signed, centre, radius, fields[0], fields[1], own_child)
+    return _Ring(signed, centre, radius, fields[0], fields[1], own_child,
+                 float(graph.length[crossing].mean()))
 
 
 def _soft_side(ring, h, child):
