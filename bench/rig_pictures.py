@@ -43,7 +43,7 @@ def bone_mesh(arm, name="Bones"):
     return obj
 
 
-def render(objects, path, view=(0.0, -1.0, 0.25), size=(900, 900)):
+def render(objects, path, view=(0.0, -1.0, 0.25), up=(0.0, 0.0, 1.0), size=(900, 900)):
     import bpy
     from mathutils import Vector
 
@@ -66,7 +66,12 @@ def render(objects, path, view=(0.0, -1.0, 0.25), size=(900, 900)):
     scene.collection.objects.link(cam)
     direction = Vector(view).normalized()
     cam.location = Vector(centre.tolist()) - 3 * extent * direction
-    cam.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
+    y = Vector(up) - Vector(up).dot(direction) * direction  # the picture's up
+    y.normalize()
+    x = direction.cross(y)  # right-handed: X = Y x Z with Z = -direction
+    from mathutils import Matrix
+
+    cam.rotation_euler = Matrix((x, y, -direction)).transposed().to_euler()
     cam_data.clip_end = 10 * extent
     scene.camera = cam
     scene.render.filepath = str(path)
@@ -122,11 +127,19 @@ def main(argv=None):
             up = rig.tail[0] - rig.head[0]
             side = rig.mirror_plane[:3] if rig.mirror_plane is not None else np.array([1.0, 0, 0])
             front = np.cross(up, side)
-            view = tuple((front / np.linalg.norm(front) - 0.1 * up / np.linalg.norm(up)).tolist())
+            front = front / np.linalg.norm(front)
+            view = tuple((front + 0.8 * side - 0.1 * up / np.linalg.norm(up)).tolist())
         first = rig_pose.pick_bone(arm)
+        if kind == "creature":  # the longest limb, seen across its bend
+            top = [b for b in arm.data.bones if b.parent is not None and b.parent.parent is None]
+            first = max(top, key=lambda b: sum(arm.data.bones[n].length
+                                               for n in chain(arm, b.name))).name
+            axis = arm.matrix_world.to_3x3() @ arm.data.bones[first].x_axis
+            view = tuple(axis)
         turns = [(n, 45.0 if i == 0 else 60.0, 0) for i, n in enumerate(chain(arm, first))]
         bones = posed(obj, arm, turns)
-        render([obj, bones], out / filename, view)
+        up = tuple((rig.tail[0] - rig.head[0]).tolist()) if kind == "human" else (0.0, 0.0, 1.0)
+        render([obj, bones], out / filename, view, up)
         print("wrote", out / filename, "turned", [t[0] for t in turns])
     return 0
 

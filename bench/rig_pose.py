@@ -91,15 +91,17 @@ def pick_bone(arm):
     return (chains or top)[0].name
 
 
-def pose_measure(obj, arm, bone_name, angle=ANGLE):
-    """Turn bone_name by `angle` degrees about its X axis and measure obj's skin."""
+def pose_measure(obj, arm, bone_name, angle=ANGLE, vertex_node=None, parent=None, names=None):
+    """Turn bone_name by `angle` degrees about its X axis and measure obj's skin; with the
+    rig's vertex_node, parent and names also the largest move of the other limbs' vertices
+    (those of nodes neither in the turned subtree nor its parent)."""
     import bpy
 
-    names = [b.name for b in arm.data.bones]
-    w = weights(obj, names)
+    bones = [b.name for b in arm.data.bones]
+    w = weights(obj, bones)
     rest = positions(obj)
     size = float(np.linalg.norm(np.ptp(rest, axis=0)))
-    inside = [names.index(n) for n in subtree(arm, bone_name)]
+    inside = [bones.index(n) for n in subtree(arm, bone_name)]
     share = w[:, inside].sum(axis=1)  # the turned limb's share of each vertex
     pose = arm.pose.bones[bone_name]
     pose.rotation_mode = "XYZ"
@@ -115,7 +117,12 @@ def pose_measure(obj, arm, bone_name, angle=ANGLE):
     in_zone = zone[e[:, 0]] | zone[e[:, 1]]
     stretch = np.linalg.norm(moved[e[:, 0]] - moved[e[:, 1]], axis=1) / \
         np.maximum(np.linalg.norm(rest[e[:, 0]] - rest[e[:, 1]], axis=1), 1e-300)
-    return dict(bone=bone_name, outside_move=float(shift[outside].max(initial=0.0)),
+    other = {}
+    if vertex_node is not None:
+        nodes = [names.index(n) for n in subtree(arm, bone_name)]
+        keep = np.isin(vertex_node, nodes + [int(parent[nodes[0]])])
+        other = dict(other_limbs_move=float(shift[~keep & (vertex_node >= 0)].max(initial=0.0)))
+    return dict(other, bone=bone_name, outside_move=float(shift[outside].max(initial=0.0)),
                 outside_vertices=int(outside.sum()),
                 zone_stretch=float(stretch[in_zone].max(initial=1.0)),
                 zone_shrink=float(stretch[in_zone].min(initial=1.0)),
@@ -172,14 +179,14 @@ def measure(name, obj, arm, rig, auto=False):
     row["bleed_max"], row["bleed_share"] = bleed(w, rig.parent, np.maximum(vertex_node, 0))
     row["edge_change"], row["edge_change_p99"] = edge_weight_change(w, edges(obj))
     bone = pick_bone(arm)
-    row.update(pose_measure(obj, arm, bone))
+    row.update(pose_measure(obj, arm, bone, vertex_node=vertex_node, parent=rig.parent, names=names))
     if auto:
         copy = auto_copy(obj, arm)
         wa = weights(copy, names)
         row["auto_bleed_max"], row["auto_bleed_share"] = bleed(wa, rig.parent, np.maximum(vertex_node, 0))
-        a = pose_measure(copy, arm, bone)
-        row["auto_outside_move"] = a["outside_move_by_ours"] if "outside_move_by_ours" in a else None
-        # Far from the turned limb as our weights define it: how far does the auto skin move?
+        a = pose_measure(copy, arm, bone, vertex_node=vertex_node, parent=rig.parent, names=names)
+        row["auto_other_limbs_move"] = a["other_limbs_move"]
+        # Outside the turned limb and its blend zone as our weights define them.
         row.update(_auto_outside(copy, arm, bone, w, names))
         row["auto_zone_stretch"] = a["zone_stretch"]
         bpy_remove(copy)
