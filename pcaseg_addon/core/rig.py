@@ -17,11 +17,11 @@ joint where it meets its parent (part_tree.Joint, or just a centre). Output (`Ri
 - **Weights** (n_vertices, n_nodes), rows summing to 1: every joint gets a blend zone of
   half-width ``blend`` x its ring's radius of geodesic distance on each side of the ring;
   across it the child's share rises from 0 to 1 along a smoothstep. A zone lives only on
-  the joint's parent's own faces and the child's own faces, and narrows at each vertex to
-  under ROOM_SHARE of its distance to any other border (a sibling, another limb touching
-  this one, the next joint), so a bone never weighs a vertex outside its own part, its
-  parent's and its children's: no weight of one leg on the other, nor of one finger on
-  its neighbour.
+  the joint's parent's own faces and the child's own faces; within 2 h of the child's own
+  joints the child's share rises to 1, within 2 h of any other border (a sibling, the
+  grandparent, another limb touching the child) it fades to 0. So a bone never weighs a
+  vertex outside its own part, its parent's and its children's: no weight of one leg on
+  the other, nor of one finger on its neighbour.
 """
 
 from dataclasses import dataclass
@@ -40,9 +40,6 @@ from .mesh import MeshError, PolygonMesh, face_geometry, flatten_faces, unique_e
 DEFAULT_BLEND = 1.0
 # A zone is at least this many edges wide on each side.
 MIN_ZONE_EDGES = 2.0
-# At each vertex a zone's half-width is at most this share of the geodesic distance to
-# the nearest other border, so zones of neighbouring joints never overlap.
-ROOM_SHARE = 0.45
 # Mirror symmetry: the 90th percentile of the distance from the reflected surface to the
 # surface must be under this many mean edge lengths ...
 MIRROR_TOLERANCE = 1.5
@@ -131,7 +128,7 @@ def build_rig(vertices, faces, leaves, parent, joints=None, names=None, blend=DE
         head[c] = centre[c]
         line_end[c], own_length[c] = _centre_line_end(graph, ring, vertex_node == c, head[c])
         # The zone's half-width: blend ring radii, but at least MIN_ZONE_EDGES of the edges
-        # across the ring (a coarse mesh still blends), narrowed near other borders.
+        # across the ring (a coarse mesh still blends).
         width[c] = max(blend * radius[c], MIN_ZONE_EDGES * ring.edge)
         tau[c] = _soft_side(ring, width[c], below[c][np.maximum(vertex_node, 0)] & (vertex_node >= 0))
 
@@ -213,9 +210,10 @@ class _Ring:
     signed: np.ndarray  # (n_vertices,) geodesic distance from the ring, + on the child's side
     centre: np.ndarray
     radius: float
-    room: np.ndarray  # (n_vertices,) distance to the nearest other border (see below)
+    room: np.ndarray  # (n_vertices,) distance to the child's own joints (see below)
     contact: np.ndarray  # (n_vertices,) ... to the nearest border outside subtree and parent
     own_child: np.ndarray  # (n_vertices,) bool
+    two: np.ndarray  # (n_vertices,) bool: the child's and the parent's own vertices
     edge: float = 0.0  # mean length of the edges across the ring
 
 
@@ -234,7 +232,7 @@ def _joint_field(graph, vertex_node, below, parent, c):
     signed = np.full(n, np.inf)
     if not crossing.any():
         return _Ring(np.where(child, np.inf, -np.inf), np.full(3, np.nan), 0.0, np.zeros(n),
-                     np.full(n, np.inf), vertex_node == c)
+                     np.full(n, np.inf), vertex_node == c, np.zeros(n, bool))
     idx = np.flatnonzero(region)
     local = np.full(n, -1)
     local[idx] = np.arange(len(idx))
@@ -258,16 +256,16 @@ def _joint_field(graph, vertex_node, below, parent, c):
     centre = w @ mid
     radius = float(w @ np.linalg.norm(mid - centre, axis=1))
     own_child = vertex_node == c
-    # Per vertex: the geodesic distance, over the joint's two own regions, to the nearest
-    # vertex that touches anything else (a sibling, the grandparent, a grandchild, another
-    # limb touching this one): a zone narrows towards it and never crosses it.
-    # `contact` is the same for borders outside the joint's subtree and parent only (where
-    # the child touches another limb, its parent's other children or its grandparent).
+    # Per vertex of the joint's two own regions, geodesic distances over them: `room` to
+    # the child's own joints (towards which the child's share rises to 1), `contact` to any
+    # border outside the subtree and the parent (a sibling, the grandparent, another limb
+    # touching the child: there it fades to 0).
     two = own_child | (vertex_node == parent[c])
     keep = np.flatnonzero(two)
     sub = graph.matrix[keep][:, keep]
     fields = []
-    for outside in (~two, ~region):
+    beyond = child & ~own_child  # the child's own children's faces
+    for outside in (beyond, ~region):
         foreign = np.zeros(n, bool)
         for u, v in ((a, b), (b, a)):
             foreign[u[two[u] & outside[v]]] = True
@@ -276,28 +274,35 @@ def _joint_field(graph, vertex_node, below, parent, c):
             field[keep] = csgraph.dijkstra(sub, directed=False,
                                            indices=np.flatnonzero(foreign[keep]), min_only=True)
         fields.append(field)
-    return _Ring(signed, centre, radius, fields[0], fields[1], own_child,
+    return _Ring(signed, centre, radius, fields[0], fields[1], own_child, two,
                  float(graph.length[crossing].mean()))
 
 
 def _soft_side(ring, h, child):
     """The child's share across the ring: 0 on the parent's side beyond h, 1 on the child's
-    beyond h, a smoothstep between; 1 everywhere else in the subtree, 0 outside."""
+    beyond h, a smoothstep between; 1 everywhere else in the subtree, 0 outside. Near the
+    child's own joints it rises to 1; near any other border (a sibling, the grandparent,
+    another limb touching the child: legs at the crotch, fingers side by side) it fades to
+    0, so that both sides of such a border stay with the parent instead of one moving with
+    each limb. Both within 2 h, along a smoothstep."""
     tau = child.astype(np.float64)
     if h <= 0:
         return tau
     s = ring.signed
-    local = np.minimum(h, ROOM_SHARE * ring.room)  # narrower near another border
-    zone = (np.abs(s) < local) & (local > 0)
-    t = (s[zone] + local[zone]) / (2 * local[zone])
+    zone = (np.abs(s) < h) & ring.two  # never on the grandchildren's or the grandparent's
+    t = (s[zone] + h) / (2 * h)
     tau[zone] = t * t * (3 - 2 * t)
-    # Where the child touches another limb (legs at the crotch, fingers side by side), its
-    # share fades to 0 within 2 h of the contact: both sides of it stay with the parent
-    # instead of one moving with each limb.
     own = ring.own_child
-    x = np.clip(ring.contact[own] / (2 * h), 0.0, 1.0)
-    tau[own] *= x * x * (3 - 2 * x)
+    inward = _smoothstep(ring.room[own] / (2 * h))
+    tau[own] = 1.0 - (1.0 - tau[own]) * inward
+    near = zone | own
+    tau[near] *= _smoothstep(ring.contact[near] / (2 * h))
     return tau
+
+
+def _smoothstep(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
 
 
 def _combine(tau, parent, order, vertex_node):

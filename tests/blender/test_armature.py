@@ -71,9 +71,7 @@ def test_creature_rig_bones_weights_and_pose(addon, index):
 
 
 @pytest.mark.shared_data
-@pytest.mark.parametrize("model", [pytest.param("1", marks=pytest.mark.xfail(
-    reason="a crotch edge of the coarse (4.7k-vertex) Human 1 stretches 3.1x at 60 degrees",
-    strict=False)), "2"])
+@pytest.mark.parametrize("model", ["1", "2"])
 def test_psb_human_rig(addon, shared_data, model):
     path = shared_data / "psb" / "off" / f"{model}.off"
     if not path.exists():
@@ -152,3 +150,23 @@ def test_blend_width_default_is_the_cores(addon):
 
     assert math.isclose(bpy.types.Object.bl_rna.properties["pcaseg"].fixed_type
                         .properties["blend_width"].default, DEFAULT_BLEND, rel_tol=1e-6)
+
+
+def test_batch_armature_flag(addon, tmp_path):
+    from pcaseg_addon import batch
+
+    obj = limbs_object("Limbs")
+    blend = tmp_path / "limbs.blend"
+    out = tmp_path / "rigged.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    assert batch.main(["--blend", str(blend), "--armature", "--blend-width", "0.5",
+                       "--output", str(out)]) == 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    obj = bpy.data.objects["Limbs"]
+    arm = obj.pcaseg.armature
+    assert arm is not None and arm.type == "ARMATURE"
+    assert len(arm.data.bones) == len(obj.pcaseg.parts)
+    assert obj.modifiers[obj.pcaseg.rig_modifier].object == arm
+    assert math.isclose(obj.pcaseg.blend_width, 0.5)
+    assert batch.main(["--blend-width", "0"]) == 2

@@ -5,12 +5,15 @@ reach a part that is not the joint's parent or child (issue 13)."""
 import numpy as np
 import pytest
 
-from bench.creatures import hard_creature
+import functools
+
+from bench import creatures
 from pcaseg_addon.core import MeshError
 from pcaseg_addon.core.mesh import PolygonMesh, unique_edges
 from pcaseg_addon.core.rig import build_rig
 
 CREATURES = (0, 1, 2, 3, 4, 5)
+hard_creature = functools.lru_cache(maxsize=None)(creatures.hard_creature)
 
 
 def gt_rig(c, **kw):
@@ -69,17 +72,17 @@ def test_weights_change_smoothly_across_a_blend_zone(rigged):
     change = np.abs(rig.weights[edges[:, 0]] - rig.weights[edges[:, 1]]).max(axis=1)
     blending = change > 0
     # smoothstep's slope is at most 1.5 / (2 h) per unit of geodesic distance, h the zone's
-    # half-width (blend joint radii, narrower near other borders): in an edge of length l a
-    # weight changes by 0.75 l / h at most. Measured over the blend zones' edges: median
-    # 0.04-0.05, 99th percentile 0.21-0.41 (the largest, up to 0.85, where a zone narrows to
-    # nothing at another border, e.g. where two limbs touch).
+    # half-width: along an edge of length l a weight changes by 0.75 l / h at most, plus as
+    # much again where it also fades towards another border (over 2 h). Measured over the
+    # blend zones' edges: median 0.04-0.05, 99th percentile 0.20-0.38, the largest (0.6)
+    # where two limbs touch.
     assert blending.sum() > 100
     assert np.median(change[blending]) <= 0.1
     assert np.quantile(change[blending], 0.99) <= 0.45
 
 
 def test_mirrored_parts_get_left_and_right_names():
-    for i in CREATURES:
+    for i in range(12):  # three in four of the hard creatures are mirror-symmetric
         c = hard_creature(i)
         rig = gt_rig(c)
         if not c.symmetric:
@@ -127,3 +130,19 @@ def test_bad_trees_say_why():
     loop[-1] = 1
     with pytest.raises(MeshError):
         build_rig(c.vertices, c.faces, c.leaf_labels, loop)
+
+
+def test_a_decomposed_tree_rigs_too():
+    """The tree decompose(depth=2) finds, joints and all, goes straight in."""
+    from pcaseg_addon.core import decompose
+
+    c = hard_creature(1)
+    r = decompose(c.vertices, c.faces, depth=2)
+    rig = build_rig(c.vertices, c.faces, r.leaves, r.parent, r.joints, r.node_names)
+    assert len(rig.names) == len(r.parent)
+    assert np.allclose(rig.head[1:], [j.centre for j in r.joints])
+    assert np.abs(rig.weights.sum(axis=1) - 1).max() < 1e-9
+    ok = neighbours(r.parent)
+    for bone in range(len(r.parent)):
+        assert ok[bone, np.unique(rig.vertex_node[rig.weights[:, bone] > 0])].all()
+    assert any(n.endswith(".L") for n in rig.names)
