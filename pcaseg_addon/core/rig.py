@@ -33,10 +33,11 @@ from scipy.spatial import cKDTree
 
 from .mesh import MeshError, PolygonMesh, face_geometry, flatten_faces, unique_edges
 
-# Half-width of a joint's blend zone on each side of the ring, in ring radii (the
-# measurement in bench/rig_blend.py: 60-degree bends of the articulated creatures'
-# joints stretch no edge more than ~1.6x and lose least volume at 0.75-1; wider zones
-# also bend the parent's own faces).
+# Half-width of a joint's blend zone on each side of the ring, in ring radii. Measured by
+# bench/rig_pose.py (one limb turned by 60 degrees; creatures 1, 4, 5 and PSB Humans 1, 2)
+# the largest edge stretch in the blend zone is, worst mesh / per mesh:
+#   0.5: 2.91 / 1.97-2.91    1.0: 2.31 / 1.74-2.31    1.5: 2.65 / 1.72-2.65
+# (narrow zones crease at the joint; wide ones reach the next joint and bend its faces too).
 DEFAULT_BLEND = 1.0
 # A zone is at least this many edges wide on each side.
 MIN_ZONE_EDGES = 2.0
