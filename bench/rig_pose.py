@@ -43,9 +43,9 @@ def creature_tree(c):
 def psb_tree(path):
     """(vertices, faces, tree) of a PSB mesh decomposed with depth 2."""
     from pcaseg_addon.core import decompose
-    from pcaseg_addon.core.meshio import read_mesh
+    from pcaseg_addon.psb_io import read_off
 
-    vertices, faces = read_mesh(path)
+    vertices, faces = read_off(path)
     r = decompose(vertices, faces, depth=2)
     return vertices, faces, (r.leaves, r.parent, r.joints, r.node_names)
 

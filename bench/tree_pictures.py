@@ -17,7 +17,7 @@ import numpy as np
 
 from pcaseg_addon import contact_sheet
 from pcaseg_addon.core import decompose
-from pcaseg_addon.core.meshio import read_mesh
+from bench.meshes import read_mesh
 
 # ../shared/data next to the repository (or to the worktrees' folder).
 PSB = next((p / "shared" / "data" / "psb" for p in Path(__file__).resolve().parents[1:4]

@@ -1,4 +1,7 @@
-"""Per-object PCASeg settings and results, saved in the .blend (``object.pcaseg``)."""
+"""Per-object PCASeg settings and results, saved in the .blend (``object.pcaseg``).
+
+The parameters' properties are made from the table in parameters.py.
+"""
 
 import bpy
 from bpy.props import (
@@ -12,23 +15,58 @@ from bpy.props import (
     StringProperty,
 )
 
+from .blender import display, results
+from .parameters import PANEL
+
 
 def _rename_part(self, context):
-    # Imported here: results imports this module for its types.
-    from .blender import results
-
     results.rename_part(self.id_data, self)
 
 
 def _display(self, context):
-    from .blender import display
-
     display.apply(self.id_data, context)
 
 
-# The part tree's depth Decompose uses unless told (core.pipeline.DEFAULT_DEPTH; a test
-# keeps the two equal: this module may not import the core, which needs scipy).
-DEFAULT_DEPTH = 2
+# The optional outputs of Decompose: (name, label, tooltip); a property write_<name> each.
+OUTPUTS = (
+    ("vertex_groups", "Vertex Groups", "One vertex group per leaf of the part tree, weighted by face "
+     "area so borders blend (the weights of every vertex sum to 1)"),
+    ("part_groups", "Part Groups", "Also one vertex group per part with all its sub-parts (when "
+     "the depth is above 1)"),
+    ("smooth_weights", "Smooth Skin Weights", "Vertex groups one per node of the part tree, "
+     "named as the bones Create Armature makes, blending smoothly across each joint and never "
+     "reaching a part that is not the joint's parent or child (instead of the face-area ones)"),
+    ("armature", "Armature", "Also PCASeg's armature, as Create Armature makes it"),
+    ("materials", "Materials", "One coloured material per part, added as new slots"),
+    ("face_sets", "Face Sets", "One sculpt face set per part"),
+    ("face_masks", "Face Attributes", "One boolean face attribute per part (and face maps before Blender 4.0)"),
+    ("analysis", "Analysis Attributes", "Float face attributes pcaseg_protrusion and pcaseg_c1"),
+    ("plots", "Plots", "A PCA plot and a protrusion histogram as images packed in the .blend"),
+)
+OFF_BY_DEFAULT = {"part_groups", "smooth_weights", "armature"}
+
+
+def parameter_properties():
+    """{name: bpy property} of every parameter shown in the N-panel, from the table."""
+    props = {}
+    for p in PANEL:
+        common = dict(name=p.label, description=p.tooltip)
+        default = p.default if p.panel_default is None else p.panel_default
+        if p.auto_toggle:
+            name, label, tooltip = p.auto_toggle
+            props[name] = BoolProperty(name=label, description=tooltip, default=True)
+        if p.choices:
+            props[p.name] = EnumProperty(items=[tuple(c) for c in p.choices], default=default, **common)
+        elif p.type is bool:
+            props[p.name] = BoolProperty(default=default, **common)
+        else:
+            limits = {k: v for k, v in dict(min=0 if p.zero_is_auto else p.low, max=p.high,
+                                            soft_max=p.soft_max).items() if v is not None}
+            if p.type is int:
+                props[p.name] = IntProperty(default=default, **limits, **common)
+            else:
+                props[p.name] = FloatProperty(default=default, subtype=p.subtype, **limits, **common)
+    return props
 
 
 class PCASegPart(bpy.types.PropertyGroup):
@@ -64,77 +102,6 @@ class PCASegPart(bpy.types.PropertyGroup):
 class PCASegSettings(bpy.types.PropertyGroup):
     """PCASeg parameters and the last result of one object."""
 
-    # The paper's parameters (§2.1 smoothing, §2.3 coordinate weight).
-    delta: FloatProperty(
-        name="Smoothing Step δ", default=0.5, min=0.0, max=1.0,
-        description="How far each vertex moves towards the average of its neighbours in one "
-                    "smoothing iteration; smoothing removes small bumps before the analysis")
-    iterations: IntProperty(
-        name="Iterations", default=100, min=0, max=10000, soft_max=500,
-        description="Number of smoothing iterations; more removes larger details")
-    lam: FloatProperty(
-        name="Coordinate Weight λ", default=1 / 3, min=0.0, max=1.0,
-        description="Weight of the face positions against the protrusion degree in the PCA "
-                    "features; lower lets protrusion alone decide what sticks out")
-    depth: IntProperty(
-        name="Depth", default=DEFAULT_DEPTH, min=1, max=8, soft_max=4,
-        description="Levels of the part tree: 1 finds the parts; 2 also splits each part at "
-                    "its joints and into its own parts (a hand into fingers); more goes deeper")
-    # Advanced.
-    preset: EnumProperty(
-        name="Preset", default="default",
-        items=[("default", "Default", "The paper's method with the fixes that measure better"),
-               ("paper", "Paper", "The paper taken as literally as it can run")],
-        description="Variant of the method")
-    n_base: IntProperty(
-        name="Base Patches", default=0, min=0, soft_max=500,
-        description="Number of equal-area patches the protrusion degree is measured from; "
-                    "0 chooses automatically. More is more exact and slower")
-    use_auto_filtering: BoolProperty(
-        name="Automatic Part Filtering", default=True,
-        description="Use the preset's threshold for ignoring small bumps")
-    persistence: FloatProperty(
-        name="Part Filtering", default=0.08, min=0.0, max=1.0, subtype="FACTOR",
-        description="Bumps rising less than this share of the first component's range are "
-                    "not parts; higher gives fewer parts")
-    boundary_cleanup: BoolProperty(
-        name="Boundary Clean-up", default=True,
-        description="Replace the saw-toothed border of each part by a shortest path")
-    write_vertex_groups: BoolProperty(
-        name="Vertex Groups", default=True,
-        description="One vertex group per leaf of the part tree, weighted by face area so "
-                    "borders blend (the weights of every vertex sum to 1)")
-    write_part_groups: BoolProperty(
-        name="Part Groups", default=False,
-        description="Also one vertex group per part with all its sub-parts (when the depth "
-                    "is above 1)")
-    write_materials: BoolProperty(
-        name="Materials", default=True,
-        description="One coloured material per part, added as new slots")
-    write_face_sets: BoolProperty(
-        name="Face Sets", default=True, description="One sculpt face set per part")
-    write_face_masks: BoolProperty(
-        name="Face Attributes", default=True,
-        description="One boolean face attribute per part (and face maps before Blender 4.0)")
-    write_analysis: BoolProperty(
-        name="Analysis Attributes", default=True,
-        description="Float face attributes pcaseg_protrusion and pcaseg_c1")
-    write_smooth_weights: BoolProperty(
-        name="Smooth Skin Weights", default=False,
-        description="Vertex groups one per node of the part tree, named as the bones Create "
-                    "Armature makes, blending smoothly across each joint and never reaching a "
-                    "part that is not the joint's parent or child")
-    write_armature: BoolProperty(
-        name="Armature", default=False,
-        description="Create PCASeg's armature too (as Create Armature does)")
-    blend_width: FloatProperty(
-        name="Blend Width", default=1.0, min=0.01, max=10.0, soft_max=3.0,
-        description="Half-width of the smooth blend of skin weights on each side of a joint, "
-                    "as a share of the joint's radius (narrowed where the part is shorter)")
-    write_plots: BoolProperty(
-        name="Plots", default=True,
-        description="A PCA plot and a protrusion histogram as images packed in the .blend")
-
     display: EnumProperty(
         name="Show", default="OFF", update=_display,
         items=[("OFF", "Off", "Your own viewport shading"),
@@ -166,19 +133,28 @@ class PCASegSettings(bpy.types.PropertyGroup):
     had_face_maps: BoolProperty(options={"HIDDEN"})
 
     def parameters(self):
-        """Keyword arguments for pcaseg_addon.core.decompose()."""
-        return dict(delta=self.delta, iterations=self.iterations, lam=self.lam,
-                    preset=self.preset, n_base=self.n_base or None,
-                    persistence=None if self.use_auto_filtering else self.persistence,
-                    boundary_cleanup=self.boundary_cleanup, depth=self.depth)
+        """Keyword arguments for pcaseg_addon.core.decompose() (None: the preset's value)."""
+        values = {}
+        for p in PANEL:
+            value = getattr(self, p.name)
+            if (p.zero_is_auto and value == 0) or (p.auto_toggle and getattr(self, p.auto_toggle[0])):
+                value = None
+            values[p.name] = value
+        return values
 
     def outputs(self):
         """Which optional outputs to write, as a set of names."""
-        names = ("vertex_groups", "part_groups", "smooth_weights", "armature", "materials",
-                 "face_sets", "face_masks", "analysis", "plots")
-        return {n for n in names if getattr(self, "write_" + n)}
+        return {name for name, _, _ in OUTPUTS if getattr(self, "write_" + name)}
 
 
+# The parameters and outputs first (Blender reads the annotations at registration).
+PCASegSettings.__annotations__ = {
+    **parameter_properties(),
+    **{"write_" + name: BoolProperty(name=label, description=tooltip,
+                                     default=name not in OFF_BY_DEFAULT)
+       for name, label, tooltip in OUTPUTS},
+    **PCASegSettings.__annotations__,
+}
 classes = (PCASegPart, PCASegSettings)
 
 

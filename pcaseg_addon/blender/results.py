@@ -5,7 +5,8 @@ Everything PCASeg writes is either under a ``pcaseg`` name, recorded in
 own. Whatever PCASeg overwrites (material indices, face sets, face maps) is
 first copied into a hidden ``.pcaseg_prev_*`` attribute, so that Clear puts the
 mesh back bit for bit. Vertex positions are never written. Call these in
-Object Mode (``mesh_data.object_mode``).
+Object Mode (``mesh_data.object_mode``), through run.write_result and run.clear_object,
+which also switch the viewport display off and on around them.
 """
 
 import bpy
@@ -160,7 +161,6 @@ def write(obj, result, arrays, outputs):
     if len(labels) != len(mesh.polygons):
         raise RuntimeError(f"{obj.name} changed while it was being decomposed; run Decompose again.")
     state = obj.pcaseg
-    shown = state.get("display", 0)  # kept across a re-run; clear() switches it off
     clear(obj)
     active = ActiveIndices(obj)
     n_parts = int(result.n_parts)
@@ -217,7 +217,7 @@ def write(obj, result, arrays, outputs):
     if "vertex_groups" in outputs and "smooth_weights" in outputs:
         from . import rigging
 
-        rigging.write_weights(obj, rigging.build(obj))
+        rigging.write_weights(obj, rigging.build(obj, blend=result.parameters.get("blend_width")))
     elif "vertex_groups" in outputs:
         _write_vertex_groups(obj, state, leaves, arrays, result.face_area, n_nodes - 1)
     if "part_groups" in outputs and level.max(initial=0) > 1:
@@ -232,11 +232,6 @@ def write(obj, result, arrays, outputs):
     state.active_part = 0
     active.restore()
     mesh.update()
-    from . import display
-
-    if shown:
-        state["display"] = shown
-        display.apply(obj, bpy.context)
 
 
 def vertex_weights(labels, arrays, face_area, n_parts):
@@ -383,14 +378,12 @@ def clear(obj):
     when there was something to clear."""
     mesh = obj.data
     state = obj.pcaseg
-    from . import display, rigging
+    from . import rigging
 
     rigged = rigging.remove(obj)
     found = state.has_result or any(n in mesh.attributes for n in OWN_ATTRIBUTES)
     if not found:
         return rigged
-
-    display.switch_off(obj, bpy.context)
     active = ActiveIndices(obj)
     for part in state.parts:
         for name in (part.vertex_group, part.subtree_group):

@@ -21,7 +21,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-DEFAULT_BASE_PATCHES = 128
+from ..parameters import PRESETS
+
+DEFAULT_BASE_PATCHES = PRESETS["default"]["n_base"]
 # Up to this many faces, geodesics run on the dual graph itself (the PSB models, up to
 # 51k faces, and the test meshes are all below it).
 FINE_MAX_FACES = 60000
@@ -34,19 +36,6 @@ GRIDS = 2
 def geodesic_rows(matrix, sources):
     """Dijkstra distances (len(sources), m) on a symmetric weighted adjacency matrix."""
     return csgraph.dijkstra(matrix, directed=True, indices=np.asarray(sources))
-
-
-def base_patches(matrix, area, centroid, k, progress=None):
-    """k base faces by farthest-point sampling on the dual graph, and their distance rows.
-
-    The first base is the face farthest (in space) from the area-weighted centre, so that
-    the choice does not depend on the order of the faces. Each new Dijkstra both places the
-    next base and gives the distances that Eq. 4 needs, so sampling costs nothing extra.
-    """
-    m = matrix.shape[0]
-    k = int(max(1, min(k, m)))
-    bases, rows, _ = _farthest_point_rows(matrix, first_base(area, centroid), k, progress)
-    return bases, rows
 
 
 def first_base(area, centroid):

@@ -146,3 +146,10 @@ def test_a_decomposed_tree_rigs_too():
     for bone in range(len(r.parent)):
         assert ok[bone, np.unique(rig.vertex_node[rig.weights[:, bone] > 0])].all()
     assert any(n.endswith(".L") for n in rig.names)
+
+
+def test_the_parameter_tables_blend_width_is_the_cores():
+    from pcaseg_addon import parameters
+    from pcaseg_addon.core.rig import DEFAULT_BLEND
+
+    assert parameters.BY_NAME["blend_width"].default == DEFAULT_BLEND
