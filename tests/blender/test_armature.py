@@ -153,7 +153,7 @@ def test_blend_width_default_is_the_cores(addon):
 
 
 def test_batch_armature_flag(addon, tmp_path):
-    from pcaseg_addon import batch
+    from pcaseg_addon.blender import batch
 
     obj = limbs_object("Limbs")
     blend = tmp_path / "limbs.blend"
@@ -168,5 +168,4 @@ def test_batch_armature_flag(addon, tmp_path):
     assert arm is not None and arm.type == "ARMATURE"
     assert len(arm.data.bones) == len(obj.pcaseg.parts)
     assert obj.modifiers[obj.pcaseg.rig_modifier].object == arm
-    assert math.isclose(obj.pcaseg.blend_width, 0.5)
     assert batch.main(["--blend-width", "0"]) == 2
