@@ -125,7 +125,6 @@ class PCASegSettings(bpy.types.PropertyGroup):
     armature: PointerProperty(type=bpy.types.Object, options={"HIDDEN"})
     rig_modifier: StringProperty(options={"HIDDEN"})
     rig_groups: StringProperty(options={"HIDDEN"})  # one name a line
-    rig_parented: BoolProperty(options={"HIDDEN"})
     # Book-keeping for Clear (what the mesh had before Decompose).
     n_user_slots: IntProperty(options={"HIDDEN"})
     had_material_index: BoolProperty(options={"HIDDEN"})

@@ -64,11 +64,9 @@ def create_armature(context, obj, tree=None, blend=None, rig=None):
     arm[ARMATURE_MARK] = obj.name
     for collection in obj.users_collection:
         collection.objects.link(arm)
+    arm.parent = obj.parent  # next to the mesh in the user's hierarchy
     arm.matrix_world = obj.matrix_world @ frame
     arm.show_in_front = True
-    if obj.parent is not None:  # next to the mesh in the user's hierarchy
-        arm.parent = obj.parent
-        arm.matrix_world = obj.matrix_world @ frame
     _edit_bones(context, arm, rig, names, frame.inverted())
 
     if obj.parent is None:
@@ -76,7 +74,6 @@ def create_armature(context, obj, tree=None, blend=None, rig=None):
         obj.parent = arm
         obj.matrix_parent_inverse = arm.matrix_world.inverted()
         obj.matrix_world = world
-        obj.pcaseg.rig_parented = True
     modifier = obj.modifiers.new(MODIFIER_NAME, "ARMATURE")
     modifier.object = arm
     modifier.use_vertex_groups = True
@@ -117,9 +114,9 @@ def remove(obj):
         obj.modifiers.remove(modifier)
         found = True
     if arm is not None and arm.get(ARMATURE_MARK) is not None:
-        if obj.parent == arm:
+        if obj.parent == arm:  # PCASeg parented it only if it had no parent
             world = obj.matrix_world.copy()
-            obj.parent = arm.parent if not state.rig_parented else None
+            obj.parent = None
             obj.matrix_world = world
         data = arm.data
         bpy.data.objects.remove(arm)
@@ -128,7 +125,6 @@ def remove(obj):
         found = True
     state.armature = None
     state.rig_modifier = ""
-    state.rig_parented = False
     found |= _remove_groups(obj)
     return found
 
