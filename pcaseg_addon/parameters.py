@@ -117,6 +117,14 @@ PARAMETERS = (
               label="Boundary Clean-up",
               tooltip="Replace the saw-toothed border of each part by a shortest path",
               flag="--no-boundary-cleanup", panel_default=True),
+    # The skin weights' blend at each joint (core/rig.py: Create Armature and the Smooth Skin
+    # Weights output; decompose only carries it into the report). Its default is
+    # core.rig.DEFAULT_BLEND (a test keeps the two equal), measured there.
+    Parameter("blend_width", float, default=1.0, low=0.01, high=10.0, soft_max=3.0,
+              label="Blend Width",
+              tooltip="Half-width of the skin weights' smooth blend on each side of a joint, "
+                      "in joint radii (for Create Armature and Smooth Skin Weights)",
+              flag="--blend-width", metavar="W"),
     # Options only code sets (decompose(..., cut="zero")): the presets' differences.
     Parameter("cut", str, presets=dict(default="neck", paper="zero"),
               choices=(("neck", "", ""), ("merge", "", ""), ("zero", "", ""))),

@@ -33,13 +33,17 @@ OUTPUTS = (
      "area so borders blend (the weights of every vertex sum to 1)"),
     ("part_groups", "Part Groups", "Also one vertex group per part with all its sub-parts (when "
      "the depth is above 1)"),
+    ("smooth_weights", "Smooth Skin Weights", "Vertex groups one per node of the part tree, "
+     "named as the bones Create Armature makes, blending smoothly across each joint and never "
+     "reaching a part that is not the joint's parent or child (instead of the face-area ones)"),
+    ("armature", "Armature", "Also PCASeg's armature, as Create Armature makes it"),
     ("materials", "Materials", "One coloured material per part, added as new slots"),
     ("face_sets", "Face Sets", "One sculpt face set per part"),
     ("face_masks", "Face Attributes", "One boolean face attribute per part (and face maps before Blender 4.0)"),
     ("analysis", "Analysis Attributes", "Float face attributes pcaseg_protrusion and pcaseg_c1"),
     ("plots", "Plots", "A PCA plot and a protrusion histogram as images packed in the .blend"),
 )
-OFF_BY_DEFAULT = {"part_groups"}
+OFF_BY_DEFAULT = {"part_groups", "smooth_weights", "armature"}
 
 
 def parameter_properties():
@@ -117,6 +121,10 @@ class PCASegSettings(bpy.types.PropertyGroup):
     report: StringProperty(options={"HIDDEN"})
     pca_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
     protrusion_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
+    # PCASeg's armature (Create Armature), its modifier on this mesh and its vertex groups.
+    armature: PointerProperty(type=bpy.types.Object, options={"HIDDEN"})
+    rig_modifier: StringProperty(options={"HIDDEN"})
+    rig_groups: StringProperty(options={"HIDDEN"})  # one name a line
     # Book-keeping for Clear (what the mesh had before Decompose).
     n_user_slots: IntProperty(options={"HIDDEN"})
     had_material_index: BoolProperty(options={"HIDDEN"})

@@ -57,6 +57,9 @@ def _parser():
                      "variance, seconds per stage, versions")
     out.add_argument("--preview", metavar="OUT.png", help="Workbench renders coloured by part (front, side, "
                      "top, three-quarter views) tiled into one PNG")
+    out.add_argument("--armature", action="store_true",
+                     help="also build PCASeg's armature with smooth skin weights (as the "
+                          "Create Armature button)")
     out.add_argument("--plots", metavar="DIR", help="write <object>_pca.png (faces on PC1 x PC2 and "
                      "PC1 x PC3) and <object>_protrusion.png (histogram) into this folder")
     parameters.add_arguments(p)
@@ -153,6 +156,9 @@ def _run(args):
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     overrides = parameters.given(args)
     jobs = _inputs(args, overrides)
+    if args.armature:
+        for job in jobs:
+            job.outputs = set(job.outputs) | {"armature"}
     if args.seg and len(jobs) != 1:
         raise BatchError(f"--seg needs exactly one mesh, but {len(jobs)} would be decomposed; "
                          "choose one with --object")

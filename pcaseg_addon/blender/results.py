@@ -214,7 +214,11 @@ def write(obj, result, arrays, outputs):
         # Face set ids start at 1.
         _write(mesh, FACE_SET, "INT", leaves + 1)
         state.wrote_face_sets = True
-    if "vertex_groups" in outputs:
+    if "vertex_groups" in outputs and "smooth_weights" in outputs:
+        from . import rigging
+
+        rigging.write_weights(obj, rigging.build(obj, blend=result.parameters.get("blend_width")))
+    elif "vertex_groups" in outputs:
         _write_vertex_groups(obj, state, leaves, arrays, result.face_area, n_nodes - 1)
     if "part_groups" in outputs and level.max(initial=0) > 1:
         _write_part_groups(obj, state, labels, arrays, result.face_area, n_parts)
@@ -253,7 +257,7 @@ def _write_vertex_groups(obj, state, leaves, arrays, face_area, n_nodes):
     for part in state.parts:
         group = obj.vertex_groups.new(name=part.name)
         part.vertex_group = group.name
-        _fill_group(group, weights[:, part.label])
+        fill_group(group, weights[:, part.label])
 
 
 def _write_part_groups(obj, state, labels, arrays, face_area, n_parts):
@@ -263,10 +267,10 @@ def _write_part_groups(obj, state, labels, arrays, face_area, n_parts):
         if part.level == 1:
             group = obj.vertex_groups.new(name=subtree_group_name(part.name))
             part.subtree_group = group.name
-            _fill_group(group, weights[:, part.label])
+            fill_group(group, weights[:, part.label])
 
 
-def _fill_group(group, w):
+def fill_group(group, w):
     """Add the vertices with weight w > 0 to `group`."""
     inside = np.flatnonzero(w >= 1.0)
     if len(inside):
@@ -374,9 +378,12 @@ def clear(obj):
     when there was something to clear."""
     mesh = obj.data
     state = obj.pcaseg
+    from . import rigging
+
+    rigged = rigging.remove(obj)
     found = state.has_result or any(n in mesh.attributes for n in OWN_ATTRIBUTES)
     if not found:
-        return False
+        return rigged
     active = ActiveIndices(obj)
     for part in state.parts:
         for name in (part.vertex_group, part.subtree_group):

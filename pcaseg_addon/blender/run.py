@@ -154,6 +154,11 @@ def write_result(obj, result, arrays, outputs):
         shown = display.switch_off(obj, bpy.context)
         try:
             results.write(obj, result, arrays, outputs)
+            if "armature" in outputs:
+                from . import rigging
+
+                rigging.create_armature(bpy.context, obj,
+                                        blend=result.parameters.get("blend_width"))
         except Exception:
             results.clear(obj)  # never leave half a result behind
             raise

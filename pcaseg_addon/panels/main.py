@@ -136,6 +136,9 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
             if 0 <= settings.active_part < len(settings.parts) else 0
         row.operator("pcaseg.select_part", icon="RESTRICT_SELECT_OFF").part = node
         row.operator("pcaseg.split_parts", icon="MOD_EDGESPLIT").node = node
+        row = layout.row(align=True)
+        row.operator("pcaseg.create_armature", icon="ARMATURE_DATA")
+        row.prop(settings, "blend_width", text="Blend")
         ev = settings.explained_variance
         box = layout.box()
         box.label(text="PCA explained variance")
