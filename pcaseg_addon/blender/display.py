@@ -54,7 +54,7 @@ def apply(obj, context):
         mesh = obj.data
         active = results.ActiveIndices(obj)
         if mode == "OFF":
-            _remove(mesh, state)
+            remove_attribute(mesh, state)
         else:
             if DISPLAY_ATTRIBUTE not in mesh.attributes:
                 state.saved_active_colour = mesh.color_attributes.active_color_name or ""
@@ -79,7 +79,8 @@ def apply(obj, context):
         state.saved_shading = ""
 
 
-def _remove(mesh, state):
+def remove_attribute(mesh, state):
+    """Remove the display colours from mesh and make the user's colour attribute active again."""
     attr = mesh.attributes.get(DISPLAY_ATTRIBUTE)
     if attr is not None:
         mesh.attributes.remove(attr)

@@ -33,17 +33,121 @@ def test_select_part_selects_exactly_its_faces(limbs, start):
     np.testing.assert_array_equal(selected, np.isin(_labels(mesh), [2, 3]))
 
 
-def test_split_parts_makes_one_object_per_part_and_keeps_the_original(limbs):
-    n_faces = len(limbs.data.polygons)
-    counts = [p.n_faces for p in limbs.pcaseg.parts]
-    names = [p.name for p in limbs.pcaseg.parts]
+def _selection(mesh):
+    """Selection and hide flags of every vertex, edge and face (Object Mode)."""
+    out = []
+    for coll in (mesh.vertices, mesh.edges, mesh.polygons):
+        for prop in ("select", "hide"):
+            values = np.empty(len(coll), bool)
+            coll.foreach_get(prop, values)
+            out.append(values.tobytes())
+    return out
+
+
+def _select_all_faces(obj, select):
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="SELECT" if select else "DESELECT")
+    bpy.ops.object.mode_set(mode="OBJECT")
+
+
+def _prepare_split(scenario):
+    """A decorated, decomposed Limbs object in the state a user reaches before Split Parts."""
+    from conftest import decorate
+
+    obj = limbs_object()
+    decorate(obj)
+    obj.shape_key_add(name="Basis")
+    key = obj.shape_key_add(name="Bend")
+    key.data[0].co = (5.0, 5.0, 5.0)
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    if scenario == "object mode, every face selected":  # Tab, A, Tab
+        _select_all_faces(obj, True)
+    elif scenario == "other objects selected":
+        other = limbs_object("Other")
+        assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+        _select_all_faces(other, True)
+        _select_all_faces(obj, True)
+        other.select_set(True)
+        obj.select_set(True)
+        bpy.context.view_layer.objects.active = obj
+        bpy.ops.object.mode_set(mode="EDIT")  # both in Edit Mode, as Tab does
+        assert other.mode == "EDIT"
+        bpy.ops.object.mode_set(mode="OBJECT")
+    elif scenario == "edit mode with a face selection":
+        _select_all_faces(obj, False)
+        mesh = obj.data
+        faces = np.zeros(len(mesh.polygons), bool)
+        faces[::3] = True
+        from pcaseg_addon.operators.select_part import set_face_selection
+
+        set_face_selection(mesh, faces)
+        bpy.ops.object.mode_set(mode="EDIT")
+    elif scenario == "after select part":
+        assert bpy.ops.pcaseg.select_part(part=2) == {"FINISHED"}
+        bpy.ops.object.mode_set(mode="OBJECT")  # Tab back
+    elif scenario == "edit mode after select part, heat map shown":
+        obj.pcaseg.display = "PROTRUSION"
+        assert bpy.ops.pcaseg.select_part(part=1) == {"FINISHED"}
+    return obj
+
+
+SPLIT_SCENARIOS = ["object mode, every face selected", "other objects selected",
+                   "edit mode with a face selection", "after select part",
+                   "edit mode after select part, heat map shown"]
+
+
+@pytest.mark.parametrize("scenario", SPLIT_SCENARIOS)
+def test_split_parts_never_changes_the_original(addon, scenario):
+    from conftest import snapshot
+
+    obj = _prepare_split(scenario)
+    mode = obj.mode
+    others = {o.name: (o.mode, len(o.data.polygons)) for o in bpy.data.objects}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    before, selection = snapshot(obj), _selection(obj.data)
+    n_faces = len(obj.data.polygons)
+    bpy.ops.object.mode_set(mode=mode)
+    counts = [p.n_faces for p in obj.pcaseg.parts]
+    names = [p.name for p in obj.pcaseg.parts]
+    objects_before = set(bpy.data.objects)
+
     assert bpy.ops.pcaseg.split_parts() == {"FINISHED"}
-    assert len(limbs.data.polygons) == n_faces and limbs.pcaseg.has_result
-    for name, count in zip(names, counts):
+
+    assert obj.mode == mode and bpy.context.view_layer.objects.active == obj
+    pieces = set(bpy.data.objects) - objects_before
+    for o in objects_before:
+        assert (o.mode, len(o.data.polygons)) == others[o.name], o.name
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert snapshot(obj) == before and _selection(obj.data) == selection
+    assert len(obj.data.polygons) == n_faces and obj.pcaseg.has_result
+    assert sum(len(p.data.polygons) for p in pieces) == n_faces
+    assert sorted(p.name for p in pieces) == sorted(f"Limbs {name}" for name in names)
+    for label, (name, count) in enumerate(zip(names, counts)):
         piece = bpy.data.objects[f"Limbs {name}"]
-        assert len(piece.data.polygons) == count
-        assert set(_labels(piece.data).tolist()) == {names.index(name)}
-        assert name in piece.vertex_groups  # Separate keeps groups and attributes
+        assert len(piece.data.polygons) == count and not piece.select_get()
+        assert set(_labels(piece.data).tolist()) == {label}
+        assert name in piece.vertex_groups and "UVMap" in piece.data.uv_layers
+        assert "temperature" in piece.data.attributes and "pcaseg_display" not in piece.data.attributes
+        assert [k.name for k in piece.data.shape_keys.key_blocks] == ["Basis", "Bend"]
+        assert not piece.pcaseg.has_result and piece.pcaseg.display == "OFF"
+        assert piece.mode == "OBJECT"
+    if obj.data.shape_keys:  # the moved vertex went with the piece that holds vertex 0
+        moved = [p for p in pieces
+                 if any(tuple(d.co) == (5.0, 5.0, 5.0) for d in p.data.shape_keys.key_blocks[1].data)]
+        assert len(moved) == 1
+
+
+def test_split_parts_puts_loose_vertices_in_the_body_only(limbs):
+    mesh = limbs.data
+    n = len(mesh.vertices)
+    mesh.vertices.add(1)
+    assert bpy.ops.pcaseg.split_parts() == {"FINISHED"}
+    body = bpy.data.objects["Limbs Body"]
+    assert len(mesh.vertices) == n + 1
+    loose = [o for o in bpy.data.objects if o.name.startswith("Limbs ")
+             and len(o.data.vertices) > len({i for p in o.data.polygons for i in p.vertices})]
+    assert loose == [body]
 
 
 def test_job_runs_on_a_thread_and_reports_progress(limbs):
