@@ -1,53 +1,56 @@
-"""How soon the Decompose button shows progress, in a real Blender window.
+"""Decompose in a real Blender window against headless: time and how steadily progress shows.
 
-    xvfb-run -a -s "-screen 0 1600x900x24" blender --factory-startup \
-        --python bench/ui_progress.py -- [MESH] [--json OUT.json]
+    .venv/bin/python -m bench.ui_progress [MESH] [--iterations 100 4000] [--repeat 3]
+        [--blender blender] [--json OUT.json]
 
-Loads MESH (default: ../shared/data/paper/Hand1.off, 100k faces), presses Decompose the
-way the button does (INVOKE_DEFAULT, worker thread and modal timer), and prints the
-seconds from the press to the first status-bar progress, the longest gap between two
-progress updates while the core runs, and the total. Numbers, not a test: the machine
-is shared and noisy.
+MESH defaults to ../shared/data/paper/feline.off ($PCASEG_SHARED_DATA) (99,732 faces). For each iteration count,
+Decompose runs in a Blender window under Xvfb, pressed the way the button does
+(INVOKE_DEFAULT: worker thread, modal timer, status bar), then headless (`blender -b`, the
+same Blender, execute without a thread); that --repeat times, alternating. Printed per iteration count:
+the median seconds in the window and headless and their ratio, the number of status-bar
+changes, and the longest stretch without a visible change (from the press to the
+finished summary). Numbers, not a test: the machine is shared and noisy.
+
+The same file is the script both Blenders run (with --session window|headless).
 """
 
+import argparse
 import json
+import os
+import shutil
+import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
-import bpy
-
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-import pcaseg_addon  # noqa: E402
-from pcaseg_addon.core.meshio import read_mesh  # noqa: E402
-from pcaseg_addon.operators.decompose import PCASEG_OT_decompose  # noqa: E402
-
-args = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-out_json = args[args.index("--json") + 1] if "--json" in args else None
-mesh_path = next((a for a in args if not a.startswith("--") and a != out_json),
-                 str(ROOT.parent / "shared" / "data" / "paper" / "Hand1.off"))
-updates = []  # (seconds since the press, fraction)
-state = {}
-
-# Every progress update goes through _status (a plain method, so it can be wrapped).
-_status = PCASEG_OT_decompose._status
+SHARED_DATA = Path(os.environ.get("PCASEG_SHARED_DATA") or ROOT.parent / "shared" / "data")
+FELINE = SHARED_DATA / "paper" / "feline.off"
 
 
-def _timed_status(self, context):
-    _status(self, context)
-    updates.append((time.perf_counter() - state["t0"], self._job.fraction))
+def _arguments(argv):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("mesh", nargs="?", default=str(FELINE))
+    parser.add_argument("--iterations", type=int, nargs="+", default=[100, 4000])
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--blender", default=shutil.which("blender") or "blender")
+    parser.add_argument("--json", help="write the numbers here too")
+    parser.add_argument("--session", choices=["window", "headless"], help=argparse.SUPPRESS)
+    parser.add_argument("--out", help=argparse.SUPPRESS)
+    return parser.parse_args(argv)
 
 
-PCASEG_OT_decompose._status = _timed_status
+# --- inside Blender ------------------------------------------------------------------------
 
+def _load(bpy, path):
+    from pcaseg_addon.core.meshio import read_mesh
 
-def load():
-    vertices, faces = read_mesh(mesh_path)
+    vertices, faces = read_mesh(path)
     for obj in list(bpy.data.objects):
         bpy.data.objects.remove(obj)
-    mesh = bpy.data.meshes.new(Path(mesh_path).stem)
+    mesh = bpy.data.meshes.new(Path(path).stem)
     mesh.from_pydata(vertices.tolist(), [], faces.tolist())
     obj = bpy.data.objects.new(mesh.name, mesh)
     bpy.context.scene.collection.objects.link(obj)
@@ -56,37 +59,139 @@ def load():
     return obj
 
 
-def press():
-    win = bpy.context.window_manager.windows[0]
-    area = max((a for a in win.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width)
-    with bpy.context.temp_override(window=win, screen=win.screen, area=area):
-        state["t0"] = time.perf_counter()
-        bpy.ops.pcaseg.decompose("INVOKE_DEFAULT")
-    bpy.app.timers.register(wait, first_interval=0.1)
+def _headless_session(bpy, args):
+    import pcaseg_addon
 
-
-def wait():
-    obj = bpy.context.view_layer.objects.active
-    if len(obj.pcaseg.parts) == 0 and time.perf_counter() - state["t0"] < 300:
-        return 0.1
-    total = time.perf_counter() - state["t0"]
-    times = [t for t, _ in updates]
-    gaps = [b - a for a, b in zip(times, times[1:])]
-    report = dict(mesh=Path(mesh_path).name, faces=len(obj.data.polygons),
-                  first_progress_seconds=round(times[0], 3) if times else None,
-                  progress_updates=len(times),
-                  longest_gap_seconds=round(max(gaps), 3) if gaps else None,
-                  total_seconds=round(total, 2), parts=len(obj.pcaseg.parts) - 1)
-    print("ui_progress:", json.dumps(report))
-    if out_json:
-        Path(out_json).write_text(json.dumps(report, indent=2))
-    bpy.ops.wm.quit_blender()
-
-
-def start():
     pcaseg_addon.register()
-    load()
-    bpy.app.timers.register(press, first_interval=1.0)
+    obj = _load(bpy, args.mesh)
+    runs = []
+    for iterations in args.iterations:
+        for _ in range(args.repeat):
+            obj.pcaseg.iterations = iterations
+            t0 = time.perf_counter()
+            assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+            runs.append(dict(iterations=iterations, seconds=time.perf_counter() - t0))
+            bpy.ops.pcaseg.clear()
+    Path(args.out).write_text(json.dumps(runs))
 
 
-bpy.app.timers.register(start, first_interval=1.0)
+def _window_session(bpy, args):
+    import pcaseg_addon
+    from pcaseg_addon.operators.decompose import PCASEG_OT_decompose
+
+    todo = [it for it in args.iterations for _ in range(args.repeat)]
+    runs, state = [], {"sets": []}
+
+    # Every status-bar change, with its time: what the artist sees move.
+    status_text_set = bpy.types.WorkSpace.status_text_set
+
+    def timed_status_text_set(self, text):
+        state["sets"].append((time.perf_counter(), text))
+        return status_text_set(self, text)
+
+    bpy.types.WorkSpace.status_text_set = timed_status_text_set
+    finish = PCASEG_OT_decompose._finish
+
+    def timed_finish(self, job, skipped, context):
+        out = finish(self, job, skipped, context)
+        state["done"] = time.perf_counter()
+        return out
+
+    PCASEG_OT_decompose._finish = timed_finish
+
+    def override():
+        win = bpy.context.window_manager.windows[0]
+        area = max((a for a in win.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width)
+        return bpy.context.temp_override(window=win, screen=win.screen, area=area)
+
+    def press():
+        obj = bpy.context.view_layer.objects.active
+        obj.pcaseg.iterations = todo[len(runs)]
+        state.update(sets=[], done=None)
+        with override():
+            state["t0"] = time.perf_counter()
+            bpy.ops.pcaseg.decompose("INVOKE_DEFAULT")
+        bpy.app.timers.register(wait, first_interval=0.05)
+
+    def wait():
+        if state["done"] is None:
+            if time.perf_counter() - state["t0"] > 600:
+                bpy.ops.wm.quit_blender()
+            return 0.05
+        t0, done = state["t0"], state["done"]
+        # The visible changes while it runs: the press, each new text, the summary.
+        times = [t0] + [t for t, text in state["sets"] if text and t <= done] + [done]
+        gaps = [b - a for a, b in zip(times, times[1:])]
+        runs.append(dict(iterations=todo[len(runs)], seconds=done - t0,
+                         status_changes=len(times) - 2, longest_stretch=max(gaps)))
+        with override():
+            bpy.ops.pcaseg.clear()
+        if len(runs) < len(todo):
+            bpy.app.timers.register(press, first_interval=1.0)
+        else:
+            Path(args.out).write_text(json.dumps(runs))
+            bpy.ops.wm.quit_blender()
+        return None
+
+    def start():
+        pcaseg_addon.register()
+        _load(bpy, args.mesh)
+        bpy.app.timers.register(press, first_interval=1.0)
+
+    bpy.app.timers.register(start, first_interval=1.0)
+
+
+# --- the driver ------------------------------------------------------------------------------
+
+def _run_blender(args, session, out):
+    script = [str(Path(__file__).resolve()), "--", args.mesh, "--session", session,
+              "--out", str(out), "--repeat", "1",
+              "--iterations", *map(str, args.iterations)]
+    blender = [args.blender, "--factory-startup", "-noaudio", "--python-exit-code", "1"]
+    if session == "headless":
+        cmd = blender[:1] + ["-b"] + blender[1:] + ["--python", *script]
+    else:
+        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x900x24", *blender,
+               "--window-geometry", "0", "0", "1600", "900", "--python", *script]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL, timeout=3600)
+    return json.loads(out.read_text())
+
+
+def main(argv=None):
+    args = _arguments(argv)
+    if not Path(args.mesh).exists():
+        sys.exit(f"ui_progress: no mesh {args.mesh} (the shared data is absent)")
+    window, headless = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(args.repeat):  # alternated, so that the machine's load hits both alike
+            window += _run_blender(args, "window", Path(tmp) / "window.json")
+            headless += _run_blender(args, "headless", Path(tmp) / "headless.json")
+    rows = []
+    for iterations in args.iterations:
+        w = [r for r in window if r["iterations"] == iterations]
+        h = [r["seconds"] for r in headless if r["iterations"] == iterations]
+        row = dict(iterations=iterations,
+                   window_seconds=[round(r["seconds"], 2) for r in w],
+                   headless_seconds=[round(s, 2) for s in h],
+                   ratio=round(statistics.median(r["seconds"] for r in w) / statistics.median(h), 3),
+                   status_changes=[r["status_changes"] for r in w],
+                   longest_stretch=[round(r["longest_stretch"], 2) for r in w])
+        rows.append(row)
+        print(f"{Path(args.mesh).name} iterations={iterations}: window {row['window_seconds']} s, "
+              f"headless {row['headless_seconds']} s, median ratio {row['ratio']}; "
+              f"{row['status_changes']} status changes, longest stretch without a visible "
+              f"change {row['longest_stretch']} s")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+
+
+if __name__ == "__main__":
+    if "--session" in sys.argv:  # inside Blender
+        import bpy
+
+        _args = _arguments(sys.argv[sys.argv.index("--") + 1:])
+        sys.path.insert(0, str(ROOT))
+        (_window_session if _args.session == "window" else _headless_session)(bpy, _args)
+    else:
+        main()

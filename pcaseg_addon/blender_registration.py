@@ -3,8 +3,9 @@
 import bpy
 
 from . import operators, panels, properties
+from .blender import display
 
-_modules = (properties, *operators.modules, *panels.modules)
+_modules = (properties, *operators.modules, *panels.modules, display)
 _cli_handle = None
 
 

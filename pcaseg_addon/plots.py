@@ -30,10 +30,25 @@ _RAMP = np.array([(0.267, 0.005, 0.329), (0.283, 0.141, 0.458), (0.254, 0.265, 0
                   (0.741, 0.873, 0.150), (0.993, 0.906, 0.144)])
 
 
+# A diverging ramp (cool-warm, Moreland), sampled: blue = negative, grey = 0, red = positive.
+_DIVERGING = np.array([(0.230, 0.299, 0.754), (0.384, 0.510, 0.918), (0.553, 0.690, 0.996),
+                       (0.722, 0.816, 0.957), (0.865, 0.865, 0.865), (0.958, 0.773, 0.690),
+                       (0.958, 0.604, 0.484), (0.865, 0.384, 0.302), (0.706, 0.016, 0.150)])
+
+
+def _sample(table, t):
+    t = np.clip(np.nan_to_num(np.asarray(t, np.float64)), 0.0, 1.0) * (len(table) - 1)
+    return np.stack([np.interp(t, np.arange(len(table)), table[:, k]) for k in range(3)], axis=1)
+
+
 def srgb_ramp(values):
-    """(n, 3) sRGB colours for values in [0, 1]."""
-    t = np.clip(np.nan_to_num(np.asarray(values, np.float64)), 0.0, 1.0) * (len(_RAMP) - 1)
-    return np.stack([np.interp(t, np.arange(len(_RAMP)), _RAMP[:, k]) for k in range(3)], axis=1)
+    """(n, 3) sRGB colours of the sequential ramp for values in [0, 1]."""
+    return _sample(_RAMP, values)
+
+
+def srgb_diverging(values):
+    """(n, 3) sRGB colours of the diverging ramp for values in [-1, 1] (0 is grey)."""
+    return _sample(_DIVERGING, (np.asarray(values, np.float64) + 1.0) / 2.0)
 
 
 def to_linear(srgb):

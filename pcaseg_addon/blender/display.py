@@ -1,55 +1,118 @@
 """Show a result in the viewport: parts, protrusion or the first component as colours.
 
 A corner colour attribute ``pcaseg_display`` is made the active colour attribute and the
-3D viewports' Solid shading shows it (colour type "Attribute"). Switching back to Off
-restores the user's shading and active colour attribute and removes the attribute.
+3D viewports' Solid shading shows it (colour type "Attribute"); a legend (the parts'
+swatches, or the colour ramp with its minimum and maximum) is drawn over the viewports.
+Each choice looks different from the others and from the part materials:
+
+- Parts: the part colours with a dark line along every border between parts;
+- Protrusion: a sequential ramp (dark blue = 0, yellow = most protruding);
+- First component: a diverging ramp centred on 0 (blue below, grey at 0, red above).
+
+Switching back to Off restores the user's shading and active colour attribute and removes
+the attribute. The shading is also restored as soon as no object shows a result any more,
+whatever happened to it (deleted, undone, cleared by a script): a depsgraph, undo and load
+handler checks.
 """
 
 import bpy
 import numpy as np
+from bpy.app.handlers import persistent
 
 from .. import plots
 from . import mesh_data, results
 
 DISPLAY_ATTRIBUTE = results.DISPLAY_ATTRIBUTE
+BORDER_DARKNESS = 0.15  # part colour scale at the corners on a border between parts
+
+# What is shown now: {"object": name, "shading": "TYPE|COLOR_TYPE", "legend": dict}, or None.
+_shown = None
+
 
 def ramp(values):
-    """(n, 4) linear RGBA for values in [0, 1]."""
-    linear = plots.to_linear(plots.srgb_ramp(values))
+    """(n, 4) linear RGBA of the sequential ramp for values in [0, 1]."""
+    return _linear(plots.srgb_ramp(values))
+
+
+def diverging(values):
+    """(n, 4) linear RGBA of the diverging ramp for values in [-1, 1]."""
+    return _linear(plots.srgb_diverging(values))
+
+
+def _linear(srgb):
+    linear = plots.to_linear(srgb)
     return np.column_stack([linear, np.ones(len(linear))])
 
 
-def face_colours(obj, mode):
-    """(n_faces, 4) colours of obj's faces for a display mode."""
+def _face_attribute(mesh, name, dtype):
+    if name in mesh.attributes:
+        return results.face_values(mesh, name, dtype)
+    return np.zeros(len(mesh.polygons), dtype)
+
+
+def corner_colours(obj, mode):
+    """(n_corners, 4) linear colours of obj's face corners for a display mode, and the
+    legend that explains them."""
     mesh = obj.data
-
-    def face_attribute(name, dtype):
-        if name in mesh.attributes:
-            return results.face_values(mesh, name, dtype)
-        return np.zeros(len(mesh.polygons), dtype)
-
+    corner_face = mesh_data.loop_faces(mesh)
     if mode == "PARTS":
-        labels = face_attribute(results.PART_ATTRIBUTE, np.int32)
-        palette = np.array([results.part_colour(k) for k in range(int(labels.max(initial=0)) + 1)])
-        return palette[labels]
+        labels = _face_attribute(mesh, results.PART_ATTRIBUTE, np.int32)
+        n = int(labels.max(initial=0)) + 1
+        palette = np.array([results.part_colour(k) for k in range(n)])
+        corner_label = labels[corner_face]
+        corner_vertex = np.empty(len(mesh.loops), np.int32)
+        mesh.loops.foreach_get("vertex_index", corner_vertex)
+        # A vertex whose faces belong to more than one part is on a border.
+        low = np.full(len(mesh.vertices), n, np.int64)
+        high = np.full(len(mesh.vertices), -1, np.int64)
+        np.minimum.at(low, corner_vertex, corner_label)
+        np.maximum.at(high, corner_vertex, corner_label)
+        colours = palette[corner_label]
+        on_border = (low != high)[corner_vertex]
+        colours[on_border, :3] *= BORDER_DARKNESS
+        names = {p.label: p.name for p in obj.pcaseg.parts}
+        legend = dict(title="Parts", swatches=[(names.get(k, f"Part {k}"), plots.srgb_colour(k))
+                                               for k in range(n)])
+        return colours, legend
     if mode == "PROTRUSION":
-        return ramp(face_attribute(results.PROTRUSION_ATTRIBUTE, np.float32))
-    c1 = face_attribute(results.C1_ATTRIBUTE, np.float32)
-    span = float(c1.max() - c1.min()) if len(c1) else 0.0
-    return ramp((c1 - c1.min()) / span if span > 0 else np.zeros_like(c1))
+        p = _face_attribute(mesh, results.PROTRUSION_ATTRIBUTE, np.float32)
+        lo, hi = (float(p.min()), float(p.max())) if len(p) else (0.0, 0.0)
+        legend = dict(title="Protrusion", ramp=plots.srgb_ramp(np.linspace(0, 1, 32)),
+                      ticks=[(0.0, f"{lo:.2f} min"), (1.0, f"{hi:.2f} max")])
+        span = hi - lo
+        return ramp((p - lo) / span if span > 0 else np.zeros_like(p))[corner_face], legend
+    c1 = _face_attribute(mesh, results.C1_ATTRIBUTE, np.float32)
+    lo, hi = (float(c1.min()), float(c1.max())) if len(c1) else (0.0, 0.0)
+    scale = max(abs(lo), abs(hi)) or 1.0
+    # The bar spans min..max of the diverging ramp, so 0 sits where the colours turn.
+    ticks = [(0.0, f"{lo:.2f} min"), (1.0, f"{hi:.2f} max")]
+    zero = -lo / (hi - lo) if hi > lo else 0.5
+    if 0.2 < zero < 0.8:
+        ticks.insert(1, (zero, "0"))
+    legend = dict(title="First component",
+                  ramp=plots.srgb_diverging(np.linspace(lo, hi, 32) / scale), ticks=ticks)
+    return diverging(c1 / scale)[corner_face], legend
 
 
-def _viewports(context):
-    screen = getattr(context, "screen", None)
-    if screen is None:
-        return []
-    return [area.spaces.active for area in screen.areas if area.type == "VIEW_3D"]
+def _areas():
+    """The 3D Viewport areas of every open window (of the context's screen without one)."""
+    wm = bpy.context.window_manager
+    screens = [window.screen for window in wm.windows] if wm else []
+    if not screens and getattr(bpy.context, "screen", None) is not None:
+        screens = [bpy.context.screen]
+    return [area for screen in screens for area in screen.areas if area.type == "VIEW_3D"]
 
 
-def apply(obj, context):
+def _viewports():
+    return [area.spaces.active for area in _areas()]
+
+
+def apply(obj, context=None):
     """Show obj.pcaseg.display in the viewports (call in any mode)."""
+    global _shown
     state = obj.pcaseg
     mode = state.display
+    legend = None
     with mesh_data.object_mode(obj):
         mesh = obj.data
         active = results.ActiveIndices(obj)
@@ -58,7 +121,7 @@ def apply(obj, context):
         else:
             if DISPLAY_ATTRIBUTE not in mesh.attributes:
                 state.saved_active_colour = mesh.color_attributes.active_color_name or ""
-            colours = face_colours(obj, mode)[mesh_data.loop_faces(mesh)]
+            colours, legend = corner_colours(obj, mode)
             attr = mesh.attributes.get(DISPLAY_ATTRIBUTE)
             if attr is None:
                 attr = mesh.color_attributes.new(DISPLAY_ATTRIBUTE, "FLOAT_COLOR", "CORNER")
@@ -66,17 +129,33 @@ def apply(obj, context):
             mesh.color_attributes.active_color = attr
         active.restore()
         mesh.update()
-    for space in _viewports(context):
-        shading = space.shading
-        if mode == "OFF":
-            if state.saved_shading:
-                shading.type, shading.color_type = state.saved_shading.split("|")
-            continue
-        if not state.saved_shading:
-            state.saved_shading = f"{shading.type}|{shading.color_type}"
-        shading.type, shading.color_type = "SOLID", "VERTEX"
     if mode == "OFF":
+        _restore_shading(state.saved_shading)
         state.saved_shading = ""
+        if _shown is not None and _shown["object"] == obj.name:
+            _shown = None
+        return
+    spaces = _viewports()
+    if not state.saved_shading:
+        shown_elsewhere = _shown is not None and _shown["object"] != obj.name
+        if shown_elsewhere:  # the viewports already show another object's result
+            state.saved_shading = _shown["shading"]
+        elif spaces:
+            state.saved_shading = f"{spaces[0].shading.type}|{spaces[0].shading.color_type}"
+    for space in spaces:
+        space.shading.type, space.shading.color_type = "SOLID", "VERTEX"
+    _shown = dict(object=obj.name, shading=state.saved_shading, legend=legend)
+    _redraw()
+
+
+def _restore_shading(saved):
+    if not saved:
+        return
+    kind, colour = saved.split("|")
+    for space in _viewports():
+        if (space.shading.type, space.shading.color_type) == ("SOLID", "VERTEX"):
+            space.shading.type, space.shading.color_type = kind, colour
+    _redraw()
 
 
 def remove_attribute(mesh, state):
@@ -90,8 +169,94 @@ def remove_attribute(mesh, state):
     state.saved_active_colour = ""
 
 
-def switch_off(obj, context):
+def switch_off(obj, context=None):
     """Back to the user's shading, without calling the property's update callback."""
     if obj.pcaseg.display != "OFF":
         obj.pcaseg["display"] = 0
-        apply(obj, context)
+        apply(obj)
+
+
+def _showing(obj):
+    return (obj is not None and obj.type == "MESH" and obj.users > 0
+            and obj.pcaseg.display != "OFF" and DISPLAY_ATTRIBUTE in obj.data.attributes)
+
+
+@persistent
+def _check(*_args):
+    """After any change: if the object shown is gone or no longer shown, give the
+    viewports their shading back (or follow it when it was only renamed)."""
+    global _shown
+    if _shown is None:
+        return
+    if _showing(bpy.data.objects.get(_shown["object"])):
+        return
+    obj = next((o for o in bpy.data.objects if _showing(o)), None)
+    if obj is not None:
+        _shown["object"] = obj.name
+        return
+    saved, _shown = _shown["shading"], None
+    _restore_shading(saved)
+
+
+@persistent
+def _rescan(*_args):
+    """After loading a file or an undo step: find the object shown, if any."""
+    global _shown
+    obj = next((o for o in bpy.data.objects if _showing(o)), None)
+    if obj is None:
+        _check()
+        return
+    try:
+        _, legend = corner_colours(obj, obj.pcaseg.display)
+    except Exception:  # an object in Edit Mode or half-restored: no legend then
+        legend = None
+    _shown = dict(object=obj.name, shading=obj.pcaseg.saved_shading, legend=legend)
+
+
+def shown():
+    """(object name, legend) of what the viewports show now, or None."""
+    return None if _shown is None else (_shown["object"], _shown["legend"])
+
+
+def _redraw():
+    for area in _areas():
+        area.tag_redraw()
+
+
+# --- the legend --------------------------------------------------------------------------
+
+_draw_handle = None
+
+
+def _draw_legend():
+    if _shown is None or not _shown["legend"]:
+        return
+    space = bpy.context.space_data
+    if space is None or (space.shading.type, space.shading.color_type) != ("SOLID", "VERTEX"):
+        return
+    from . import legend
+
+    legend.draw(bpy.context, _shown["legend"])
+
+
+_HANDLERS = ("depsgraph_update_post", "undo_post", "redo_post", "load_post")
+
+
+def register():
+    global _draw_handle
+    _draw_handle = bpy.types.SpaceView3D.draw_handler_add(_draw_legend, (), "WINDOW", "POST_PIXEL")
+    for name in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(_check if name == "depsgraph_update_post" else _rescan)
+
+
+def unregister():
+    global _draw_handle, _shown
+    for name in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        for fn in (_check, _rescan):
+            if fn in handlers:
+                handlers.remove(fn)
+    if _draw_handle is not None:
+        bpy.types.SpaceView3D.draw_handler_remove(_draw_handle, "WINDOW")
+        _draw_handle = None
+    _shown = None

@@ -37,12 +37,17 @@ def edge_cut_costs(graph, vertices, centroid, normal):
     return np.maximum(length / (1.0 + CONCAVITY_DISCOUNT * bend * concave), 1e-15), length
 
 
-def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH):
-    """Return new labels where every part's border to the body is a shortest separating loop."""
+def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH,
+                     progress=None):
+    """Return new labels where every part's border to the body is a shortest separating loop.
+    `progress(fraction)` is called after each part."""
     labels = labels.copy()
     cost, length = edge_cut_costs(graph, vertices, centroid, normal)
-    for part in range(1, int(labels.max()) + 1):
+    n_parts = int(labels.max())
+    for part in range(1, n_parts + 1):
         clean_part_border(labels, part, graph, cost, length, band_width)
+        if progress is not None:
+            progress(part / n_parts)
     return labels
 
 

@@ -71,21 +71,41 @@ class DecomposeResult:
     principal_axes: np.ndarray = field(default=None, repr=False)
 
 
+def expected_work(n_vertices, n_faces, iterations, n_base, boundary_cleanup):
+    """Each stage's share of the expected run time, from the sizes that drive it.
+
+    Microseconds per unit, measured on the paper's meshes (4k-100k faces, ``bench``): the
+    smoothing costs per vertex and iteration, the protrusion per base patch and node of
+    the graph its Dijkstras run on (the dual graph, or above FINE_MAX_FACES the patch
+    graph, which first costs a few passes over the faces), the rest per face.
+    """
+    nodes = n_faces if n_faces <= protrusion.FINE_MAX_FACES else protrusion.PATCH_CELLS * protrusion.GRIDS
+    patch_graph = 5.0 * n_faces if n_faces > protrusion.FINE_MAX_FACES else 0.0
+    work = dict(smoothing=0.025 * n_vertices * iterations,
+                dual_graph=1.0 * n_faces,
+                protrusion=0.2 * n_base * min(nodes, n_faces) + patch_graph,
+                pca=0.3 * n_faces,
+                labelling=1.5 * n_faces,
+                boolean=0.1 * n_faces,
+                boundary=8.0 * n_faces if boundary_cleanup else 0.0)
+    total = sum(work.values()) or 1.0
+    return {stage: w / total for stage, w in work.items()}
+
+
 class _Progress:
-    """Maps per-stage progress to one overall fraction; the callback may cancel."""
+    """Maps per-stage progress to one overall fraction, each stage weighted by its expected
+    work so that the bar moves at an even pace; the callback may cancel."""
 
-    WEIGHTS = dict(smoothing=0.1, dual_graph=0.05, protrusion=0.6, pca=0.02,
-                   labelling=0.08, boolean=0.02, boundary=0.13)
-
-    def __init__(self, callback):
+    def __init__(self, callback, weights):
         self.callback = callback
+        self.weights = weights
         self.done = 0.0
         self.seconds = dict.fromkeys(STAGES, 0.0)
 
     def report(self, stage, fraction):
         if self.callback is None:
             return
-        overall = self.done + self.WEIGHTS[stage] * min(max(fraction, 0.0), 1.0)
+        overall = self.done + self.weights[stage] * min(max(fraction, 0.0), 1.0)
         if self.callback(min(overall, 1.0), stage) is False:
             raise Cancelled(f"Cancelled during {stage}.")
 
@@ -94,7 +114,7 @@ class _Progress:
         t0 = time.perf_counter()
         out = fn(*args, **kwargs)
         self.seconds[stage] += time.perf_counter() - t0
-        self.done += self.WEIGHTS[stage] * share
+        self.done += self.weights[stage] * share
         self.report(stage, 0.0)
         return out
 
@@ -119,8 +139,9 @@ def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="def
     _check_parameters(delta, iterations, lam, params)
     params.update(preset=preset, delta=float(delta), iterations=int(iterations), lam=float(lam))
 
-    tracker = _Progress(progress)
     mesh, valid = prepare_mesh(vertices, faces, face_sizes)
+    tracker = _Progress(progress, expected_work(len(mesh.vertices), mesh.n_faces, iterations,
+                                                params["n_base"], params["boundary_cleanup"]))
     messages = list(mesh.messages)
     m_in = len(valid)
 
@@ -236,6 +257,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
 
     def label():
         tree = labelling.merge_tree(graph.face_a, graph.face_b, c1)
+        tracker.report("labelling", 0.5 * share)
         kept = labelling.kept_maxima(tree, c1, params["persistence"])
         kept = kept[c1[tree.basin_peak[kept]] > 0]
         if params["cut"] == "zero":
@@ -257,7 +279,8 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig)
     if params["boundary_cleanup"] and labels.max() > 0:
         labels = tracker.run("boundary", boundary.clean_boundaries, labels, graph, vertices,
-                             centroid_orig, normal_orig, params["band_width"], share=share)
+                             centroid_orig, normal_orig, params["band_width"], share=share,
+                             progress=lambda f: tracker.report("boundary", f * share))
     if params["max_border_ratio"] > 0 and labels.max() > 0:
         labels = drop_unattached_parts(labels, graph, vertices, area_orig,
                                        params["max_border_ratio"])

@@ -32,6 +32,6 @@ def smooth_vertices(mesh, delta, iterations, progress=None):
     step = (1.0 - delta) * sp.identity(w.shape[0], format="csr") + delta * w
     for i in range(int(iterations)):
         v = step @ v
-        if progress is not None and i % 20 == 0:
-            progress(i / iterations)
+        if progress is not None:
+            progress((i + 1) / iterations)
     return v

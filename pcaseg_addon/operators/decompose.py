@@ -1,6 +1,14 @@
+import time
+
 import bpy
 
 from ..blender import run
+
+# Each status-bar change redraws the window (all of it with software OpenGL), which costs
+# the worker thread CPU time: change it only when its text changes, at most this often.
+STATUS_INTERVAL = 0.25
+# How long the finished summary or the cancel message stays in the status bar.
+MESSAGE_SECONDS = 8.0
 
 # Events that only move the view: let them through while the job runs. Everything else
 # is swallowed so that the mesh cannot change under the worker thread.
@@ -28,7 +36,7 @@ class PCASEG_OT_decompose(bpy.types.Operator):
             self.report({"ERROR"}, f"Could not read the mesh: {exc}")
             return {"CANCELLED"}
         job.start().wait()
-        return self._finish(job, skipped)
+        return self._finish(job, skipped, context)
 
     def invoke(self, context, event):
         """The button: run on a worker thread with progress; Esc cancels."""
@@ -41,7 +49,8 @@ class PCASEG_OT_decompose(bpy.types.Operator):
             self.report({"ERROR"}, f"Could not read the mesh: {exc}")
             return {"CANCELLED"}
         wm = context.window_manager
-        self._timer = wm.event_timer_add(0.05, window=context.window)
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        self._shown, self._shown_at, self._writing = None, 0.0, False
         wm.progress_begin(0, 100)
         wm.modal_handler_add(self)
         self._status(context)
@@ -52,21 +61,37 @@ class PCASEG_OT_decompose(bpy.types.Operator):
         if event.type == "ESC" and event.value == "PRESS":
             job.cancel()
         if event.type == "TIMER":
-            if job.done:
+            if job.done and job.cancelled:
                 self._stop(context)
-                if job.cancelled:
-                    self.report({"WARNING"}, "Decompose cancelled; the mesh is unchanged")
-                    return {"CANCELLED"}
-                return self._finish(job, self._skipped)
-            self._status(context)
+                message = "Decompose cancelled; the mesh is unchanged"
+                self.report({"WARNING"}, message)
+                show_message(context, f"PCASeg: {message}")
+                return {"CANCELLED"}
+            if job.done and self._writing:
+                self._stop(context)
+                return self._finish(job, self._skipped, context)
+            if job.done:  # say so first: writing blocks the window for a moment
+                self._writing = True
+                self._show(context, "PCASeg: writing the results…", force=True)
+            else:
+                self._status(context)
         if event.type in _NAVIGATION:
             return {"PASS_THROUGH"}
         return {"RUNNING_MODAL"}
 
     def _status(self, context):
         job = self._job
-        context.window_manager.progress_update(int(100 * job.fraction))
-        text = f"PCASeg: {job.stage or 'starting'} {100 * job.fraction:.0f}%   (Esc to cancel)"
+        percent = int(100 * job.fraction)
+        self._show(context, f"PCASeg: {job.stage or 'starting'} {percent}%   (Esc to cancel)")
+
+    def _show(self, context, text, force=False):
+        """Set the status text (and the cursor's progress) if it changed, at most every
+        STATUS_INTERVAL seconds."""
+        now = time.perf_counter()
+        if text == self._shown or (not force and now - self._shown_at < STATUS_INTERVAL):
+            return
+        self._shown, self._shown_at = text, now
+        context.window_manager.progress_update(int(100 * self._job.fraction))
         context.workspace.status_text_set(text)
 
     def _stop(self, context):
@@ -75,7 +100,7 @@ class PCASEG_OT_decompose(bpy.types.Operator):
         wm.progress_end()
         context.workspace.status_text_set(None)
 
-    def _finish(self, job, skipped):
+    def _finish(self, job, skipped, context):
         try:
             done = job.finish()
         except Exception as exc:
@@ -88,12 +113,30 @@ class PCASEG_OT_decompose(bpy.types.Operator):
         for obj, result, seconds in done:
             for message in result.messages:
                 self.report({"INFO"}, f"{obj.name}: {message}")
-        # The last report is the one the status bar shows.
-        for obj, result, seconds in done:
-            self.report({"INFO"}, run.summary(obj, result, seconds))
+        summaries = [run.summary(obj, result, seconds) for obj, result, seconds in done]
+        for text in summaries:
+            self.report({"INFO"}, text)
+        if summaries:
+            show_message(context, "PCASeg: " + "; ".join(summaries))
         for area in bpy.context.screen.areas if bpy.context.screen else ():
             area.tag_redraw()
         return {"FINISHED"} if done else {"CANCELLED"}
+
+
+def show_message(context, text, seconds=MESSAGE_SECONDS):
+    """Show text in the status bar of context's window for a few seconds (a report alone
+    only reaches the Info editor when a modal operator ends)."""
+    window, workspace = context.window, context.workspace
+    if window is None or workspace is None or bpy.app.background:
+        return
+    workspace.status_text_set(text)
+
+    def clear():
+        if window in bpy.context.window_manager.windows[:]:
+            with bpy.context.temp_override(window=window):
+                workspace.status_text_set(None)
+
+    bpy.app.timers.register(clear, first_interval=seconds)
 
 
 classes = (PCASEG_OT_decompose,)

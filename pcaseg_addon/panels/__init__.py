@@ -1,5 +1,5 @@
-"""PCASeg's sidebar panels (3D Viewport > Sidebar > PCASeg)."""
+"""PCASeg's sidebar panels (3D Viewport > Sidebar > PCASeg) and menu entries."""
 
-from . import main
+from . import main, menus
 
-modules = (main,)
+modules = (main, menus)

@@ -31,7 +31,8 @@ def shown(addon):
 
 
 def test_parts_protrusion_and_first_component(shown):
-    from pcaseg_addon.blender import mesh_data, results
+    from pcaseg_addon import plots
+    from pcaseg_addon.blender import display, mesh_data, results
 
     obj, _, shading = shown
     mesh = obj.data
@@ -43,15 +44,61 @@ def test_parts_protrusion_and_first_component(shown):
     labels = np.empty(len(mesh.polygons), np.int32)
     mesh.attributes["pcaseg_part"].data.foreach_get("value", labels)
     expected = np.array([results.part_colour(k) for k in labels])[mesh_data.loop_faces(mesh)]
-    np.testing.assert_allclose(_corner_colours(mesh), expected, atol=1e-6)
     parts = _corner_colours(mesh).copy()
+    # The part colours, with a dark line along the borders: not what the materials show.
+    inside = np.isclose(parts, expected, atol=1e-6).all(axis=1)
+    border = np.isclose(parts[:, :3], expected[:, :3] * display.BORDER_DARKNESS, atol=1e-6).all(axis=1)
+    assert (inside | border).all() and 0.02 < border.mean() < 0.5
+    name, legend = display.shown()
+    assert name == obj.name and [n for n, _ in legend["swatches"]] == [p.name for p in obj.pcaseg.parts]
+
     obj.pcaseg.display = "PROTRUSION"
     protrusion = _corner_colours(mesh).copy()
+    assert display.shown()[1]["title"] == "Protrusion"
     obj.pcaseg.display = "C1"
     c1 = _corner_colours(mesh)
     assert not np.allclose(parts, protrusion) and not np.allclose(protrusion, c1)
     assert np.isfinite(c1).all() and (c1 >= 0).all() and (c1 <= 1).all()
+    # Two different ramps: protrusion sequential (low is dark), c1 diverging (0 is grey).
+    values = results.face_values(mesh, "pcaseg_c1", np.float32)[mesh_data.loop_faces(mesh)]
+    grey = plots.to_linear(plots.srgb_diverging([0.0]))[0]
+    near_zero = np.abs(values) < 0.02 * np.abs(values).max()
+    assert near_zero.any() and np.allclose(c1[near_zero, :3], grey, atol=0.03)
+    ticks = [label for _, label in display.shown()[1]["ticks"]]
+    assert ticks[0].endswith("min") and ticks[-1].endswith("max")
     assert mesh.attributes.active.name == "temperature"  # the attribute list is left alone
+
+
+def test_deleting_the_shown_object_gives_the_shading_back(shown):
+    from pcaseg_addon.blender import display
+
+    obj, _, shading = shown
+    obj.pcaseg.display = "PROTRUSION"
+    assert shading.color_type == "VERTEX"
+    bpy.data.objects.remove(obj)
+    bpy.context.view_layer.update()  # as after any change: the depsgraph handler runs
+    assert (shading.type, shading.color_type) == ("SOLID", "MATERIAL")
+    assert display.shown() is None
+
+
+def test_renaming_the_shown_object_keeps_it_shown(shown):
+    from pcaseg_addon.blender import display
+
+    obj, _, shading = shown
+    obj.pcaseg.display = "C1"
+    obj.name = "Renamed"
+    bpy.context.view_layer.update()
+    assert shading.color_type == "VERTEX" and display.shown()[0] == "Renamed"
+    obj.pcaseg.display = "OFF"
+    assert (shading.type, shading.color_type) == ("SOLID", "MATERIAL")
+
+
+def test_a_script_removing_the_colours_gives_the_shading_back(shown):
+    obj, _, shading = shown
+    obj.pcaseg.display = "PARTS"
+    obj.data.attributes.remove(obj.data.attributes["pcaseg_display"])
+    bpy.context.view_layer.update()
+    assert (shading.type, shading.color_type) == ("SOLID", "MATERIAL")
 
 
 def test_off_restores_the_users_shading_and_colour_attribute(shown):

@@ -163,3 +163,26 @@ def test_presets_and_unknown_options():
         decompose(c.vertices, c.faces, preset="nope")
     with pytest.raises(TypeError):
         decompose(c.vertices, c.faces, colour="red")
+
+
+def test_progress_moves_evenly_and_ends_at_one():
+    """Each stage's share of the bar follows its expected work: no stage jumps the bar."""
+    c = make_creature(4, seed=1, resolution=16)
+    for iterations in (0, 100, 4000):
+        seen = []
+        decompose(c.vertices, c.faces, iterations=iterations,
+                  progress=lambda f, stage: seen.append(f) or True)
+        steps = np.diff(seen)
+        assert (steps >= -1e-12).all() and seen[-1] == 1.0, iterations
+        assert steps.max() <= 0.15, (iterations, steps.max())
+
+
+def test_expected_work_follows_the_iterations_faces_and_patches():
+    from pcaseg_addon.core.pipeline import expected_work
+
+    feline = dict(n_vertices=49864, n_faces=99732, n_base=128, boundary_cleanup=True)
+    default, long = expected_work(iterations=100, **feline), expected_work(iterations=4000, **feline)
+    assert sum(default.values()) == pytest.approx(1.0)
+    assert default["smoothing"] < 0.1 < default["protrusion"]
+    assert long["smoothing"] > 0.7
+    assert expected_work(iterations=100, **dict(feline, boundary_cleanup=False))["boundary"] == 0

@@ -1,0 +1,23 @@
+"""Decompose and Clear in the 3D Viewport's Object menu (Object Mode) and Face menu
+(Edit Mode), so that the menus and F3 search find them, not only the sidebar."""
+
+import bpy
+
+MENUS = ("VIEW3D_MT_object", "VIEW3D_MT_edit_mesh_faces")
+
+
+def draw(self, context):
+    layout = self.layout
+    layout.separator()
+    layout.operator("pcaseg.decompose", icon="MOD_EXPLODE")
+    layout.operator("pcaseg.clear", text="Clear Decomposition")
+
+
+def register():
+    for name in MENUS:
+        getattr(bpy.types, name).append(draw)
+
+
+def unregister():
+    for name in MENUS:
+        getattr(bpy.types, name).remove(draw)
