@@ -1,7 +1,8 @@
 """Pictures of a decomposition drawn with numpy alone (no plotting library in Blender).
 
 ``pca_plot`` draws the faces projected on PC1 x PC2 and PC1 x PC3, coloured by part,
-with the explained-variance percentages (the paper's Fig. 10); ``protrusion_histogram``
+with the explained-variance percentages, axis ticks and a legend of the parts (the
+paper's Fig. 10); ``protrusion_histogram``
 draws the distribution of the protrusion degree (Fig. 9). Both return an (H, W, 3) sRGB
 float array, top row first. Imports no bpy.
 """
@@ -73,6 +74,9 @@ _GLYPHS = {
     "a": "00000 01110 00001 01111 10001 10011 01101", "e": "00000 01110 10001 11111 10000 10001 01110",
     "f": "00110 01001 01000 11100 01000 01000 01000", "c": "00000 01110 10000 10000 10000 10001 01110",
     "/": "00001 00010 00010 00100 01000 01000 10000", " ": "00000 00000 00000 00000 00000 00000 00000",
+    "-": "00000 00000 00000 11111 00000 00000 00000", "B": "11110 10001 10001 11110 10001 10001 11110",
+    "d": "00001 00001 01101 10011 10001 10001 01111", "y": "00000 10001 10001 01111 00001 10001 01110",
+    "m": "00000 11010 10101 10101 10101 10001 10001", "+": "00000 00100 00100 11111 00100 00100 00000",
 }
 _FONT = {ch: np.array([[c == "1" for c in row] for row in rows.split()]) for ch, rows in _GLYPHS.items()}
 
@@ -93,43 +97,107 @@ def _frame(canvas, x0, y0, x1, y1, colour=(0.55, 0.55, 0.55)):
     canvas[y0:y1 + 1, x0] = canvas[y0:y1 + 1, x1] = colour
 
 
-def _scatter(canvas, box, x, y, colours, dot=2):
-    """Dots at data (x, y) scaled into box = (x0, y0, x1, y1) pixels."""
+def _text_width(text, scale=2):
+    return len(text) * 6 * scale - scale
+
+
+def nice_ticks(lo, hi, count=5):
+    """Round tick values (steps of 1, 2 or 5 times a power of ten) inside [lo, hi]."""
+    span = hi - lo
+    if not np.isfinite(span) or span <= 0:
+        return np.array([lo])
+    raw = span / count
+    power = 10.0 ** np.floor(np.log10(raw))
+    step = next(k * power for k in (1, 2, 5, 10) if k * power >= raw)
+    return np.arange(np.ceil(lo / step), np.floor(hi / step) + 1) * step
+
+
+def _tick_label(value, ticks):
+    step = ticks[1] - ticks[0] if len(ticks) > 1 else 1.0
+    decimals = int(max(0, -np.floor(np.log10(step)))) if step > 0 else 0
+    text = f"{value:.{decimals}f}"
+    return "0" if float(text) == 0 else text
+
+
+class _Axis:
+    """Maps data values in [lo, hi] to pixels in [first, last] (reversed for y)."""
+
+    def __init__(self, values, first, last, reverse=False):
+        self.lo, self.hi = (float(values.min()), float(values.max())) if len(values) else (0.0, 1.0)
+        if not self.hi > self.lo:
+            self.lo, self.hi = self.lo - 0.5, self.hi + 0.5
+        self.first, self.last, self.reverse = first, last, reverse
+
+    def __call__(self, v):
+        t = (np.asarray(v, np.float64) - self.lo) / (self.hi - self.lo)
+        if self.reverse:
+            t = 1.0 - t
+        return (self.first + t * (self.last - self.first)).astype(int)
+
+
+def _scatter(canvas, box, x, y, colours, x_name, y_name, dot=2):
+    """Dots at data (x, y) in box = (x0, y0, x1, y1) pixels, with ticks on both axes."""
     x0, y0, x1, y1 = box
     _frame(canvas, x0, y0, x1, y1)
+    ax = _Axis(x, x0 + 4, x1 - 4 - dot)
+    ay = _Axis(y, y0 + 4, y1 - 4 - dot, reverse=True)  # up is positive
+    tick = (0.35, 0.35, 0.35)
+    xt = nice_ticks(ax.lo, ax.hi)
+    for value, px in zip(xt, ax(xt)):
+        canvas[y1:y1 + 5, px] = tick
+        label = _tick_label(value, xt)
+        _text(canvas, label, px - _text_width(label) // 2, y1 + 8)
+    yt = nice_ticks(ay.lo, ay.hi)
+    for value, py in zip(yt, ay(yt)):
+        canvas[py, x0 - 5:x0] = tick
+        label = _tick_label(value, yt)
+        _text(canvas, label, x0 - 8 - _text_width(label), py - 7)
+    _text(canvas, x_name, (x0 + x1) // 2 - _text_width(x_name) // 2, y1 + 28)
+    _text(canvas, y_name, x0 - 8 - _text_width(y_name), y0 - 22)
     if not len(x):
         return
-
-    def to_pixels(v, lo, hi):
-        lo_v, hi_v = float(v.min()), float(v.max())
-        span = hi_v - lo_v if hi_v > lo_v else 1.0
-        return lo + 4 + ((v - lo_v) / span * (hi - lo - 8 - dot)).astype(int)
-
-    px = to_pixels(x, x0, x1)
-    py = to_pixels(-y, y0, y1)  # up is positive
+    px, py = ax(x), ay(y)
     for dx in range(dot):
         for dy in range(dot):
             canvas[py + dy, px + dx] = colours
 
 
-def pca_plot(projection, labels, explained, size=(1000, 460), max_points=40000):
-    """Faces on PC1 x PC2 and PC1 x PC3, coloured by part, with explained variance."""
+def _legend(canvas, x, y, names):
+    """A column of colour swatches with the parts' names, from pixel (x, y) down."""
+    for label, name in enumerate(names):
+        top = y + 22 * label
+        if top + 16 > canvas.shape[0]:
+            _text(canvas, "...", x, top)
+            return
+        canvas[top:top + 14, x:x + 14] = srgb_colour(label)
+        _text(canvas, name, x + 22, top)
+
+
+def pca_plot(projection, labels, explained, size=(1120, 500), max_points=40000, names=None):
+    """Faces on PC1 x PC2 and PC1 x PC3, coloured by part, with explained variance, axis
+    ticks and a legend; `names` are the parts' names (default Body, Part 1, ...)."""
     width, height = size
     canvas = np.ones((height, width, 3))
     projection = np.nan_to_num(np.asarray(projection, np.float64))
     labels = np.asarray(labels)
+    n_labels = int(labels.max(initial=0)) + 1
+    if names is None:
+        names = ["Body"] + [f"Part {k}" for k in range(1, n_labels)]
     order = np.argsort(labels, kind="stable")  # parts drawn over the body
     if len(order) > max_points:  # the same subset every time
         order = order[np.sort(np.random.default_rng(0).choice(len(order), max_points, replace=False))]
-    palette = np.array([srgb_colour(k) for k in range(int(labels.max(initial=0)) + 1)])
+    palette = np.array([srgb_colour(k) for k in range(n_labels)])
     colours = palette[labels[order]]
     pct = [100 * float(e) for e in explained]
-    half = width // 2
+    legend_width = 150
+    half = (width - legend_width) // 2
     for i, k in enumerate((1, 2)):
-        left = i * half + 20
-        box = (left, 50, left + half - 40, height - 20)
-        _text(canvas, f"PC1 {pct[0]:.1f}%  /  PC{k + 1} {pct[k]:.1f}%", left, 16)
-        _scatter(canvas, box, projection[order, 0], projection[order, k], colours)
+        left = i * half + 80
+        box = (left, 60, left + half - 100, height - 60)
+        _text(canvas, f"PC1 {pct[0]:.1f}%  /  PC{k + 1} {pct[k]:.1f}%", left, 12)
+        _scatter(canvas, box, projection[order, 0], projection[order, k], colours,
+                 "PC1", f"PC{k + 1}")
+    _legend(canvas, width - legend_width + 10, 60, names)
     return canvas
 
 

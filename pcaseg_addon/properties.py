@@ -66,10 +66,13 @@ class PCASegSettings(bpy.types.PropertyGroup):
         items=[("default", "Default", "The paper's method with the fixes that measure better"),
                ("paper", "Paper", "The paper taken as literally as it can run")],
         description="Variant of the method")
+    use_auto_base: BoolProperty(
+        name="Automatic Base Patches", default=True,
+        description="Use the preset's number of base patches (128)")
     n_base: IntProperty(
-        name="Base Patches", default=0, min=0, soft_max=500,
+        name="Base Patches", default=128, min=1, soft_max=500,  # 128: core.protrusion's default
         description="Number of equal-area patches the protrusion degree is measured from; "
-                    "0 chooses automatically. More is more exact and slower")
+                    "more is more exact and slower")
     use_auto_filtering: BoolProperty(
         name="Automatic Part Filtering", default=True,
         description="Use the preset's threshold for ignoring small bumps")
@@ -126,7 +129,7 @@ class PCASegSettings(bpy.types.PropertyGroup):
     def parameters(self):
         """Keyword arguments for pcaseg_addon.core.decompose()."""
         return dict(delta=self.delta, iterations=self.iterations, lam=self.lam,
-                    preset=self.preset, n_base=self.n_base or None,
+                    preset=self.preset, n_base=None if self.use_auto_base else self.n_base,
                     persistence=None if self.use_auto_filtering else self.persistence,
                     boundary_cleanup=self.boundary_cleanup)
 

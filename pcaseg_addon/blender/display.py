@@ -24,6 +24,9 @@ from . import mesh_data, results
 
 DISPLAY_ATTRIBUTE = results.DISPLAY_ATTRIBUTE
 BORDER_DARKNESS = 0.15  # part colour scale at the corners on a border between parts
+# The dark border band is this many vertex rings wide per 100 faces along the mesh's side
+# (sqrt of the face count), so that it reads as a line at any resolution.
+BORDER_RINGS_PER_100 = 1.5
 
 # What is shown now: {"object": name, "shading": "TYPE|COLOR_TYPE", "legend": dict}, or None.
 _shown = None
@@ -62,14 +65,20 @@ def corner_colours(obj, mode):
         corner_label = labels[corner_face]
         corner_vertex = np.empty(len(mesh.loops), np.int32)
         mesh.loops.foreach_get("vertex_index", corner_vertex)
-        # A vertex whose faces belong to more than one part is on a border.
+        # A vertex whose faces belong to more than one part is on a border; the band
+        # grows from there ring by ring (vertex -> its faces -> their vertices).
         low = np.full(len(mesh.vertices), n, np.int64)
         high = np.full(len(mesh.vertices), -1, np.int64)
         np.minimum.at(low, corner_vertex, corner_label)
         np.maximum.at(high, corner_vertex, corner_label)
+        band = low != high
+        rings = int(round(BORDER_RINGS_PER_100 * np.sqrt(len(mesh.polygons)) / 100))
+        for _ in range(rings):
+            touched = np.zeros(len(mesh.polygons), bool)
+            np.logical_or.at(touched, corner_face, band[corner_vertex])
+            band[corner_vertex[touched[corner_face]]] = True
         colours = palette[corner_label]
-        on_border = (low != high)[corner_vertex]
-        colours[on_border, :3] *= BORDER_DARKNESS
+        colours[band[corner_vertex], :3] *= BORDER_DARKNESS
         names = {p.label: p.name for p in obj.pcaseg.parts}
         legend = dict(title="Parts", swatches=[(names.get(k, f"Part {k}"), plots.srgb_colour(k))
                                                for k in range(n)])

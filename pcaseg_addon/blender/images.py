@@ -15,7 +15,9 @@ def to_pixels(canvas):
 
 def canvases(result):
     """{"pca": canvas, "protrusion": canvas} for a core result."""
-    return {"pca": plots.pca_plot(result.projection, result.labels, result.explained_variance_ratio),
+    names = [part["name"] for part in result.parts]
+    return {"pca": plots.pca_plot(result.projection, result.labels, result.explained_variance_ratio,
+                                  names=names),
             "protrusion": plots.protrusion_histogram(result.protrusion, result.face_area)}
 
 

@@ -1,5 +1,3 @@
-import textwrap
-
 import bpy
 
 from ..blender import run
@@ -40,7 +38,9 @@ class PCASEG_PT_main(_PCASegPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.scale_y = 1.4
         row.operator("pcaseg.decompose", icon="MOD_EXPLODE")
-        row.operator("pcaseg.clear", text="", icon="X")
+        clear = row.row(align=True)
+        clear.ui_units_x = 3.5
+        clear.operator("pcaseg.clear", text="Clear")
         if reason:
             layout.label(text=reason, icon="ERROR")
 
@@ -51,20 +51,26 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
+        # Full-width widgets with the name inside: the sidebar is too narrow for a label
+        # column (property split cut "Base Patches" to "Base Patc..." at its default width).
         settings = context.active_object.pcaseg
         layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
         layout.prop(settings, "preset")
-        layout.prop(settings, "n_base")
-        layout.prop(settings, "use_auto_filtering")
-        sub = layout.row()
-        sub.enabled = not settings.use_auto_filtering
-        sub.prop(settings, "persistence")
+        for auto, value, text in (("use_auto_base", "n_base", "Base Patches"),
+                                  ("use_auto_filtering", "persistence", "Part Filter")):
+            row = layout.row(align=True)
+            toggle = row.row(align=True)
+            toggle.ui_units_x = 2.5  # the value keeps the width its name needs
+            toggle.prop(settings, auto, text="Auto", toggle=True)
+            sub = row.row(align=True)
+            sub.enabled = not getattr(settings, auto)
+            sub.prop(settings, value, text=text)
         layout.prop(settings, "boundary_cleanup")
-        col = layout.column(heading="Write", align=True)
-        for name in ("vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots"):
-            col.prop(settings, "write_" + name)
+        layout.label(text="Write")
+        col = layout.column(align=True)
+        for name, text in (("vertex_groups", None), ("materials", None), ("face_sets", None),
+                           ("face_masks", None), ("analysis", "Analysis"), ("plots", None)):
+            col.prop(settings, "write_" + name, text=text)
 
 
 class PCASEG_UL_parts(bpy.types.UIList):
@@ -117,11 +123,32 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
             row.operator("pcaseg.show_plot", text="PCA Plot", icon="IMAGE_DATA").kind = "pca"
             row.operator("pcaseg.show_plot", text="Protrusion", icon="IMAGE_DATA").kind = "protrusion"
         box.label(text=f"Time: {settings.seconds:.2f} s")
-        # Labels do not wrap: cut the notes to the sidebar's width (about 7 px a character).
-        width = max(16, int(context.region.width / (7 * context.preferences.view.ui_scale)) - 6)
+        # Labels do not wrap: break the notes into lines that fit the sidebar.
+        scale = context.preferences.system.ui_scale
+        width = context.region.width - 60 * scale  # the icon, the margins, the tab column
         for note in settings.report.splitlines():
-            for i, line in enumerate(textwrap.wrap(note, width)):
+            for i, line in enumerate(wrap(note, width, scale)):
                 layout.label(text=line, icon="INFO" if i == 0 else "BLANK1")
+
+
+def wrap(text, width, scale=1.0):
+    """Lines of text no wider than width pixels in the UI font, broken between words."""
+    import blf
+
+    points = bpy.context.preferences.ui_styles[0].widget.points * scale
+    try:
+        blf.size(0, points)
+    except TypeError:  # Blender 3.x wants a dpi
+        blf.size(0, points, 72)
+    lines, line = [], ""
+    for word in text.split():
+        candidate = f"{line} {word}" if line else word
+        if line and blf.dimensions(0, candidate)[0] > width:
+            lines.append(line)
+            line = word
+        else:
+            line = candidate
+    return lines + [line] if line else lines
 
 
 classes = (PCASEG_PT_main, PCASEG_PT_advanced, PCASEG_UL_parts, PCASEG_PT_results)

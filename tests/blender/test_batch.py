@@ -106,7 +106,7 @@ def test_input_file_with_every_output(off_file, tmp_path, capsys):
     image.pixels.foreach_get(pixels)
     colours = np.unique(np.round(pixels.reshape(-1, 4)[:, :3], 1), axis=0)
     assert len(colours) > 5  # the parts' colours, not a blank image
-    for kind, size in (("pca", (1000, 460)), ("protrusion", (600, 360))):
+    for kind, size in (("pca", (1120, 500)), ("protrusion", (600, 360))):
         plot = bpy.data.images.load(str(tmp_path / f"limbs_{kind}.png"))
         assert tuple(plot.size) == size
     bpy.ops.wm.open_mainfile(filepath=out["blend"])

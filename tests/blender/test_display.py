@@ -143,7 +143,7 @@ def test_plots_are_packed_images_replaced_on_rerun_and_cleared(addon, tmp_path):
     assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
     pca, hist = obj.pcaseg.pca_image, obj.pcaseg.protrusion_image
     assert pca.name == "PCASeg PCA Limbs" and hist.name == "PCASeg Protrusion Limbs"
-    assert pca.packed_file is not None and tuple(pca.size) == (1000, 460)
+    assert pca.packed_file is not None and tuple(pca.size) == (1120, 500)
     pixels = np.empty(pca.size[0] * pca.size[1] * 4, np.float32)
     pca.pixels.foreach_get(pixels)
     rgb = pixels.reshape(-1, 4)[:, :3]

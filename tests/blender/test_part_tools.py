@@ -209,3 +209,26 @@ def test_invoke_without_an_event_loop_runs_to_the_end(addon):
     obj = limbs_object()
     assert bpy.ops.pcaseg.decompose("INVOKE_DEFAULT") == {"FINISHED"}
     assert obj.pcaseg.has_result
+
+
+def test_base_patches_automatic_is_an_explicit_toggle(addon):
+    s = limbs_object().pcaseg
+    assert s.use_auto_base and s.parameters()["n_base"] is None
+    s.use_auto_base, s.n_base = False, 64
+    assert s.parameters()["n_base"] == 64
+    assert type(s).bl_rna.properties["n_base"].hard_min == 1  # no magic 0
+
+
+def test_decompose_and_clear_are_in_the_object_and_face_menus(addon):
+    """The menus (and so F3 search, which searches menus) hold Decompose and Clear;
+    tests/gui drives F3 in a window."""
+    from pcaseg_addon.panels import menus
+
+    for name in ("VIEW3D_MT_object", "VIEW3D_MT_edit_mesh_faces"):
+        menu = getattr(bpy.types, name)
+        assert menus.draw in menu._dyn_ui_initialize(), name
+    menus.unregister()
+    try:
+        assert menus.draw not in bpy.types.VIEW3D_MT_object._dyn_ui_initialize()
+    finally:
+        menus.register()

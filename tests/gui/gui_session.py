@@ -7,10 +7,13 @@ Run by Blender with a real window (Debian's blender under Xvfb):
 
 Driven by a timer once the window is up, it does what a user would do:
 enable the add-on (installed in $BLENDER_USER_SCRIPTS/addons by the test),
-add a creature mesh, open the 3D Viewport sidebar (N), switch it to the
-PCASeg tab (the mouse wheel over the sidebar's tabs, simulated events, until a PCASeg
-panel is drawn), run Decompose from the viewport, wait for its results,
-take a screenshot of the window, write DIR/status.json and quit.
+add a creature mesh, open the 3D Viewport sidebar (N) at its default width, switch it
+to the PCASeg tab (the mouse wheel over the sidebar's tabs, simulated events, until a
+PCASeg panel is drawn), run Decompose by F3 search (F3, type "decompose", Enter: it is
+only found if a menu holds it), wait for its results, take a screenshot of the window
+and crops of the panel and of the viewport with each Show choice and its legend, save
+the PCA plot, then Tab into Edit Mode and F3 "clear decomposition" (the Face menu),
+write DIR/status.json and quit.
 
 Any Python error is printed with its traceback (the test fails on it) and
 recorded in status.json; a watchdog quits after --timeout seconds.
@@ -47,6 +50,12 @@ status = {
     "tab_active": False,
     "tab_switches": 0,
     "decompose_called": False,
+    "f3_decompose": False,
+    "f3_clear_in_edit_mode": False,
+    "show_screenshots": {},
+    "panel_screenshot": None,
+    "panel_bottom_screenshot": None,
+    "plot": None,
     "decompose_result": None,
     "decompose_seconds": None,
     "n_parts": None,
@@ -109,6 +118,19 @@ def pcaseg_panel_classes():
         if getattr(cls, "bl_category", "") == TAB and getattr(cls, "bl_space_type", "") == "VIEW_3D":
             found.append(cls)
     return found
+
+
+def open_advanced():
+    """Register the Advanced sub-panel open, so that the panel's screenshot shows it
+    (Python has no call that opens a panel; a user clicks its header)."""
+    classes = [getattr(bpy.types, n, None) for n in ("PCASEG_PT_advanced", "PCASEG_PT_results")]
+    if None in classes:
+        return
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
+    classes[0].bl_options = set(classes[0].bl_options) - {"DEFAULT_CLOSED"}
+    for cls in classes:  # in the add-on's order
+        bpy.utils.register_class(cls)
 
 
 def watch_panel_draws(classes):
@@ -226,48 +248,18 @@ def do_setup():
         fail("no 3D Viewport panel with bl_category %r is registered" % TAB)
         return
     watch_panel_draws(classes)
+    open_advanced()
     add_mesh()
     win, area, region, ui = view3d()
     area.spaces.active.show_region_ui = True
     status["sidebar_open"] = True
     area.tag_redraw()
-    state["step"] = "widen_sidebar"
-    note("sidebar opened; panels %s" % status["panels"])
-
-
-WIDEN_OFFSETS = (8, 4, 1, 12)  # px inside the region's left edge where its resize zone may be
-
-
-def do_widen_sidebar():
-    # Drag the sidebar's left edge outwards, as a user would, so that the labels are
-    # not cut off in the picture. Cosmetic: after a few tries, go on regardless.
-    win, area, region, ui = view3d()
-    if ui is None or ui.width < 10:
-        return  # not laid out yet
-    wid = state.setdefault("widen", {"try": 0, "phase": 0, "width": ui.width})
-    scale = bpy.context.preferences.system.ui_scale
-    y = ui.y + ui.height - int(60 * scale)
-    if wid["phase"] == 0:
-        if ui.width > wid["width"] + 40 or wid["try"] >= len(WIDEN_OFFSETS):
-            note("sidebar width %d -> %d px" % (wid["width"], ui.width))
-            with override(win, area, region):
-                bpy.ops.view3d.view_selected()
-            state["mark"] = time.time()
-            state["step"] = "find_tab"
-            return
-        x = ui.x + int(WIDEN_OFFSETS[wid["try"]] * scale)
-        wid["x"] = x
-        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
-        win.event_simulate(type="LEFTMOUSE", value="PRESS", x=x, y=y)
-        wid["phase"] = 1
-    elif wid["phase"] == 1:
-        for dx in range(10, 201, 10):
-            win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=wid["x"] - dx, y=y)
-        wid["phase"] = 2
-    else:
-        win.event_simulate(type="LEFTMOUSE", value="RELEASE", x=wid["x"] - 200, y=y)
-        wid["phase"] = 0
-        wid["try"] += 1
+    with override(win, area, region):
+        bpy.ops.view3d.view_selected()
+    state["mark"] = time.time()
+    state["step"] = "find_tab"
+    note("sidebar opened at its default width (%d px); panels %s"
+         % (ui.width if ui else -1, status["panels"]))
 
 
 def do_find_tab():
@@ -298,30 +290,70 @@ def do_find_tab():
     area.tag_redraw()
 
 
+def type_text(win, text, x, y):
+    for ch in text:
+        kind = "SPACE" if ch == " " else ch.upper()
+        win.event_simulate(type=kind, value="PRESS", unicode=ch, x=x, y=y)
+        win.event_simulate(type=kind, value="RELEASE", x=x, y=y)
+
+
+def f3_search(text, shot):
+    """F3 over the viewport, type text, screenshot the search menu, Enter: what a user
+    does to find a command. Returns after queueing the events (they run on later ticks)."""
+    win, area, region, ui = view3d()
+    x, y = region.x + region.width // 3, region.y + region.height // 2
+    win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+    win.event_simulate(type="F3", value="PRESS", x=x, y=y)
+    win.event_simulate(type="F3", value="RELEASE", x=x, y=y)
+    state["search"] = dict(text=text, shot=shot, phase=0, x=x, y=y)
+
+
+def search_tick():
+    """Advance the F3 search one phase a tick; True once Enter has been pressed."""
+    win = view3d()[0]
+    srch = state["search"]
+    if srch["phase"] == 0:
+        type_text(win, srch["text"], srch["x"], srch["y"])
+    elif srch["phase"] == 2:
+        path = os.path.join(OUT, srch["shot"])
+        with override(win):
+            bpy.ops.screen.screenshot(filepath=path)
+        note("F3 search for %r: screenshot %s" % (srch["text"], path))
+    elif srch["phase"] == 3:
+        win.event_simulate(type="RET", value="PRESS", x=srch["x"], y=srch["y"])
+        win.event_simulate(type="RET", value="RELEASE", x=srch["x"], y=srch["y"])
+        return True
+    srch["phase"] += 1
+    return False
+
+
 def do_decompose():
     win, area, region, ui = view3d()
     with override(win, area, region):
         if not bpy.ops.pcaseg.decompose.poll():
             fail("bpy.ops.pcaseg.decompose.poll() is False with a mesh selected in Object Mode")
             return
-        result = bpy.ops.pcaseg.decompose("INVOKE_DEFAULT")
-    status["decompose_called"] = True
-    status["decompose_result"] = sorted(result)
-    state["t_op"] = time.time()
-    note("Decompose invoked: %s" % sorted(result))
-    if "CANCELLED" in result:
-        fail("Decompose was cancelled")
-        return
-    state["step"] = "wait_result"
+    f3_search("decompose", "f3_search.png")
+    state["step"] = "search_decompose"
+
+
+def do_search_decompose():
+    if search_tick():
+        status["decompose_called"] = True
+        state["t_op"] = time.time()
+        note("F3 'decompose' + Enter")
+        state["step"] = "wait_result"
 
 
 def do_wait_result():
     mesh = bpy.data.objects[state["obj"]].data
     if "pcaseg_part" not in mesh.attributes:
         if time.time() - state["t_op"] > 120:
-            fail("no pcaseg_part attribute 120 s after Decompose")
+            fail("no pcaseg_part attribute 120 s after F3 'decompose' + Enter: the search "
+                 "did not find and run Decompose")
         return
     status["part_attribute"] = True
+    status["f3_decompose"] = True
     status["decompose_seconds"] = round(time.time() - state["t_op"], 2)
     values = [0] * len(mesh.polygons)
     mesh.attributes["pcaseg_part"].data.foreach_get("value", values)
@@ -350,6 +382,122 @@ def do_screenshot():
         note("screenshot %s (%d bytes)" % (SCREENSHOT, os.path.getsize(SCREENSHOT)))
     else:
         fail("screen.screenshot wrote no file")
+        return
+    status["panel_screenshot"] = crop(SCREENSHOT, "panel.png", ui)
+    scroll_sidebar(ui, "WHEELDOWNMOUSE")
+    state["step"] = "panel_bottom"
+    state["settle"] = state["ticks"]
+
+
+def scroll_sidebar(ui, wheel, notches=15):
+    win = view3d()[0]
+    x, y = ui.x + ui.width // 2, ui.y + ui.height // 2
+    win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+    for _ in range(notches):
+        win.event_simulate(type=wheel, value="PRESS", x=x, y=y)
+
+
+def do_panel_bottom():
+    """The rest of the panel (the results), scrolled into view."""
+    if state["ticks"] - state["settle"] < 3:
+        return
+    win, area, region, ui = view3d()
+    path = os.path.join(OUT, "panel_full_bottom.png")
+    with override(win, area, region):
+        bpy.ops.screen.screenshot(filepath=path)
+    status["panel_bottom_screenshot"] = crop(path, "panel-results.png", ui)
+    os.remove(path)
+    scroll_sidebar(ui, "WHEELUPMOUSE")
+    state["shows"] = ["PARTS", "PROTRUSION", "C1", "OFF"]
+    state["step"] = "show"
+    state["settle"] = state["ticks"]
+
+
+def crop(path, name, region, right=None):
+    """Save the part of the window screenshot `path` under `region` (up to x = right) as
+    OUT/name; returns its path."""
+    import numpy as np
+
+    image = bpy.data.images.load(path)
+    w, h = image.size
+    pixels = np.empty(w * h * 4, np.float32)
+    image.pixels.foreach_get(pixels)
+    x0, y0 = region.x, region.y
+    x1 = right if right is not None else region.x + region.width
+    y1 = region.y + region.height
+    out = bpy.data.images.new(name, x1 - x0, y1 - y0)
+    # Both bottom row first.
+    out.pixels.foreach_set(pixels.reshape(h, w, 4)[y0:y1, x0:x1].ravel())
+    out.filepath_raw = os.path.join(OUT, name)
+    out.file_format = "PNG"
+    out.save()
+    bpy.data.images.remove(out)
+    bpy.data.images.remove(image)
+    note("cropped %s (%dx%d)" % (name, x1 - x0, y1 - y0))
+    return os.path.join(OUT, name)
+
+
+def do_show():
+    """Each Show choice in turn: set it, let the viewport redraw, screenshot, crop."""
+    if state["ticks"] - state["settle"] < 3:
+        return
+    win, area, region, ui = view3d()
+    obj = bpy.data.objects[state["obj"]]
+    if state.get("showing"):
+        mode = state["showing"]
+        path = os.path.join(OUT, "show_full_%s.png" % mode.lower())
+        with override(win, area, region):
+            bpy.ops.screen.screenshot(filepath=path)
+        status["show_screenshots"][mode] = crop(path, "show-%s.png" % mode.lower(), area)
+        os.remove(path)
+    if not state["shows"]:
+        state["step"] = "plot"
+        return
+    mode = state["shows"].pop(0)
+    obj.pcaseg.display = mode
+    state["showing"] = mode
+    for a in win.screen.areas:
+        a.tag_redraw()
+    state["settle"] = state["ticks"]
+
+
+def do_plot():
+    image = bpy.data.objects[state["obj"]].pcaseg.pca_image
+    if image is None:
+        fail("Decompose made no PCA plot")
+        return
+    path = os.path.join(OUT, "pca-plot.png")
+    image.filepath_raw = path
+    image.file_format = "PNG"
+    image.save()
+    status["plot"] = path
+    note("PCA plot saved: %s" % path)
+    win, area, region, ui = view3d()
+    with override(win, area, region):
+        bpy.ops.object.mode_set(mode="EDIT")
+    state["settle"] = state["ticks"]
+    state["step"] = "clear_in_edit_mode"
+
+
+def do_clear_in_edit_mode():
+    if state["ticks"] - state["settle"] < 2:
+        return
+    if "search" not in state or state["search"]["text"] != "clear decomposition":
+        f3_search("clear decomposition", "f3_search_edit_mode.png")
+        return
+    if search_tick():
+        state["t_op"] = time.time()
+        state["step"] = "wait_cleared"
+
+
+def do_wait_cleared():
+    obj = bpy.data.objects[state["obj"]]
+    if obj.pcaseg.has_result:
+        if time.time() - state["t_op"] > 30:
+            fail("F3 'clear decomposition' + Enter in Edit Mode did not run Clear")
+        return
+    status["f3_clear_in_edit_mode"] = obj.mode == "EDIT"
+    note("F3 'clear decomposition' in Edit Mode cleared the result (mode %s)" % obj.mode)
     state["step"] = "quit"
 
 

@@ -7,7 +7,9 @@ on the PCASeg tab, runs Decompose on a creature mesh and saves a screenshot.
 The test fails on any Python error in Blender's log.
 
 Output (kept for a person to look at): $PCASEG_GUI_OUT, or pytest's tmp dir:
-gui_screenshot.png, blender.log, status.json (gui_failure.png when it fails).
+gui_screenshot.png, panel.png (the sidebar at its default width), show-*.png (each Show
+choice with its legend), pca-plot.png, f3_search*.png (the search menus), blender.log,
+status.json (gui_failure.png when it fails).
 """
 
 import json
@@ -120,6 +122,11 @@ def test_sidebar_decompose_screenshot(gui_out, blender_binary):
     assert status["sidebar_open"] and status["tab_active"], "PCASeg tab not shown in the sidebar"
     assert status["decompose_called"] and status["part_attribute"], "Decompose wrote no results"
     assert status["n_parts"] >= 1, "Decompose found no salient part on a 5-limb creature"
+    assert status["f3_decompose"], "F3 search for 'decompose' did not find and run Decompose"
+    assert status["f3_clear_in_edit_mode"], "F3 in Edit Mode did not find Clear Decomposition"
+    assert sorted(status["show_screenshots"]) == ["C1", "OFF", "PARTS", "PROTRUSION"]
+    for path in [status["panel_screenshot"], status["plot"], *status["show_screenshots"].values()]:
+        assert Path(path).exists(), path
     assert re.search(r"^Info: .*\bparts?\b", log_text, re.M | re.I), \
         "Decompose reported nothing (no 'Info: ... parts' line in %s)" % log_path
 
