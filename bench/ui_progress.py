@@ -120,10 +120,13 @@ def _window_session(bpy, args):
             return 0.05
         t0, done = state["t0"], state["done"]
         # The visible changes while it runs: the press, each new text, the summary.
-        times = [t0] + [t for t, text in state["sets"] if text and t <= done] + [done]
-        gaps = [b - a for a, b in zip(times, times[1:])]
+        shown = [(t0, "press")] + [(t, text) for t, text in state["sets"] if text and t <= done]
+        shown.append((done, "finished"))
+        gaps = [(b[0] - a[0], a[1], b[1]) for a, b in zip(shown, shown[1:])]
+        longest = max(gaps)
         runs.append(dict(iterations=todo[len(runs)], seconds=done - t0,
-                         status_changes=len(times) - 2, longest_stretch=max(gaps)))
+                         status_changes=len(shown) - 2, longest_stretch=longest[0],
+                         longest_between=longest[1:]))
         with override():
             bpy.ops.pcaseg.clear()
         if len(runs) < len(todo):
@@ -176,12 +179,13 @@ def main(argv=None):
                    headless_seconds=[round(s, 2) for s in h],
                    ratio=round(statistics.median(r["seconds"] for r in w) / statistics.median(h), 3),
                    status_changes=[r["status_changes"] for r in w],
-                   longest_stretch=[round(r["longest_stretch"], 2) for r in w])
+                   longest_stretch=[round(r["longest_stretch"], 2) for r in w],
+                   longest_between=[r["longest_between"] for r in w])
         rows.append(row)
         print(f"{Path(args.mesh).name} iterations={iterations}: window {row['window_seconds']} s, "
               f"headless {row['headless_seconds']} s, median ratio {row['ratio']}; "
               f"{row['status_changes']} status changes, longest stretch without a visible "
-              f"change {row['longest_stretch']} s")
+              f"change {row['longest_stretch']} s, between {row['longest_between']}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
 

@@ -208,8 +208,16 @@ def _check(*_args):
 
 
 @persistent
+def _loaded(*_args):
+    """A new file brings its own screens: forget the old one's state, look again."""
+    global _shown
+    _shown = None
+    _rescan()
+
+
+@persistent
 def _rescan(*_args):
-    """After loading a file or an undo step: find the object shown, if any."""
+    """After an undo or redo step: find the object shown, if any."""
     global _shown
     obj = next((o for o in bpy.data.objects if _showing(o)), None)
     if obj is None:
@@ -248,23 +256,23 @@ def _draw_legend():
     legend.draw(bpy.context, _shown["legend"])
 
 
-_HANDLERS = ("depsgraph_update_post", "undo_post", "redo_post", "load_post")
+_HANDLERS = (("depsgraph_update_post", _check), ("undo_post", _rescan), ("redo_post", _rescan),
+             ("load_post", _loaded))
 
 
 def register():
     global _draw_handle
     _draw_handle = bpy.types.SpaceView3D.draw_handler_add(_draw_legend, (), "WINDOW", "POST_PIXEL")
-    for name in _HANDLERS:
-        getattr(bpy.app.handlers, name).append(_check if name == "depsgraph_update_post" else _rescan)
+    for name, fn in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(fn)
 
 
 def unregister():
     global _draw_handle, _shown
-    for name in _HANDLERS:
+    for name, fn in _HANDLERS:
         handlers = getattr(bpy.app.handlers, name)
-        for fn in (_check, _rescan):
-            if fn in handlers:
-                handlers.remove(fn)
+        if fn in handlers:
+            handlers.remove(fn)
     if _draw_handle is not None:
         bpy.types.SpaceView3D.draw_handler_remove(_draw_handle, "WINDOW")
         _draw_handle = None

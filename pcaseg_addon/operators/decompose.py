@@ -8,7 +8,7 @@ from ..blender import run
 # the worker thread CPU time: change it only when its text changes, at most this often.
 STATUS_INTERVAL = 0.25
 # How long the finished summary or the cancel message stays in the status bar.
-MESSAGE_SECONDS = 8.0
+MESSAGE_SECONDS = 10.0
 
 # Events that only move the view: let them through while the job runs. Everything else
 # is swallowed so that the mesh cannot change under the worker thread.

@@ -169,3 +169,19 @@ def test_no_plots_without_plots_output(addon):
     obj.pcaseg.write_plots = False
     assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
     assert obj.pcaseg.pca_image is None and not bpy.ops.pcaseg.show_plot.poll()
+
+
+def test_a_saved_file_showing_a_result_gets_its_legend_back(shown, tmp_path):
+    from pcaseg_addon.blender import display
+
+    obj, _, _ = shown
+    obj.pcaseg.display = "PROTRUSION"
+    path = str(tmp_path / "shown.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    assert display.shown() is None
+    bpy.ops.wm.open_mainfile(filepath=path)
+    name, legend = display.shown()
+    assert name == "Limbs" and legend["title"] == "Protrusion"
+    bpy.data.objects["Limbs"].pcaseg.display = "OFF"
+    assert display.shown() is None

@@ -52,6 +52,8 @@ status = {
     "decompose_called": False,
     "f3_decompose": False,
     "f3_clear_in_edit_mode": False,
+    "status_texts": [],
+    "cancelled": False,
     "show_screenshots": {},
     "panel_screenshot": None,
     "panel_bottom_screenshot": None,
@@ -242,7 +244,20 @@ def do_dismiss_splash():
     state["step"] = "setup"
 
 
+def record_status_texts():
+    """Keep every status-bar text the add-on sets (Python cannot read it back)."""
+    status_text_set = bpy.types.WorkSpace.status_text_set
+
+    def recorded(self, text):
+        if text and (not status["status_texts"] or status["status_texts"][-1] != text):
+            status["status_texts"].append(text)
+        return status_text_set(self, text)
+
+    bpy.types.WorkSpace.status_text_set = recorded
+
+
 def do_setup():
+    record_status_texts()
     if not enable_addon():
         return
     classes = pcaseg_panel_classes()
@@ -365,6 +380,26 @@ def do_wait_result():
     win, area, region, ui = view3d()
     for a in win.screen.areas:
         a.tag_redraw()
+    state["step"] = "status_finished"
+
+
+def status_bar():
+    """The status bar is a global area, not one of the screen's: the window's bottom strip."""
+    import types
+
+    win = view3d()[0]
+    height = int(26 * bpy.context.preferences.system.ui_scale)
+    return types.SimpleNamespace(x=0, y=0, width=win.width // 2, height=height)
+
+
+def do_status_finished():
+    """The summary in the status bar, one tick after the results (it stays a few seconds)."""
+    win, area, region, ui = view3d()
+    path = os.path.join(OUT, "finished_full.png")
+    with override(win, area, region):
+        bpy.ops.screen.screenshot(filepath=path)
+    crop(path, "status-finished.png", status_bar())
+    os.remove(path)
     state["settle"] = state["ticks"]
     state["step"] = "settle"
 
@@ -501,6 +536,38 @@ def do_wait_cleared():
         return
     status["f3_clear_in_edit_mode"] = obj.mode == "EDIT"
     note("F3 'clear decomposition' in Edit Mode cleared the result (mode %s)" % obj.mode)
+    win, area, region, ui = view3d()
+    with override(win, area, region):
+        bpy.ops.object.mode_set(mode="OBJECT")
+        obj.pcaseg.iterations = 5000  # a long run, to press Esc in
+        bpy.ops.pcaseg.decompose("INVOKE_DEFAULT")
+    state["t_op"] = time.time()
+    state["step"] = "cancel"
+
+
+def do_cancel():
+    """Esc during a long run: nothing is written, and the status bar says so."""
+    win, area, region, ui = view3d()
+    obj = bpy.data.objects[state["obj"]]
+    if "esc" not in state:
+        if time.time() - state["t_op"] < 1.5:
+            return
+        x, y = region.x + region.width // 3, region.y + region.height // 2
+        win.event_simulate(type="ESC", value="PRESS", x=x, y=y)
+        win.event_simulate(type="ESC", value="RELEASE", x=x, y=y)
+        state["esc"] = state["ticks"]
+        return
+    if not any("cancelled" in t for t in status["status_texts"]):
+        if state["ticks"] - state["esc"] > 100:
+            fail("no 'cancelled' message in the status bar after Esc")
+        return
+    path = os.path.join(OUT, "cancelled_full.png")
+    with override(win, area, region):
+        bpy.ops.screen.screenshot(filepath=path)
+    crop(path, "status-cancelled.png", status_bar())
+    os.remove(path)
+    status["cancelled"] = not obj.pcaseg.has_result and "pcaseg_part" not in obj.data.attributes
+    note("Esc cancelled Decompose; status texts: %s" % status["status_texts"][-2:])
     state["step"] = "quit"
 
 

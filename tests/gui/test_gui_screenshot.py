@@ -8,7 +8,8 @@ The test fails on any Python error in Blender's log.
 
 Output (kept for a person to look at): $PCASEG_GUI_OUT, or pytest's tmp dir:
 gui_screenshot.png, panel.png (the sidebar at its default width), show-*.png (each Show
-choice with its legend), pca-plot.png, f3_search*.png (the search menus), blender.log,
+choice with its legend), pca-plot.png, f3_search*.png (the search menus), status-finished.png
+and status-cancelled.png (the status bar after Decompose and after Esc), blender.log,
 status.json (gui_failure.png when it fails).
 """
 
@@ -125,7 +126,12 @@ def test_sidebar_decompose_screenshot(gui_out, blender_binary):
     assert status["f3_decompose"], "F3 search for 'decompose' did not find and run Decompose"
     assert status["f3_clear_in_edit_mode"], "F3 in Edit Mode did not find Clear Decomposition"
     assert sorted(status["show_screenshots"]) == ["C1", "OFF", "PARTS", "PROTRUSION"]
-    for path in [status["panel_screenshot"], status["plot"], *status["show_screenshots"].values()]:
+    texts = status["status_texts"]
+    assert any(re.match(r"PCASeg: .*\d+%", t) for t in texts), texts  # progress
+    assert any(re.match(r"PCASeg: Creature: body \+ \d+ parts", t) for t in texts), texts
+    assert status["cancelled"] and "cancelled" in texts[-1], texts  # Esc: said, nothing written
+    for path in [status["panel_screenshot"], status["plot"], *status["show_screenshots"].values(),
+                 gui_out / "status-finished.png", gui_out / "status-cancelled.png"]:
         assert Path(path).exists(), path
     assert re.search(r"^Info: .*\bparts?\b", log_text, re.M | re.I), \
         "Decompose reported nothing (no 'Info: ... parts' line in %s)" % log_path
