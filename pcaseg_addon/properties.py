@@ -15,9 +15,10 @@ from bpy.props import (
 
 def _rename_part(self, context):
     # Imported here: results imports this module for its types.
-    from .blender import results
+    from .blender import display, results
 
     results.rename_part(self.id_data, self)
+    display.part_renamed(self.id_data)
 
 
 def _display(self, context):

@@ -53,6 +53,19 @@ def _face_attribute(mesh, name, dtype):
     return np.zeros(len(mesh.polygons), dtype)
 
 
+def _parts_legend(obj, n):
+    names = {p.label: p.name for p in obj.pcaseg.parts}
+    return dict(title="Parts", swatches=[(names.get(k, f"Part {k}"), plots.srgb_colour(k))
+                                         for k in range(n)])
+
+
+def part_renamed(obj):
+    """Keep the Parts legend's names up to date."""
+    if _shown is not None and _shown["object"] == obj.name and obj.pcaseg.display == "PARTS":
+        _shown["legend"] = _parts_legend(obj, len(_shown["legend"]["swatches"]))
+        _redraw()
+
+
 def corner_colours(obj, mode):
     """(n_corners, 4) linear colours of obj's face corners for a display mode, and the
     legend that explains them."""
@@ -79,10 +92,7 @@ def corner_colours(obj, mode):
             band[corner_vertex[touched[corner_face]]] = True
         colours = palette[corner_label]
         colours[band[corner_vertex], :3] *= BORDER_DARKNESS
-        names = {p.label: p.name for p in obj.pcaseg.parts}
-        legend = dict(title="Parts", swatches=[(names.get(k, f"Part {k}"), plots.srgb_colour(k))
-                                               for k in range(n)])
-        return colours, legend
+        return colours, _parts_legend(obj, n)
     if mode == "PROTRUSION":
         p = _face_attribute(mesh, results.PROTRUSION_ATTRIBUTE, np.float32)
         lo, hi = (float(p.min()), float(p.max())) if len(p) else (0.0, 0.0)

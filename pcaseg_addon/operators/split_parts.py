@@ -42,32 +42,45 @@ def split_parts(obj):
     """
     names = {p.label: p.name for p in obj.pcaseg.parts}
     source = _source_bmesh(obj)
-    try:
-        layer = source.faces.layers.int.get(results.PART_ATTRIBUTE)
-        if layer is None:
-            return []
-        labels = np.fromiter((f[layer] for f in source.faces), np.int64, len(source.faces))
-        source.faces.ensure_lookup_table()
-        pieces = []
-        for label in sorted(names):
-            if not np.any(labels == label):
-                continue
-            bm = source.copy()
-            bm.faces.ensure_lookup_table()
-            faces = bm.faces
-            bmesh.ops.delete(bm, geom=[faces[i] for i in np.flatnonzero(labels != label)],
-                             context="FACES")
-            if label != 0:  # loose vertices and edges stay with the body only
-                loose = [v for v in bm.verts if not v.link_faces]
-                if loose:
-                    bmesh.ops.delete(bm, geom=loose, context="VERTS")
-            mesh = obj.data.copy()  # materials, shape keys, custom properties
-            bm.to_mesh(mesh)
-            bm.free()
-            pieces.append(_new_object(obj, mesh, f"{obj.name} {names[label]}"))
-    finally:
+    if source.faces.layers.int.get(results.PART_ATTRIBUTE) is None:
         source.free()
+        return []
+    pieces = []
+    for label, bm in _split(source, sorted(names)):
+        if label != 0:  # loose vertices and edges stay with the body only
+            loose = [v for v in bm.verts if not v.link_faces]
+            if loose:
+                bmesh.ops.delete(bm, geom=loose, context="VERTS")
+        mesh = obj.data.copy()  # materials, shape keys, custom properties
+        bm.to_mesh(mesh)
+        bm.free()
+        pieces.append(_new_object(obj, mesh, f"{obj.name} {names[label]}"))
     return pieces
+
+
+def _split(bm, labels):
+    """Yield (label, bmesh of that label's faces) for each label with faces, consuming bm.
+
+    Halving the set of labels at each step (a copy keeps one half, bm the other) costs
+    about faces x log2(parts) instead of faces x parts for one copy per part."""
+    layer = bm.faces.layers.int[results.PART_ATTRIBUTE]
+    face_labels = np.fromiter((f[layer] for f in bm.faces), np.int64, len(bm.faces))
+    labels = [k for k in labels if np.any(face_labels == k)]
+    if len(labels) <= 1:
+        if labels:
+            yield labels[0], bm
+        else:
+            bm.free()
+        return
+    first, second = labels[:len(labels) // 2], labels[len(labels) // 2:]
+    other = bm.copy()
+    for half, mesh in ((first, bm), (second, other)):
+        mesh.faces.ensure_lookup_table()
+        faces = mesh.faces
+        drop = np.flatnonzero(~np.isin(face_labels, half))
+        bmesh.ops.delete(mesh, geom=[faces[i] for i in drop], context="FACES")
+    yield from _split(bm, first)
+    yield from _split(other, second)
 
 
 def _new_object(obj, mesh, name):

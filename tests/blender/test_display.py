@@ -51,6 +51,8 @@ def test_parts_protrusion_and_first_component(shown):
     assert (inside | border).all() and 0.02 < border.mean() < 0.5
     name, legend = display.shown()
     assert name == obj.name and [n for n, _ in legend["swatches"]] == [p.name for p in obj.pcaseg.parts]
+    obj.pcaseg.parts[1].name = "Tail"
+    assert display.shown()[1]["swatches"][1][0] == "Tail"
 
     obj.pcaseg.display = "PROTRUSION"
     protrusion = _corner_colours(mesh).copy()
