@@ -1,7 +1,7 @@
 """Decompose in a real Blender window against headless: time and how steadily progress shows.
 
     .venv/bin/python -m bench.ui_progress [MESH] [--iterations 100 4000] [--repeat 3]
-        [--blender blender] [--json OUT.json]
+        [--blender blender] [--without-status] [--json OUT.json]
 
 MESH defaults to ../shared/data/paper/feline.off ($PCASEG_SHARED_DATA) (99,732 faces). For each iteration count,
 Decompose runs in a Blender window under Xvfb, pressed the way the button does
@@ -9,7 +9,9 @@ Decompose runs in a Blender window under Xvfb, pressed the way the button does
 same Blender, execute without a thread); that --repeat times, alternating. Printed per iteration count:
 the median seconds in the window and headless and their ratio, the number of status-bar
 changes, and the longest stretch without a visible change (from the press to the
-finished summary). Numbers, not a test: the machine is shared and noisy.
+finished summary). --without-status adds window runs whose status bar is never set, to
+tell the status updates' cost from the window's own. Numbers, not a test: the machine
+is shared and noisy.
 
 The same file is the script both Blenders run (with --session window|headless).
 """
@@ -37,7 +39,11 @@ def _arguments(argv):
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--blender", default=shutil.which("blender") or "blender")
     parser.add_argument("--json", help="write the numbers here too")
-    parser.add_argument("--session", choices=["window", "headless"], help=argparse.SUPPRESS)
+    parser.add_argument("--without-status", action="store_true",
+                        help="also run in the window with the status bar never set (what the "
+                             "status updates cost, apart from the window itself)")
+    parser.add_argument("--session", choices=["window", "headless", "window-quiet"],
+                        help=argparse.SUPPRESS)
     parser.add_argument("--out", help=argparse.SUPPRESS)
     return parser.parse_args(argv)
 
@@ -87,7 +93,8 @@ def _window_session(bpy, args):
 
     def timed_status_text_set(self, text):
         state["sets"].append((time.perf_counter(), text))
-        return status_text_set(self, text)
+        if args.session != "window-quiet":
+            return status_text_set(self, text)
 
     bpy.types.WorkSpace.status_text_set = timed_status_text_set
     finish = PCASEG_OT_decompose._finish
@@ -165,11 +172,13 @@ def main(argv=None):
     args = _arguments(argv)
     if not Path(args.mesh).exists():
         sys.exit(f"ui_progress: no mesh {args.mesh} (the shared data is absent)")
-    window, headless = [], []
+    window, headless, quiet = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.repeat):  # alternated, so that the machine's load hits both alike
             window += _run_blender(args, "window", Path(tmp) / "window.json")
             headless += _run_blender(args, "headless", Path(tmp) / "headless.json")
+            if args.without_status:
+                quiet += _run_blender(args, "window-quiet", Path(tmp) / "quiet.json")
     rows = []
     for iterations in args.iterations:
         w = [r for r in window if r["iterations"] == iterations]
@@ -181,11 +190,18 @@ def main(argv=None):
                    status_changes=[r["status_changes"] for r in w],
                    longest_stretch=[round(r["longest_stretch"], 2) for r in w],
                    longest_between=[r["longest_between"] for r in w])
+        q = [r["seconds"] for r in quiet if r["iterations"] == iterations]
+        if q:
+            row["window_without_status_seconds"] = [round(x, 2) for x in q]
+            row["ratio_without_status"] = round(statistics.median(q) / statistics.median(h), 3)
         rows.append(row)
         print(f"{Path(args.mesh).name} iterations={iterations}: window {row['window_seconds']} s, "
               f"headless {row['headless_seconds']} s, median ratio {row['ratio']}; "
               f"{row['status_changes']} status changes, longest stretch without a visible "
               f"change {row['longest_stretch']} s, between {row['longest_between']}")
+        if q:
+            print(f"    without status updates: window {row['window_without_status_seconds']} s, "
+                  f"median ratio {row['ratio_without_status']}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
 
@@ -196,6 +212,6 @@ if __name__ == "__main__":
 
         _args = _arguments(sys.argv[sys.argv.index("--") + 1:])
         sys.path.insert(0, str(ROOT))
-        (_window_session if _args.session == "window" else _headless_session)(bpy, _args)
+        (_headless_session if _args.session == "headless" else _window_session)(bpy, _args)
     else:
         main()

@@ -149,10 +149,14 @@ def apply(obj, context=None):
         active.restore()
         mesh.update()
     if mode == "OFF":
-        _restore_shading(state.saved_shading)
-        state.saved_shading = ""
-        if _shown is not None and _shown["object"] == obj.name:
+        saved, state.saved_shading = state.saved_shading, ""
+        other = next((o for o in bpy.data.objects if o != obj and _showing(o)), None)
+        if other is None:
+            _restore_shading(saved)
             _shown = None
+        elif _shown is None or _shown["object"] == obj.name:  # the legend follows the other
+            _shown = dict(object=other.name, shading=saved or other.pcaseg.saved_shading,
+                          legend=corner_colours(other, other.pcaseg.display)[1])
         return
     spaces = _viewports()
     if not state.saved_shading:

@@ -187,3 +187,18 @@ def test_a_saved_file_showing_a_result_gets_its_legend_back(shown, tmp_path):
     assert name == "Limbs" and legend["title"] == "Protrusion"
     bpy.data.objects["Limbs"].pcaseg.display = "OFF"
     assert display.shown() is None
+
+
+def test_two_objects_shown_off_one_keeps_the_other(shown):
+    from conftest import limbs_object
+    from pcaseg_addon.blender import display
+
+    obj, _, shading = shown
+    other = limbs_object("Other")
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    obj.pcaseg.display = "PROTRUSION"
+    other.pcaseg.display = "C1"
+    obj.pcaseg.display = "OFF"
+    assert shading.color_type == "VERTEX" and display.shown()[0] == "Other"
+    other.pcaseg.display = "OFF"
+    assert (shading.type, shading.color_type) == ("SOLID", "MATERIAL")

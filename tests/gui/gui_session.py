@@ -201,6 +201,9 @@ def add_mesh():
         obj = bpy.data.objects.new("Suzanne", mesh)
         source = "Suzanne (no creature generator)"
     bpy.context.scene.collection.objects.link(obj)
+    # A modifier that changes nothing, so that the results carry a note (the panel's
+    # picture shows how notes wrap).
+    obj.modifiers.new("Bend", "SIMPLE_DEFORM").angle = 0.0
     bpy.context.view_layer.update()
     for other in bpy.context.scene.objects:
         if other is not None and other != obj:
