@@ -75,15 +75,12 @@ def expected_work(n_vertices, n_faces, iterations, n_base, boundary_cleanup):
     """Each stage's share of the expected run time, from the sizes that drive it.
 
     Microseconds per unit, measured on the paper's meshes (4k-100k faces, ``bench``): the
-    smoothing costs per vertex and iteration, the protrusion per base patch and node of
-    the graph its Dijkstras run on (the dual graph, or above FINE_MAX_FACES the patch
-    graph, which first costs a few passes over the faces), the rest per face.
+    smoothing costs per vertex and iteration, the protrusion as protrusion.expected_work
+    says, the rest per face.
     """
-    nodes = n_faces if n_faces <= protrusion.FINE_MAX_FACES else protrusion.PATCH_CELLS * protrusion.GRIDS
-    patch_graph = 5.0 * n_faces if n_faces > protrusion.FINE_MAX_FACES else 0.0
     work = dict(smoothing=0.025 * n_vertices * iterations,
                 dual_graph=1.0 * n_faces,
-                protrusion=0.2 * n_base * min(nodes, n_faces) + patch_graph,
+                protrusion=sum(protrusion.expected_work(n_faces, n_base)),
                 pca=0.3 * n_faces,
                 labelling=1.5 * n_faces,
                 boolean=0.1 * n_faces,
@@ -139,6 +136,8 @@ def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="def
     _check_parameters(delta, iterations, lam, params)
     params.update(preset=preset, delta=float(delta), iterations=int(iterations), lam=float(lam))
 
+    if progress is not None and progress(0.0, "preparing") is False:
+        raise Cancelled("Cancelled before the smoothing.")
     mesh, valid = prepare_mesh(vertices, faces, face_sizes)
     tracker = _Progress(progress, expected_work(len(mesh.vertices), mesh.n_faces, iterations,
                                                 params["n_base"], params["boundary_cleanup"]))

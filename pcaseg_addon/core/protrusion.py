@@ -29,6 +29,17 @@ FINE_MAX_FACES = 60000
 PATCH_CELLS = 10000
 # Grids of cells (a second one, shifted by half a box, halves the error).
 GRIDS = 2
+# Expected cost in microseconds (measured on the paper's meshes, 4k-100k faces): one base
+# patch's Dijkstra per node of the graph it runs on, and building the patch graph per face.
+US_PER_PATCH_NODE = 0.2
+US_PER_FACE_PATCH_GRAPH = 5.0
+
+
+def expected_work(n_faces, k, fine_max_faces=FINE_MAX_FACES):
+    """(building the patch graph, the k base patches' Dijkstras), in expected microseconds."""
+    if n_faces <= fine_max_faces:
+        return 0.0, US_PER_PATCH_NODE * k * n_faces
+    return US_PER_FACE_PATCH_GRAPH * n_faces, US_PER_PATCH_NODE * k * PATCH_CELLS * GRIDS
 
 
 def geodesic_rows(matrix, sources):
@@ -87,11 +98,15 @@ def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
     limit = FINE_MAX_FACES if fine_max_faces is None else fine_max_faces
     if m <= limit:
         return _sampled_mu(matrix, area, centroid, k, progress)
-    cells = patch_graph(matrix, area, centroid, PATCH_CELLS, GRIDS)
+    build, sample = expected_work(m, k, limit)
+    split = build / (build + sample)  # the share of the progress that building takes
+    cells = patch_graph(matrix, area, centroid, PATCH_CELLS, GRIDS,
+                        progress=None if progress is None else lambda f: progress(split * f))
     if cells is None:  # not one connected piece (decompose() passes one at a time)
         return _sampled_mu(matrix, area, centroid, k, progress)
-    mu_cells, base, row = _sampled_mu(cells.matrix, cells.area, cells.centroid, k, progress,
-                                      first_row=True)
+    mu_cells, base, row = _sampled_mu(
+        cells.matrix, cells.area, cells.centroid, k,
+        None if progress is None else lambda f: progress(split + (1 - split) * f), first_row=True)
     # Paths through seeds are a few per cent longer than the dual graph's, nearly uniformly:
     # one Dijkstra on the dual graph from the first base measures the factor. (p, the
     # normalised protrusion, does not depend on it; mu itself then does not either.)
@@ -158,7 +173,7 @@ def _shortest_per_pair(a, b, length, n):
     return a[first], b[first], shortest
 
 
-def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS):
+def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progress=None):
     """About n_cells connected cells of roughly equal area, and the graph between them.
 
     Seeds: the face nearest the area-weighted centre of each occupied box of a grid laid in
@@ -172,7 +187,8 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS):
     by half a box) the seeds of each also link to the seeds of the other's cells they
     overlap, through the face minimising the sum of the two seed distances: paths then have
     twice the directions to choose from and stretch half as much. Returns None when some
-    face is reached from no seed (a graph of several pieces).
+    face is reached from no seed (a graph of several pieces). `progress(fraction)` is
+    called after each grid.
     """
     m = matrix.shape[0]
     total = float(area.sum())
@@ -223,6 +239,8 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS):
         cells.append(cell)
         dists.append(dist)
         offset += len(seed)
+        if progress is not None:
+            progress((g + 1) / (grids + 1))
     c = offset
     edges = [(a, b) for a, b, _ in parts]
     for g in range(grids):

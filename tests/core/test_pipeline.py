@@ -186,3 +186,16 @@ def test_expected_work_follows_the_iterations_faces_and_patches():
     assert default["smoothing"] < 0.1 < default["protrusion"]
     assert long["smoothing"] > 0.7
     assert expected_work(iterations=100, **dict(feline, boundary_cleanup=False))["boundary"] == 0
+
+
+def test_protrusion_on_the_patch_graph_reports_while_building_it():
+    c = make_creature(4, seed=1, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    area, centroid, _ = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    seen = []
+    protrusion.protrusion_mu(graph.matrix, area, centroid, 32, progress=seen.append,
+                             fine_max_faces=100)
+    steps = np.diff([0.0] + seen)
+    assert (steps >= 0).all() and seen[-1] == pytest.approx(1.0)
+    assert len([f for f in seen if 0 < f < 0.5]) >= 2  # the grids report before the sampling
