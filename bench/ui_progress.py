@@ -51,7 +51,7 @@ def _arguments(argv):
 # --- inside Blender ------------------------------------------------------------------------
 
 def _load(bpy, path):
-    from pcaseg_addon.core.meshio import read_mesh
+    from bench.meshes import read_mesh
 
     vertices, faces = read_mesh(path)
     for obj in list(bpy.data.objects):

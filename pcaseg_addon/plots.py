@@ -9,6 +9,8 @@ float array, top row first. Imports no bpy.
 
 import numpy as np
 
+from .font import ADVANCE, text
+
 # sRGB colours: a light neutral body and well-separated hues for the parts (Tableau 10).
 BODY = "#d8d4cc"
 PALETTE = ("#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#b07aa1", "#edc948",
@@ -58,47 +60,13 @@ def to_linear(srgb):
     return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
 
 
-# A 5x7 pixel font, just the characters the plots write.
-_GLYPHS = {
-    "0": "01110 10001 10011 10101 11001 10001 01110", "1": "00100 01100 00100 00100 00100 00100 01110",
-    "2": "01110 10001 00001 00110 01000 10000 11111", "3": "11110 00001 00001 01110 00001 00001 11110",
-    "4": "00010 00110 01010 10010 11111 00010 00010", "5": "11111 10000 11110 00001 00001 10001 01110",
-    "6": "00110 01000 10000 11110 10001 10001 01110", "7": "11111 00001 00010 00100 01000 01000 01000",
-    "8": "01110 10001 10001 01110 10001 10001 01110", "9": "01110 10001 10001 01111 00001 00010 01100",
-    ".": "00000 00000 00000 00000 00000 01100 01100", "%": "11001 11010 00010 00100 01000 01011 10011",
-    "P": "11110 10001 10001 11110 10000 10000 10000", "C": "01110 10001 10000 10000 10000 10001 01110",
-    "p": "00000 11110 10001 10001 11110 10000 10000", "r": "00000 10110 11001 10000 10000 10000 10000",
-    "o": "00000 01110 10001 10001 10001 10001 01110", "t": "01000 11110 01000 01000 01000 01001 00110",
-    "u": "00000 10001 10001 10001 10001 10011 01101", "s": "00000 01111 10000 01110 00001 00001 11110",
-    "i": "00100 00000 01100 00100 00100 00100 01110", "n": "00000 10110 11001 10001 10001 10001 10001",
-    "a": "00000 01110 00001 01111 10001 10011 01101", "e": "00000 01110 10001 11111 10000 10001 01110",
-    "f": "00110 01001 01000 11100 01000 01000 01000", "c": "00000 01110 10000 10000 10000 10001 01110",
-    "/": "00001 00010 00010 00100 01000 01000 10000", " ": "00000 00000 00000 00000 00000 00000 00000",
-    "-": "00000 00000 00000 11111 00000 00000 00000", "B": "11110 10001 10001 11110 10001 10001 11110",
-    "d": "00001 00001 01101 10011 10001 10001 01111", "y": "00000 10001 10001 01111 00001 10001 01110",
-    "m": "00000 11010 10101 10101 10101 10001 10001", "+": "00000 00100 00100 11111 00100 00100 00000",
-}
-_FONT = {ch: np.array([[c == "1" for c in row] for row in rows.split()]) for ch, rows in _GLYPHS.items()}
-
-
-def _text(canvas, text, x, y, colour=(0.15, 0.15, 0.15), scale=2):
-    """Write `text` with its top-left corner at pixel (x, y)."""
-    for ch in text:
-        glyph = _FONT.get(ch, _FONT[" "])
-        big = np.kron(glyph, np.ones((scale, scale), bool))
-        h, w = big.shape
-        region = canvas[y:y + h, x:x + w]
-        region[big[:region.shape[0], :region.shape[1]]] = colour
-        x += (glyph.shape[1] + 1) * scale
-
-
 def _frame(canvas, x0, y0, x1, y1, colour=(0.55, 0.55, 0.55)):
     canvas[y0, x0:x1 + 1] = canvas[y1, x0:x1 + 1] = colour
     canvas[y0:y1 + 1, x0] = canvas[y0:y1 + 1, x1] = colour
 
 
-def _text_width(text, scale=2):
-    return len(text) * 6 * scale - scale
+def _text_width(s, scale=2):
+    return len(s) * ADVANCE * scale - scale
 
 
 def nice_ticks(lo, hi, count=5):
@@ -146,14 +114,14 @@ def _scatter(canvas, box, x, y, colours, x_name, y_name, dot=2):
     for value, px in zip(xt, ax(xt)):
         canvas[y1:y1 + 5, px] = tick
         label = _tick_label(value, xt)
-        _text(canvas, label, px - _text_width(label) // 2, y1 + 8)
+        text(canvas, label, px - _text_width(label) // 2, y1 + 8)
     yt = nice_ticks(ay.lo, ay.hi)
     for value, py in zip(yt, ay(yt)):
         canvas[py, x0 - 5:x0] = tick
         label = _tick_label(value, yt)
-        _text(canvas, label, x0 - 8 - _text_width(label), py - 7)
-    _text(canvas, x_name, (x0 + x1) // 2 - _text_width(x_name) // 2, y1 + 28)
-    _text(canvas, y_name, x0 - 8 - _text_width(y_name), y0 - 22)
+        text(canvas, label, x0 - 8 - _text_width(label), py - 7)
+    text(canvas, x_name, (x0 + x1) // 2 - _text_width(x_name) // 2, y1 + 28)
+    text(canvas, y_name, x0 - 8 - _text_width(y_name), y0 - 22)
     if not len(x):
         return
     px, py = ax(x), ay(y)
@@ -167,10 +135,10 @@ def _legend(canvas, x, y, names):
     for label, name in enumerate(names):
         top = y + 22 * label
         if top + 16 > canvas.shape[0]:
-            _text(canvas, "...", x, top)
+            text(canvas, "...", x, top)
             return
         canvas[top:top + 14, x:x + 14] = srgb_colour(label)
-        _text(canvas, name, x + 22, top)
+        text(canvas, name, x + 22, top)
 
 
 def pca_plot(projection, labels, explained, size=(1120, 500), max_points=40000, names=None):
@@ -194,7 +162,7 @@ def pca_plot(projection, labels, explained, size=(1120, 500), max_points=40000, 
     for i, k in enumerate((1, 2)):
         left = i * half + 80
         box = (left, 60, left + half - 100, height - 60)
-        _text(canvas, f"PC1 {pct[0]:.1f}%  /  PC{k + 1} {pct[k]:.1f}%", left, 12)
+        text(canvas, f"PC1 {pct[0]:.1f}%  /  PC{k + 1} {pct[k]:.1f}%", left, 12)
         _scatter(canvas, box, projection[order, 0], projection[order, k], colours,
                  "PC1", f"PC{k + 1}")
     _legend(canvas, width - legend_width + 10, 60, names)
@@ -209,7 +177,7 @@ def protrusion_histogram(protrusion, area=None, size=(600, 360), bins=40):
     weights = None if area is None else np.asarray(area, np.float64)
     counts, _ = np.histogram(p, bins=bins, range=(0.0, 1.0), weights=weights)
     x0, y0, x1, y1 = 30, 50, width - 20, height - 40
-    _text(canvas, "protrusion", x0, 16)
+    text(canvas, "protrusion", x0, 16)
     _frame(canvas, x0, y0, x1, y1)
     peak = counts.max() if len(counts) and counts.max() > 0 else 1.0
     edges = np.linspace(x0 + 2, x1 - 1, bins + 1).astype(int)
@@ -217,6 +185,6 @@ def protrusion_histogram(protrusion, area=None, size=(600, 360), bins=40):
     for b in range(bins):
         top = y1 - int((y1 - y0 - 4) * counts[b] / peak)
         canvas[top:y1, edges[b]:max(edges[b + 1] - 1, edges[b] + 1)] = colours[b]
-    _text(canvas, "0", x0, y1 + 8)
-    _text(canvas, "1", x1 - 10, y1 + 8)
+    text(canvas, "0", x0, y1 + 8)
+    text(canvas, "1", x1 - 10, y1 + 8)
     return canvas

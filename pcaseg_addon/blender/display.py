@@ -193,10 +193,19 @@ def remove_attribute(mesh, state):
 
 
 def switch_off(obj, context=None):
-    """Back to the user's shading, without calling the property's update callback."""
-    if obj.pcaseg.display != "OFF":
+    """Back to the user's shading, without calling the property's update callback; returns
+    what was shown (give it to ``show`` to show it again)."""
+    shown = obj.pcaseg.display
+    if shown != "OFF":
         obj.pcaseg["display"] = 0
         apply(obj)
+    return shown
+
+
+def show(obj, mode):
+    """Show `mode` ("OFF", "PARTS", ...) through the property (its update applies it)."""
+    if mode != "OFF":
+        obj.pcaseg.display = mode
 
 
 def _showing(obj):

@@ -1,6 +1,8 @@
 import bpy
 
 from ..blender import run
+from ..parameters import PANEL
+from ..properties import OUTPUTS
 
 
 class _PCASegPanel:
@@ -32,9 +34,9 @@ class PCASEG_PT_main(_PCASegPanel, bpy.types.Panel):
             return
         settings = obj.pcaseg
         col = layout.column(align=True)  # full-width sliders: the sidebar is narrow
-        col.prop(settings, "delta")
-        col.prop(settings, "iterations")
-        col.prop(settings, "lam")
+        for p in PANEL:
+            if not p.advanced:
+                col.prop(settings, p.name)
         row = layout.row(align=True)
         row.scale_y = 1.4
         row.operator("pcaseg.decompose", icon="MOD_EXPLODE")
@@ -55,22 +57,23 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
         # column (property split cut "Base Patches" to "Base Patc..." at its default width).
         settings = context.active_object.pcaseg
         layout = self.layout
-        layout.prop(settings, "preset")
-        for auto, value, text in (("use_auto_base", "n_base", "Base Patches"),
-                                  ("use_auto_filtering", "persistence", "Part Filter")):
+        for p in PANEL:
+            if not p.advanced:
+                continue
+            if not p.auto_toggle:
+                layout.prop(settings, p.name)
+                continue
             row = layout.row(align=True)
             toggle = row.row(align=True)
             toggle.ui_units_x = 2.5  # the value keeps the width its name needs
-            toggle.prop(settings, auto, text="Auto", toggle=True)
+            toggle.prop(settings, p.auto_toggle[0], text="Auto", toggle=True)
             sub = row.row(align=True)
-            sub.enabled = not getattr(settings, auto)
-            sub.prop(settings, value, text=text)
-        layout.prop(settings, "boundary_cleanup")
+            sub.enabled = not getattr(settings, p.auto_toggle[0])
+            sub.prop(settings, p.name)
         layout.label(text="Write")
         col = layout.column(align=True)
-        for name, text in (("vertex_groups", None), ("materials", None), ("face_sets", None),
-                           ("face_masks", None), ("analysis", "Analysis"), ("plots", None)):
-            col.prop(settings, "write_" + name, text=text)
+        for name, _, _ in OUTPUTS:
+            col.prop(settings, "write_" + name)
 
 
 class PCASEG_UL_parts(bpy.types.UIList):
