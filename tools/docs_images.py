@@ -11,7 +11,8 @@ PNGs in docs/images/:
 - show-parts.png, show-protrusion.png, show-c1.png, show-off.png: the viewport with each
   Show choice and its legend;
 - f3-search.png: F3 "decompose" finding Decompose in the Object menu;
-- pca-plot.png: the PCA plot image Decompose makes.
+- pca-plot.png: the PCA plot image Decompose makes;
+- status-finished.png, status-cancelled.png: the status bar after Decompose and after Esc.
 """
 
 import argparse
@@ -64,6 +65,8 @@ def main(argv=None):
     window = _load(gui / "f3_search.png")
     _save(window[400:700, 420:1000], out / "f3-search.png")
     _save(_load(gui / "pca-plot.png"), out / "pca-plot.png")
+    for name in ("status-finished.png", "status-cancelled.png"):
+        _save(_load(gui / name), out / name)
 
 
 if __name__ == "__main__":

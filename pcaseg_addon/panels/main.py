@@ -127,26 +127,27 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
             row.operator("pcaseg.show_plot", text="Protrusion", icon="IMAGE_DATA").kind = "protrusion"
         box.label(text=f"Time: {settings.seconds:.2f} s")
         # Labels do not wrap: break the notes into lines that fit the sidebar.
-        scale = context.preferences.system.ui_scale
-        width = context.region.width - 60 * scale  # the icon, the margins, the tab column
+        width = context.region.width - 90 * context.preferences.system.ui_scale  # icon, margins, tabs
         for note in settings.report.splitlines():
-            for i, line in enumerate(wrap(note, width, scale)):
+            for i, line in enumerate(wrap(note, width)):
                 layout.label(text=line, icon="INFO" if i == 0 else "BLANK1")
 
 
-def wrap(text, width, scale=1.0):
+def wrap(text, width):
     """Lines of text no wider than width pixels in the UI font, broken between words."""
     import blf
 
-    points = bpy.context.preferences.ui_styles[0].widget.points * scale
-    try:
-        blf.size(0, points)
-    except TypeError:  # Blender 3.x wants a dpi
-        blf.size(0, points, 72)
+    prefs = bpy.context.preferences
+    # The UI draws its font at `points` scaled by the display's dpi (72 is scale 1).
+    if bpy.app.version >= (4, 0, 0):
+        blf.size(0, prefs.ui_styles[0].widget.points)
+    else:
+        blf.size(0, prefs.ui_styles[0].widget.points, 72)
+    scale = getattr(prefs.system, "dpi", 72 * prefs.system.ui_scale) / 72
     lines, line = [], ""
     for word in text.split():
         candidate = f"{line} {word}" if line else word
-        if line and blf.dimensions(0, candidate)[0] > width:
+        if line and blf.dimensions(0, candidate)[0] * scale > width:
             lines.append(line)
             line = word
         else:

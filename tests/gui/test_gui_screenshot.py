@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SESSION = Path(__file__).with_name("gui_session.py")
 ADDON_SRC = Path(os.environ.get("PCASEG_GUI_ADDON_SRC") or ROOT / "pcaseg_addon")
 WIDTH, HEIGHT = 1600, 900
-TIMEOUT = 300
+TIMEOUT = 600  # a loaded 2-core machine needs 4 minutes for the whole session
 
 pytestmark = [pytest.mark.gui, pytest.mark.blender_binary]
 
