@@ -1,5 +1,3 @@
-import textwrap
-
 import bpy
 
 from ..blender import run
@@ -42,7 +40,9 @@ class PCASEG_PT_main(_PCASegPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.scale_y = 1.4
         row.operator("pcaseg.decompose", icon="MOD_EXPLODE")
-        row.operator("pcaseg.clear", text="", icon="X")
+        clear = row.row(align=True)
+        clear.ui_units_x = 3.5
+        clear.operator("pcaseg.clear", text="Clear")
         if reason:
             layout.label(text=reason, icon="ERROR")
 
@@ -53,19 +53,25 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
+        # Full-width widgets with the name inside: the sidebar is too narrow for a label
+        # column (property split cut "Base Patches" to "Base Patc..." at its default width).
         settings = context.active_object.pcaseg
         layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
         for p in PANEL:
             if not p.advanced:
                 continue
-            if p.auto_toggle:
-                layout.prop(settings, p.auto_toggle[0])
-            row = layout.row()
-            row.enabled = not (p.auto_toggle and getattr(settings, p.auto_toggle[0]))
-            row.prop(settings, p.name)
-        col = layout.column(heading="Write", align=True)
+            if not p.auto_toggle:
+                layout.prop(settings, p.name)
+                continue
+            row = layout.row(align=True)
+            toggle = row.row(align=True)
+            toggle.ui_units_x = 2.5  # the value keeps the width its name needs
+            toggle.prop(settings, p.auto_toggle[0], text="Auto", toggle=True)
+            sub = row.row(align=True)
+            sub.enabled = not getattr(settings, p.auto_toggle[0])
+            sub.prop(settings, p.name)
+        layout.label(text="Write")
+        col = layout.column(align=True)
         for name, _, _ in OUTPUTS:
             sub = col.row()
             # Part groups only mean something over leaf groups of a tree below level 1.
@@ -152,11 +158,33 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
             row.operator("pcaseg.show_plot", text="PCA Plot", icon="IMAGE_DATA").kind = "pca"
             row.operator("pcaseg.show_plot", text="Protrusion", icon="IMAGE_DATA").kind = "protrusion"
         box.label(text=f"Time: {settings.seconds:.2f} s")
-        # Labels do not wrap: cut the notes to the sidebar's width (about 7 px a character).
-        width = max(16, int(context.region.width / (7 * context.preferences.view.ui_scale)) - 6)
+        # Labels do not wrap: break the notes into lines that fit the sidebar.
+        width = context.region.width - 90 * context.preferences.system.ui_scale  # icon, margins, tabs
         for note in settings.report.splitlines():
-            for i, line in enumerate(textwrap.wrap(note, width)):
+            for i, line in enumerate(wrap(note, width)):
                 layout.label(text=line, icon="INFO" if i == 0 else "BLANK1")
+
+
+def wrap(text, width):
+    """Lines of text no wider than width pixels in the UI font, broken between words."""
+    import blf
+
+    prefs = bpy.context.preferences
+    # The UI draws its font at `points` scaled by the display's dpi (72 is scale 1).
+    if bpy.app.version >= (4, 0, 0):
+        blf.size(0, prefs.ui_styles[0].widget.points)
+    else:
+        blf.size(0, prefs.ui_styles[0].widget.points, 72)
+    scale = getattr(prefs.system, "dpi", 72 * prefs.system.ui_scale) / 72
+    lines, line = [], ""
+    for word in text.split():
+        candidate = f"{line} {word}" if line else word
+        if line and blf.dimensions(0, candidate)[0] * scale > width:
+            lines.append(line)
+            line = word
+        else:
+            line = candidate
+    return lines + [line] if line else lines
 
 
 classes = (PCASEG_PT_main, PCASEG_PT_advanced, PCASEG_UL_parts, PCASEG_PT_results)
