@@ -27,10 +27,9 @@ class Parameter:
     flag: str = ""  # command-line option; a bool's flag turns it off ("--no-...")
     metavar: str = ""
     # The N-panel cannot show None: `panel_default` is the value it starts from, and the
-    # preset's value is asked for by 0 (`zero_is_auto`) or by a checkbox (`auto_toggle`:
-    # (property name, label, tooltip)).
+    # preset's value is asked for by a checkbox (`auto_toggle`: (property name, label,
+    # tooltip)), never by a magic value.
     panel_default: object = None
-    zero_is_auto: bool = False
     auto_toggle: tuple = ()
     soft_max: float = None
     subtype: str = "NONE"
@@ -62,7 +61,7 @@ class Parameter:
         text = f"{self.label}: {self.tooltip[0].lower()}{self.tooltip[1:]}"
         if self.type is bool:
             return f"{text} (the preset turns it on; this flag turns it off)"
-        if self.zero_is_auto or self.auto_toggle:
+        if self.auto_toggle:
             return f"{text}; {self.bounds()} (default: the preset's, {default})"
         return f"{text}; {self.bounds()} (default {default})" if not self.choices else f"{text} (default {default})"
 
@@ -90,13 +89,24 @@ PARAMETERS = (
               tooltip="Weight of the face positions against the protrusion degree in the PCA "
                       "features; lower lets protrusion alone decide what sticks out",
               flag="--lambda", metavar="L", advanced=False),
+    # The part tree (core/part_tree.py). On the PSB development models the leaves score
+    # best at depth 2 (Rand index error 0.170 all, 0.112 limbs, against 0.184 and 0.118 at
+    # depth 1, 0.169 and 0.114 at depth 3, where the humans' hands split into fingers,
+    # which no human segmentation does), at half the cost of depth 3
+    # (python -m bench.evaluate --depth N).
+    Parameter("depth", int, default=2, low=1, high=8, soft_max=4, label="Depth",
+              tooltip="Levels of the part tree: 1 finds the parts; 2 also splits each part at "
+                      "its joints and into its own parts (a hand into fingers); more goes deeper",
+              flag="--depth", metavar="N", advanced=False),
     # Advanced.
     Parameter("preset", str, default="default", choices=PRESET_ITEMS, label="Preset",
               tooltip="Variant of the method", flag="--preset"),
     Parameter("n_base", int, presets=dict(default=128, paper=128), low=1, label="Base Patches",
               tooltip="Number of equal-area patches the protrusion degree is measured from; "
-                      "0 chooses automatically. More is more exact and slower",
-              flag="--base-patches", metavar="K", panel_default=0, zero_is_auto=True, soft_max=500),
+                      "more is more exact and slower",
+              flag="--base-patches", metavar="K", panel_default=128, soft_max=500,
+              auto_toggle=("use_auto_base", "Automatic Base Patches",
+                           "Use the preset's number of base patches")),
     Parameter("persistence", float, presets=dict(default=0.10, paper=0.08), low=0.0, high=1.0,
               label="Part Filtering",
               tooltip="Bumps rising less than this share of the first component's range are "
@@ -108,6 +118,14 @@ PARAMETERS = (
               label="Boundary Clean-up",
               tooltip="Replace the saw-toothed border of each part by a shortest path",
               flag="--no-boundary-cleanup", panel_default=True),
+    # The skin weights' blend at each joint (core/rig.py: Create Armature and the Smooth Skin
+    # Weights output; decompose only carries it into the report). Its default is
+    # core.rig.DEFAULT_BLEND (a test keeps the two equal), measured there.
+    Parameter("blend_width", float, default=1.0, low=0.01, high=10.0, soft_max=3.0,
+              label="Blend Width",
+              tooltip="Half-width of the skin weights' smooth blend on each side of a joint, "
+                      "in joint radii (for Create Armature and Smooth Skin Weights)",
+              flag="--blend-width", metavar="W"),
     # Options only code sets (decompose(..., cut="zero")): the presets' differences.
     Parameter("cut", str, presets=dict(default="neck", paper="zero"),
               choices=(("neck", "", ""), ("merge", "", ""), ("zero", "", ""))),

@@ -21,6 +21,7 @@ from .parameters import PANEL
 
 def _rename_part(self, context):
     results.rename_part(self.id_data, self)
+    display.part_renamed(self.id_data)
 
 
 def _display(self, context):
@@ -29,13 +30,21 @@ def _display(self, context):
 
 # The optional outputs of Decompose: (name, label, tooltip); a property write_<name> each.
 OUTPUTS = (
-    ("vertex_groups", "Vertex Groups", "One vertex group per part, weighted by face area so borders blend"),
+    ("vertex_groups", "Vertex Groups", "One vertex group per leaf of the part tree, weighted by face "
+     "area so borders blend (the weights of every vertex sum to 1)"),
+    ("part_groups", "Part Groups", "Also one vertex group per part with all its sub-parts (when "
+     "the depth is above 1)"),
+    ("smooth_weights", "Smooth Skin Weights", "Vertex groups one per node of the part tree, "
+     "named as the bones Create Armature makes, blending smoothly across each joint and never "
+     "reaching a part that is not the joint's parent or child (instead of the face-area ones)"),
+    ("armature", "Armature", "Also PCASeg's armature, as Create Armature makes it"),
     ("materials", "Materials", "One coloured material per part, added as new slots"),
     ("face_sets", "Face Sets", "One sculpt face set per part"),
     ("face_masks", "Face Attributes", "One boolean face attribute per part (and face maps before Blender 4.0)"),
     ("analysis", "Analysis Attributes", "Float face attributes pcaseg_protrusion and pcaseg_c1"),
     ("plots", "Plots", "A PCA plot and a protrusion histogram as images packed in the .blend"),
 )
+OFF_BY_DEFAULT = {"part_groups", "smooth_weights", "armature"}
 
 
 def parameter_properties():
@@ -52,7 +61,7 @@ def parameter_properties():
         elif p.type is bool:
             props[p.name] = BoolProperty(default=default, **common)
         else:
-            limits = {k: v for k, v in dict(min=0 if p.zero_is_auto else p.low, max=p.high,
+            limits = {k: v for k, v in dict(min=p.low, max=p.high,
                                             soft_max=p.soft_max).items() if v is not None}
             if p.type is int:
                 props[p.name] = IntProperty(default=default, **limits, **common)
@@ -62,13 +71,23 @@ def parameter_properties():
 
 
 class PCASegPart(bpy.types.PropertyGroup):
-    """One part found by Decompose and the names of what was written for it."""
+    """One node of the part tree found by Decompose (the body, a part, a sub-part or a
+    segment) and the names of what was written for it."""
 
     # `name` is the label shown and edited in the panel; renaming it renames the
     # part's vertex group, face attribute, face map and material.
     name: StringProperty(name="Name", description="Name of the part, used for its vertex group, "
                          "face attribute and material", update=_rename_part)
-    label: IntProperty(name="Label", description="Value of this part in the pcaseg_part attribute")
+    label: IntProperty(name="Node", description="Value of this node in the pcaseg_leaf attribute "
+                       "(for the body and the parts also in pcaseg_part)")
+    parent: IntProperty(name="Parent", default=-1, description="The parent node, -1 for the body")
+    level: IntProperty(name="Level", description="0 body, 1 part, 2 sub-part or segment, ...")
+    expanded: BoolProperty(name="Expanded", default=True,
+                           description="Show this node's sub-parts in the list")
+    joint_centre: FloatVectorProperty(name="Joint Centre", size=3, subtype="XYZ",
+                                      description="Centre of the ring where it meets its parent")
+    joint_normal: FloatVectorProperty(name="Joint Normal", size=3, subtype="XYZ")
+    joint_radius: FloatProperty(name="Joint Radius", min=0.0)
     colour: FloatVectorProperty(name="Colour", subtype="COLOR", size=4, min=0.0, max=1.0,
                                 description="Viewport colour of the part's material")
     n_faces: IntProperty(name="Faces")
@@ -78,6 +97,7 @@ class PCASegPart(bpy.types.PropertyGroup):
     vertex_group: StringProperty(options={"HIDDEN"})
     attribute: StringProperty(options={"HIDDEN"})
     face_map: StringProperty(options={"HIDDEN"})
+    subtree_group: StringProperty(options={"HIDDEN"})
 
 
 class PCASegSettings(bpy.types.PropertyGroup):
@@ -102,6 +122,10 @@ class PCASegSettings(bpy.types.PropertyGroup):
     report: StringProperty(options={"HIDDEN"})
     pca_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
     protrusion_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
+    # PCASeg's armature (Create Armature), its modifier on this mesh and its vertex groups.
+    armature: PointerProperty(type=bpy.types.Object, options={"HIDDEN"})
+    rig_modifier: StringProperty(options={"HIDDEN"})
+    rig_groups: StringProperty(options={"HIDDEN"})  # one name a line
     # Book-keeping for Clear (what the mesh had before Decompose).
     n_user_slots: IntProperty(options={"HIDDEN"})
     had_material_index: BoolProperty(options={"HIDDEN"})
@@ -113,7 +137,7 @@ class PCASegSettings(bpy.types.PropertyGroup):
         values = {}
         for p in PANEL:
             value = getattr(self, p.name)
-            if (p.zero_is_auto and value == 0) or (p.auto_toggle and getattr(self, p.auto_toggle[0])):
+            if p.auto_toggle and getattr(self, p.auto_toggle[0]):
                 value = None
             values[p.name] = value
         return values
@@ -126,7 +150,8 @@ class PCASegSettings(bpy.types.PropertyGroup):
 # The parameters and outputs first (Blender reads the annotations at registration).
 PCASegSettings.__annotations__ = {
     **parameter_properties(),
-    **{"write_" + name: BoolProperty(name=label, description=tooltip, default=True)
+    **{"write_" + name: BoolProperty(name=label, description=tooltip,
+                                     default=name not in OFF_BY_DEFAULT)
        for name, label, tooltip in OUTPUTS},
     **PCASegSettings.__annotations__,
 }

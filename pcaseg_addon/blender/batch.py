@@ -57,6 +57,9 @@ def _parser():
                      "variance, seconds per stage, versions")
     out.add_argument("--preview", metavar="OUT.png", help="Workbench renders coloured by part (front, side, "
                      "top, three-quarter views) tiled into one PNG")
+    out.add_argument("--armature", action="store_true",
+                     help="also build PCASeg's armature with smooth skin weights (as the "
+                          "Create Armature button)")
     out.add_argument("--plots", metavar="DIR", help="write <object>_pca.png (faces on PC1 x PC2 and "
                      "PC1 x PC3) and <object>_protrusion.png (histogram) into this folder")
     parameters.add_arguments(p)
@@ -153,6 +156,9 @@ def _run(args):
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     overrides = parameters.given(args)
     jobs = _inputs(args, overrides)
+    if args.armature:
+        for job in jobs:
+            job.outputs = set(job.outputs) | {"armature"}
     if args.seg and len(jobs) != 1:
         raise BatchError(f"--seg needs exactly one mesh, but {len(jobs)} would be decomposed; "
                          "choose one with --object")
@@ -211,6 +217,21 @@ def _objects(names):
     return objects
 
 
+def tree_report(obj, result):
+    """The part tree's nodes: names as in Blender, parent, level, faces (with sub-parts),
+    and the joint (the ring where the node meets its parent; none for the body)."""
+    nodes = [{"node": int(part.label), "name": part.name, "parent": int(part.parent),
+              "level": int(part.level), "n_faces": int(part.n_faces),
+              "area_fraction": float(part.area_fraction), "joint": None}
+             for part in obj.pcaseg.parts]
+    for joint in getattr(result, "joints", None) or []:
+        if joint.node < len(nodes):
+            nodes[joint.node]["joint"] = {"centre": [float(x) for x in joint.centre],
+                                          "normal": [float(x) for x in joint.normal],
+                                          "radius": float(joint.radius), "kind": joint.kind}
+    return nodes
+
+
 REPORT_VERSION = 1  # of the report's layout: pcaseg_addon/report_schema.json, docs/report-schema.md
 
 
@@ -234,6 +255,7 @@ def report(done, overrides, source=None):
                                for k, v in result.parameters.items()},
                 "parts": [dict(info, name=part.name)
                           for info, part in zip(result.parts, obj.pcaseg.parts)],
+                "tree": tree_report(obj, result),
                 "explained_variance_ratio": [float(x) for x in result.explained_variance_ratio],
                 "stage_seconds": result.stage_seconds,
                 "seconds": round(seconds, 4),

@@ -154,6 +154,11 @@ def write_result(obj, result, arrays, outputs):
         shown = display.switch_off(obj, bpy.context)
         try:
             results.write(obj, result, arrays, outputs)
+            if "armature" in outputs:
+                from . import rigging
+
+                rigging.create_armature(bpy.context, obj,
+                                        blend=result.parameters.get("blend_width"))
         except Exception:
             results.clear(obj)  # never leave half a result behind
             raise
@@ -169,7 +174,8 @@ def clear_object(obj):
 
 def _subset(result, kept):
     """The result restricted to the faces kept in Blender."""
-    return dataclasses.replace(result, labels=result.labels[kept], protrusion=result.protrusion[kept],
+    return dataclasses.replace(result, labels=result.labels[kept], leaves=result.leaves[kept],
+                               protrusion=result.protrusion[kept],
                                c1=result.c1[kept], projection=result.projection[kept],
                                face_area=result.face_area[kept])
 

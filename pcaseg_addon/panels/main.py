@@ -1,5 +1,3 @@
-import textwrap
-
 import bpy
 
 from ..blender import run
@@ -42,7 +40,9 @@ class PCASEG_PT_main(_PCASegPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.scale_y = 1.4
         row.operator("pcaseg.decompose", icon="MOD_EXPLODE")
-        row.operator("pcaseg.clear", text="", icon="X")
+        clear = row.row(align=True)
+        clear.ui_units_x = 3.5
+        clear.operator("pcaseg.clear", text="Clear")
         if reason:
             layout.label(text=reason, icon="ERROR")
 
@@ -53,28 +53,47 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
+        # Full-width widgets with the name inside: the sidebar is too narrow for a label
+        # column (property split cut "Base Patches" to "Base Patc..." at its default width).
         settings = context.active_object.pcaseg
         layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
         for p in PANEL:
             if not p.advanced:
                 continue
-            if p.auto_toggle:
-                layout.prop(settings, p.auto_toggle[0])
-            row = layout.row()
-            row.enabled = not (p.auto_toggle and getattr(settings, p.auto_toggle[0]))
-            row.prop(settings, p.name)
-        col = layout.column(heading="Write", align=True)
+            if not p.auto_toggle:
+                layout.prop(settings, p.name)
+                continue
+            row = layout.row(align=True)
+            toggle = row.row(align=True)
+            toggle.ui_units_x = 2.5  # the value keeps the width its name needs
+            toggle.prop(settings, p.auto_toggle[0], text="Auto", toggle=True)
+            sub = row.row(align=True)
+            sub.enabled = not getattr(settings, p.auto_toggle[0])
+            sub.prop(settings, p.name)
+        layout.label(text="Write")
+        col = layout.column(align=True)
         for name, _, _ in OUTPUTS:
-            col.prop(settings, "write_" + name)
+            sub = col.row()
+            # Part groups only mean something over leaf groups of a tree below level 1.
+            sub.enabled = name != "part_groups" or (settings.write_vertex_groups
+                                                    and settings.depth > 1)
+            sub.prop(settings, "write_" + name)
 
 
 class PCASEG_UL_parts(bpy.types.UIList):
-    """The parts found: colour, name (editable), faces, share of the area"""
+    """The part tree: colour, name (editable), faces with sub-parts, share of the area"""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
         row = layout.row(align=True)
+        # Indented by level (the parts under the body one step in), with a triangle that
+        # folds a node's sub-parts away.
+        for _ in range(max(item.level - 1, 0)):
+            row.label(icon="BLANK1")
+        if any(p.parent == item.label for p in data.parts) and item.level > 0:
+            row.prop(item, "expanded", text="", emboss=False,
+                     icon="DISCLOSURE_TRI_DOWN" if item.expanded else "DISCLOSURE_TRI_RIGHT")
+        elif item.level > 0:
+            row.label(icon="BLANK1")
         swatch = row.row()
         swatch.enabled = False  # the colour belongs to the material; shown, not edited here
         swatch.ui_units_x = 1
@@ -82,6 +101,21 @@ class PCASEG_UL_parts(bpy.types.UIList):
         row.prop(item, "name", text="", emboss=False)
         row.label(text=f"{item.n_faces}")
         row.label(text=f"{100 * item.area_fraction:.1f}%")
+
+    def filter_items(self, context, data, propname):
+        """Hide the sub-parts of folded nodes (and, with a name filter, non-matching ones)."""
+        parts = getattr(data, propname)
+        shown = [True] * len(parts)
+        for i, part in enumerate(parts):  # parents come before their children
+            p = part.parent
+            if 0 < p < len(parts):
+                shown[i] = shown[p] and parts[p].expanded
+        flags = [self.bitflag_filter_item if s else 0 for s in shown]
+        if self.filter_name:
+            by_name = bpy.types.UI_UL_list.filter_items_by_name(
+                self.filter_name, self.bitflag_filter_item, parts, "name")
+            flags = [f & n for f, n in zip(flags, by_name)]
+        return flags, []
 
 
 class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
@@ -104,9 +138,13 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
                              rows=min(max(len(settings.parts), 2), 8))
         layout.prop(settings, "display")
         row = layout.row(align=True)
-        op = row.operator("pcaseg.select_part", icon="RESTRICT_SELECT_OFF")
-        op.part = settings.parts[settings.active_part].label if len(settings.parts) else 0
-        row.operator("pcaseg.split_parts", icon="MOD_EDGESPLIT")
+        node = settings.parts[settings.active_part].label \
+            if 0 <= settings.active_part < len(settings.parts) else 0
+        row.operator("pcaseg.select_part", icon="RESTRICT_SELECT_OFF").part = node
+        row.operator("pcaseg.split_parts", icon="MOD_EDGESPLIT").node = node
+        row = layout.row(align=True)
+        row.operator("pcaseg.create_armature", icon="ARMATURE_DATA")
+        row.prop(settings, "blend_width", text="Blend")
         ev = settings.explained_variance
         box = layout.box()
         box.label(text="PCA explained variance")
@@ -120,11 +158,33 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
             row.operator("pcaseg.show_plot", text="PCA Plot", icon="IMAGE_DATA").kind = "pca"
             row.operator("pcaseg.show_plot", text="Protrusion", icon="IMAGE_DATA").kind = "protrusion"
         box.label(text=f"Time: {settings.seconds:.2f} s")
-        # Labels do not wrap: cut the notes to the sidebar's width (about 7 px a character).
-        width = max(16, int(context.region.width / (7 * context.preferences.view.ui_scale)) - 6)
+        # Labels do not wrap: break the notes into lines that fit the sidebar.
+        width = context.region.width - 90 * context.preferences.system.ui_scale  # icon, margins, tabs
         for note in settings.report.splitlines():
-            for i, line in enumerate(textwrap.wrap(note, width)):
+            for i, line in enumerate(wrap(note, width)):
                 layout.label(text=line, icon="INFO" if i == 0 else "BLANK1")
+
+
+def wrap(text, width):
+    """Lines of text no wider than width pixels in the UI font, broken between words."""
+    import blf
+
+    prefs = bpy.context.preferences
+    # The UI draws its font at `points` scaled by the display's dpi (72 is scale 1).
+    if bpy.app.version >= (4, 0, 0):
+        blf.size(0, prefs.ui_styles[0].widget.points)
+    else:
+        blf.size(0, prefs.ui_styles[0].widget.points, 72)
+    scale = getattr(prefs.system, "dpi", 72 * prefs.system.ui_scale) / 72
+    lines, line = [], ""
+    for word in text.split():
+        candidate = f"{line} {word}" if line else word
+        if line and blf.dimensions(0, candidate)[0] * scale > width:
+            lines.append(line)
+            line = word
+        else:
+            line = candidate
+    return lines + [line] if line else lines
 
 
 classes = (PCASEG_PT_main, PCASEG_PT_advanced, PCASEG_UL_parts, PCASEG_PT_results)

@@ -28,7 +28,7 @@ def test_result_fields(creature):
     evr = r.explained_variance_ratio
     assert evr.shape == (4,) and np.all(np.diff(evr) <= 1e-12) and abs(evr.sum() - 1) < 1e-9
     assert set(r.stage_seconds) == {"smoothing", "dual_graph", "protrusion", "pca",
-                                    "labelling", "boolean", "boundary"}
+                                    "labelling", "boolean", "boundary", "tree"}
     assert [p["label"] for p in r.parts] == list(range(r.n_parts + 1))
     assert r.parts[0]["name"] == "Body" and r.parts[1]["name"] == "Part 1"
     assert sum(p["n_faces"] for p in r.parts) == m
@@ -163,3 +163,39 @@ def test_presets_and_unknown_options():
         decompose(c.vertices, c.faces, preset="nope")
     with pytest.raises(TypeError):
         decompose(c.vertices, c.faces, colour="red")
+
+
+def test_progress_moves_evenly_and_ends_at_one():
+    """Each stage's share of the bar follows its expected work: no stage jumps the bar."""
+    c = make_creature(4, seed=1, resolution=16)
+    for iterations in (0, 100, 4000):
+        seen = []
+        decompose(c.vertices, c.faces, iterations=iterations,
+                  progress=lambda f, stage: seen.append(f) or True)
+        steps = np.diff(seen)
+        assert (steps >= -1e-12).all() and seen[-1] == 1.0, iterations
+        assert steps.max() <= 0.15, (iterations, steps.max())
+
+
+def test_expected_work_follows_the_iterations_faces_and_patches():
+    from pcaseg_addon.core.pipeline import expected_work
+
+    feline = dict(n_vertices=49864, n_faces=99732, n_base=128, boundary_cleanup=True)
+    default, long = expected_work(iterations=100, **feline), expected_work(iterations=4000, **feline)
+    assert sum(default.values()) == pytest.approx(1.0)
+    assert default["smoothing"] < 0.1 < default["protrusion"]
+    assert long["smoothing"] > 0.7
+    assert expected_work(iterations=100, **dict(feline, boundary_cleanup=False))["boundary"] == 0
+
+
+def test_protrusion_on_the_patch_graph_reports_while_building_it():
+    c = make_creature(4, seed=1, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    area, centroid, _ = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    seen = []
+    protrusion.protrusion_mu(graph.matrix, area, centroid, 32, progress=seen.append,
+                             fine_max_faces=100)
+    steps = np.diff([0.0] + seen)
+    assert (steps >= 0).all() and seen[-1] == pytest.approx(1.0)
+    assert len([f for f in seen if 0 < f < 0.5]) >= 2  # the grids report before the sampling

@@ -47,7 +47,8 @@ def test_no_smoothing_returns_a_copy_and_the_input_is_never_modified():
     np.testing.assert_array_equal(mesh.vertices, before)
 
 
-def test_progress_is_reported_with_fractions_below_one():
+def test_progress_is_reported_after_every_iteration():
+    """Every iteration: with thousands of them the bar still moves (issue 18)."""
     seen = []
     smooth_vertices(_mesh(), 0.5, 45, progress=seen.append)
-    assert seen == [0 / 45, 20 / 45, 40 / 45]
+    assert seen == [(i + 1) / 45 for i in range(45)]
