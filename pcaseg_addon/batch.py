@@ -92,9 +92,7 @@ def _check(args):
     def writable(path, option, ext):
         if ext and not path.lower().endswith(ext):
             raise BatchError(f"{option} {path!r} must end in {ext}")
-        folder = os.path.dirname(os.path.abspath(path))
-        if not os.path.isdir(folder):
-            raise BatchError(f"{option} {path!r}: the folder {folder!r} does not exist")
+        _folder().make_folder(os.path.dirname(os.path.abspath(path)), f"{option} {path!r}", BatchError)
 
     if args.input:
         readable(args.input, "--input")
@@ -115,8 +113,8 @@ def _check(args):
                               ("--json", args.json, ".json"), ("--preview", args.preview, ".png")):
         if path:
             writable(path, option, ext)
-    if args.plots and not os.path.isdir(args.plots):
-        raise BatchError(f"--plots {args.plots!r} is not a folder")
+    if args.plots:
+        _folder().make_folder(os.path.abspath(args.plots), f"--plots {args.plots!r}", BatchError)
 
 
 def main(argv=None):
@@ -208,12 +206,30 @@ def _run(pkg, args):
     if args.preview:
         render_preview([obj for obj, _, _ in done], os.path.abspath(args.preview))
     if args.output:
-        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.output), check_existing=False,
-                                    copy=True)
+        if args.input:
+            save_new_blend(os.path.abspath(args.output), [obj for obj, _, _ in done],
+                           os.path.splitext(os.path.basename(args.input))[0])
+        else:
+            bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.output), check_existing=False,
+                                        copy=True)
     for option in ("seg", "json", "preview", "plots", "output"):
         if getattr(args, option):
             print(f"wrote {getattr(args, option)}")
     return 0
+
+
+def save_new_blend(path, objects, scene_name):
+    """A .blend of a scene holding only `objects` (with their meshes and materials): what a
+    mesh-file input becomes, without the startup file's Cube, Camera and Light."""
+    import bpy
+
+    scene = bpy.data.scenes.new(scene_name)
+    try:
+        for obj in objects:
+            scene.collection.objects.link(obj)
+        bpy.data.libraries.write(path, {scene}, fake_user=False)
+    finally:
+        bpy.data.scenes.remove(scene)
 
 
 def _objects(bpy, run, names):

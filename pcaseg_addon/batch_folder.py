@@ -23,6 +23,8 @@ import subprocess
 import sys
 import time
 
+from .child_env import clean_environment
+
 MESH_EXTENSIONS = (".off", ".obj", ".ply", ".stl")
 CSV_COLUMNS = ("mesh", "faces", "parts", "seconds", "explained_pc1", "explained_pc2",
                "explained_pc3", "error")
@@ -109,19 +111,16 @@ def _check(args):
                           "--preview and --contact-sheet")
     if args.jobs is not None and args.jobs < 1:
         raise FolderError(f"--jobs must be at least 1, got {args.jobs}")
-    out_parent = os.path.dirname(os.path.abspath(args.out_dir))
-    if not os.path.isdir(out_parent):
-        raise FolderError(f"--out-dir {args.out_dir!r}: the folder {out_parent!r} does not exist")
+    # Every output folder is created as mkdir -p does (after the checks above).
+    folders = [(os.path.abspath(args.out_dir), f"--out-dir {args.out_dir!r}")]
     for option, path, ext in (("--contact-sheet", args.contact_sheet or args.preview, ".png"),
                               ("--csv", args.csv, ".csv")):
         if path:
             if not path.lower().endswith(ext):
                 raise FolderError(f"{option} {path!r} must end in {ext}")
-            folder = os.path.dirname(os.path.abspath(path))
-            if not os.path.isdir(folder) and folder != os.path.abspath(args.out_dir):
-                raise FolderError(f"{option} {path!r}: the folder {folder!r} does not exist")
-    if args.plots and not os.path.isdir(args.plots):
-        raise FolderError(f"--plots {args.plots!r} is not a folder")
+            folders.append((os.path.dirname(os.path.abspath(path)), f"{option} {path!r}"))
+    if args.plots:
+        folders.append((os.path.abspath(args.plots), f"--plots {args.plots!r}"))
     checks = dict(delta=(0, 1), lam=(0, 1), iterations=(0, None), n_base=(1, None),
                   persistence=(0, 1))
     for dest, option in _PARAMETERS:
@@ -134,7 +133,18 @@ def _check(args):
     meshes = mesh_files(args.input)
     if not meshes:
         raise FolderError(f"--input {args.input!r}: no mesh files ({', '.join(MESH_EXTENSIONS)}) in it")
+    for folder, what in folders:
+        make_folder(folder, what)
     return meshes
+
+
+def make_folder(folder, what, error=FolderError):
+    """Create the folder and its parents, as mkdir -p does; `error` with one clear line
+    (naming `what` needed it) when it cannot be."""
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        raise error(f"{what}: cannot create the folder {folder!r}: {exc.strerror or exc}") from None
 
 
 def _parameter_argv(args):
@@ -340,6 +350,8 @@ def run(pkg, args, meshes, stream=None):
     print(f"pcaseg: {len(plans)} meshes in {args.input}: {len(plans) - len(todo)} already done, "
           f"{len(todo)} to do with {jobs} worker{'s' if jobs != 1 else ''}", file=stream, flush=True)
     worker = worker_command(pkg)
+    # A worker that is another Blender gets none of this one's OCIO or Python settings.
+    env = clean_environment(keep_python=worker[0] == sys.executable)
     params = _parameter_argv(args)
     progress = Progress(len(plans), len(plans) - len(todo), stream)
     # Largest first: the long ones start early and the workers end together.
@@ -353,7 +365,7 @@ def run(pkg, args, meshes, stream=None):
                 cmd = plan.command(worker, params)
                 log = open(os.path.join(plan.work, "log.txt"), "w", encoding="utf-8")
                 proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
-                                        stdin=subprocess.DEVNULL)
+                                        stdin=subprocess.DEVNULL, env=env)
                 running.append((plan, proc, log, time.perf_counter()))
             time.sleep(0.05)
             for item in list(running):

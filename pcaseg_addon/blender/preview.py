@@ -5,7 +5,10 @@ every other object is hidden from the render meanwhile, so the default cube of a
 factory scene never shows) from the front, the side, the top and three-quarters,
 each with an orthographic camera that frames the objects' vertices, coloured by
 part (the parts' materials), and writes one PNG of the tiles, each labelled with
-its view. The scene's settings and the objects' visibility are restored after.
+its view. Which way is up and where the front is come from the mesh itself
+(view_axes.py: Z up, or Y up when the mesh stands on Y; a flat mesh face-on, from
+the front, the back and both three-quarters). The scene's settings and the
+objects' visibility are restored after.
 """
 
 import os
@@ -14,12 +17,9 @@ import tempfile
 import bpy
 import numpy as np
 
-from .. import contact_sheet
+from .. import contact_sheet, view_axes
 from . import images
 
-# (label, direction from the objects towards the camera), world axes, Z up.
-VIEWS = (("front", (0.0, -1.0, 0.0)), ("side", (1.0, 0.0, 0.0)),
-         ("top", (0.0, 0.0, 1.0)), ("3/4", (1.0, -1.4, 0.8)))
 BACKGROUND = (0.94, 0.94, 0.93)  # sRGB, behind the objects
 MARGIN = 1.08  # the objects fill 1 / MARGIN of a tile
 
@@ -36,34 +36,36 @@ def _world_vertices(objects):
     return np.concatenate(points) if points else np.zeros((1, 3))
 
 
-def _camera_basis(direction):
-    """Right, up and back unit vectors of a camera looking along -direction, world Z up."""
+def _camera_basis(direction, up_hint):
+    """Right, up and back unit vectors of a camera looking along -direction, the
+    picture's up as near up_hint as it can be."""
     back = np.asarray(direction, np.float64)
     back = back / np.linalg.norm(back)
-    up_hint = np.array([0.0, 0.0, 1.0]) if abs(back[2]) < 0.99 else np.array([0.0, 1.0, 0.0])
-    right = np.cross(up_hint, back)
+    right = np.cross(np.asarray(up_hint, np.float64), back)
     right /= np.linalg.norm(right)
     return right, np.cross(back, right), back
 
 
-def _frame(points, direction, aspect):
+def _frame(points, direction, up_hint, aspect):
     """(centre, ortho_scale, depth) of a camera along direction framing the points."""
-    right, up, back = _camera_basis(direction)
+    right, up, back = _camera_basis(direction, up_hint)
     x, y, z = points @ right, points @ up, points @ back
     mid = np.array([(x.max() + x.min()) / 2, (y.max() + y.min()) / 2])
     width, height = x.max() - x.min(), y.max() - y.min()
     # ortho_scale spans the tile's longer side (sensor fit AUTO).
     span = max(width, height * aspect) if aspect >= 1 else max(width / aspect, height)
     span = max(span * MARGIN, 1e-6)
-    depth = max(z.max() - z.min(), 1e-6)
+    # a flat mesh seen face-on has no depth: keep the camera a tile's width away
+    depth = max(z.max() - z.min(), 0.1 * span)
     centre = mid[0] * right + mid[1] * up + (z.max() + depth) * back
     return centre, right, up, back, span, depth
 
 
-def render_views(objects, path, size=(800, 600), views=VIEWS, columns=2):
+def render_views(objects, path, size=(800, 600), views=None, columns=2):
     """Render the objects from each view with Workbench and write the tiles as one PNG.
 
-    `size` is the whole picture's; each of the len(views) tiles gets an equal share.
+    `views`: [(label, direction towards the camera, picture's up)], default from the
+    mesh (view_axes.views). `size` is the whole picture's; each tile gets an equal share.
     """
     from mathutils import Matrix
 
@@ -71,9 +73,10 @@ def render_views(objects, path, size=(800, 600), views=VIEWS, columns=2):
     if not objects:
         raise RuntimeError("nothing to preview")
     scene = bpy.context.scene
+    points = _world_vertices(objects)
+    views = view_axes.views(points) if views is None else views
     rows = -(-len(views) // columns)
     tile_w, tile_h = size[0] // columns, size[1] // rows
-    points = _world_vertices(objects)
 
     render, shading = scene.render, scene.display.shading
     saved = dict(camera=scene.camera, engine=render.engine, x=render.resolution_x,
@@ -106,8 +109,8 @@ def render_views(objects, path, size=(800, 600), views=VIEWS, columns=2):
         shading.light = "STUDIO"
         shading.color_type = "MATERIAL"
         shading.show_object_outline = True
-        for i, (label, direction) in enumerate(views):
-            centre, right, up, back, span, depth = _frame(points, direction, tile_w / tile_h)
+        for i, (label, direction, up_hint) in enumerate(views):
+            centre, right, up, back, span, depth = _frame(points, direction, up_hint, tile_w / tile_h)
             basis = Matrix([[right[k], up[k], back[k], centre[k]] for k in range(3)]
                            + [[0.0, 0.0, 0.0, 1.0]])
             cam.matrix_world = basis

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import bpy, limbs_object
+from pcaseg_addon.child_env import clean_environment
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BATCH = os.path.join(REPO, "pcaseg_addon", "batch.py")
@@ -68,10 +69,10 @@ def test_help_documents_every_option(addon, capsys):
     (["--delta", "abc"], "invalid float"),
     (["--input", "/no/such/mesh.off"], "does not exist"),
     (["--input", BATCH], "not a mesh file"),
-    (["--output", "/no/such/folder/out.blend"], "does not exist"),
+    (["--output", BATCH + "/cannot/be/a/folder/out.blend"], "cannot create the folder"),
     (["--preview", "out.jpg"], "must end in .png"),
     (["--json", "report.txt"], "must end in .json"),
-    (["--plots", "/no/such/folder"], "is not a folder"),
+    (["--plots", BATCH + "/plots"], "cannot create the folder"),
     (["--blend", "/no/such/file.blend"], "does not exist"),
     (["--delta", "7"], "--delta must be between 0 and 1, got 7.0"),
     (["--iterations", "-1"], "--iterations must be at least 0"),
@@ -116,6 +117,60 @@ def test_input_file_with_every_output(off_file, tmp_path, capsys):
     obj.data.attributes["pcaseg_part"].data.foreach_get("value", values)
     np.testing.assert_array_equal(values, labels)
     assert "~pcaseg-preview" not in bpy.data.objects  # the preview camera is gone
+
+
+def test_every_output_path_creates_its_folders(off_file, tmp_path, capsys):
+    path, n_faces = off_file
+    new = tmp_path / "new"
+    out = {"--seg": new / "a" / "b" / "x.seg", "--json": new / "c" / "r.json",
+           "--preview": new / "d" / "e" / "p.png", "--output": new / "f" / "o.blend",
+           "--plots": new / "g" / "h"}
+    argv = [str(a) for item in out.items() for a in item]
+    assert _main("--input", path, "--iterations", 20, *argv) == 0, capsys.readouterr().err
+    for option, made in out.items():
+        assert made.is_dir() if option == "--plots" else made.is_file(), option
+    assert sorted(p.name for p in out["--plots"].iterdir()) == ["limbs_pca.png", "limbs_protrusion.png"]
+
+
+def test_blend_from_a_mesh_file_holds_that_mesh_alone(off_file, tmp_path, capsys):
+    """Not the startup file's Cube, Camera and Light (blender -b starts with them)."""
+    path, n_faces = off_file
+    bpy.ops.wm.read_factory_settings(use_empty=False)
+    if "Cube" not in bpy.data.objects:  # some builds start empty: make the startup scene ourselves
+        bpy.ops.mesh.primitive_cube_add()
+        bpy.ops.object.camera_add()
+        bpy.ops.object.light_add()
+    blend = tmp_path / "limbs.blend"
+    assert _main("--input", path, "--iterations", 20, "--output", blend) == 0, capsys.readouterr().err
+    assert "Cube" in bpy.data.objects  # this session's own scene is left as it was
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    assert [o.name for o in bpy.data.objects] == ["limbs"]
+    assert [o.name for o in bpy.context.scene.objects] == ["limbs"]
+    assert not bpy.data.cameras and not bpy.data.lights and list(bpy.data.meshes) == [bpy.data.objects[0].data]
+    obj = bpy.data.objects["limbs"]
+    assert obj.pcaseg.has_result and len(obj.pcaseg.parts) == 5 and len(obj.data.polygons) == n_faces
+    assert len(obj.data.materials) == 5
+
+
+def test_child_blender_environment_is_clean(addon, monkeypatch):
+    """What a Blender set for itself (the bpy module 5.3 sets OCIO with setenv: os.environ
+    does not show it, but a child inherits it) and PYTHON* never reach a child."""
+    def child_sees(env):
+        out = subprocess.run(["env"], capture_output=True, text=True, env=env, timeout=60).stdout
+        return {line.split("=", 1)[0] for line in out.splitlines() if "=" in line}
+
+    if bpy.app.version >= (5, 3, 0) and "OCIO" not in os.environ:
+        assert "OCIO" in child_sees(None)  # the leak that crashed Debian's Blender 3.4
+    assert "OCIO" not in child_sees(clean_environment())
+    monkeypatch.setenv("OCIO", "/somewhere/config.ocio")
+    monkeypatch.setenv("PYTHONPATH", "/somewhere/else")
+    monkeypatch.setenv("PYTHONHOME", "/somewhere/else")
+    env = clean_environment()
+    assert not {"OCIO", "PYTHONPATH", "PYTHONHOME"} & set(env) and env["PATH"] == os.environ["PATH"]
+    assert not {"OCIO", "PYTHONPATH", "PYTHONHOME"} & child_sees(env)
+    kept = clean_environment(keep_python=True, drop_prefixes=("PCASEG_",), EXTRA="1")
+    assert kept["PYTHONPATH"] == "/somewhere/else" and "OCIO" not in kept and kept["EXTRA"] == "1"
+    assert not [k for k in kept if k.startswith("PCASEG_")]
 
 
 def test_seg_keeps_the_input_face_order_with_faces_blender_cannot_hold(addon, tmp_path, capsys):
@@ -172,12 +227,19 @@ def test_cli_command_is_registered_on_blender_4_2_and_later(addon):
 def test_blender_binary_runs_the_batch_script(blender_binary, off_file, tmp_path):
     path, n_faces = off_file
     seg = str(tmp_path / "b.seg")
+    blend = str(tmp_path / "b.blend")
     base = [blender_binary, "-b", "--factory-startup", "-P", BATCH, "--"]
-    ok = subprocess.run(base + ["--input", path, "--seg", seg], capture_output=True, text=True,
-                        timeout=300)
+    # started as PCASeg starts its workers: none of this Blender's OCIO or Python settings
+    env = clean_environment()
+    ok = subprocess.run(base + ["--input", path, "--seg", seg, "--output", blend], capture_output=True,
+                        text=True, timeout=300, env=env)
     assert ok.returncode == 0, ok.stdout + ok.stderr
+    assert "OpenColorIO" not in ok.stdout + ok.stderr
     assert len(np.loadtxt(seg, dtype=int)) == n_faces
+    # the command's own startup scene (Cube, Camera, Light) is not in the .blend it wrote
+    bpy.ops.wm.open_mainfile(filepath=blend)
+    assert [o.name for o in bpy.data.objects] == ["limbs"] and not bpy.data.cameras and not bpy.data.lights
     bad = subprocess.run(base + ["--input", "/no/such.off"], capture_output=True, text=True,
-                         timeout=300)
+                         timeout=300, env=env)
     assert bad.returncode == 2
     assert [line for line in bad.stderr.splitlines() if line.startswith("pcaseg: error:")]

@@ -11,6 +11,7 @@ import pytest
 from conftest import bpy
 
 from pcaseg_addon import report_schema
+from shapes import cut_out, mannequin, write_obj
 
 
 def write_off(path, vertices, faces):
@@ -121,7 +122,8 @@ def _run_and_err(capfd, meshes, out, *extra):
     (["--out-dir", "{tmp}/o", "--json", "x.json"], "go to --out-dir"),
     (["--out-dir", "{tmp}/o", "--jobs", "0"], "--jobs must be at least 1"),
     (["--out-dir", "{tmp}/o", "--contact-sheet", "sheet.jpg"], "must end in .png"),
-    (["--out-dir", "/no/such/folder/o"], "does not exist"),
+    (["--out-dir", "{tmp}/m/a.off/o"], "cannot create the folder"),
+    (["--out-dir", "{tmp}/o", "--plots", "{tmp}/m/a.off/p"], "cannot create the folder"),
     (["--out-dir", "{tmp}/o", "--delta", "3"], "--delta must be between 0 and 1"),
 ])
 def test_folder_option_errors_exit_2(addon, tmp_path, capsys, argv, words):
@@ -131,6 +133,29 @@ def test_folder_option_errors_exit_2(addon, tmp_path, capsys, argv, words):
     assert _main("--input", tmp_path / "m", *argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("pcaseg: error: ") and words in err[0], err
+
+
+def test_folder_outputs_go_to_new_folders_and_workers_get_a_clean_environment(
+        folder, tmp_path, capfd, monkeypatch):
+    """Every output folder is created (mkdir -p); a worker starts without this process's
+    OCIO: a broken colour configuration here would show in the workers' logs (the
+    failing mesh's log is kept) as an OpenColorIO error."""
+    meshes, faces = folder
+    bogus = tmp_path / "bogus.ocio"
+    bogus.write_text("not: [an OCIO configuration\n")
+    monkeypatch.setenv("OCIO", str(bogus))
+    new = tmp_path / "new"
+    out, plots = new / "a" / "out", new / "b" / "plots"
+    sheet, summary = new / "c" / "sheet.png", new / "d" / "summary.csv"
+    code = _main("--input", meshes, "--out-dir", out, "--plots", plots, "--contact-sheet", sheet,
+                 "--csv", summary, "--iterations", 30, "--jobs", 2)
+    err = capfd.readouterr().err
+    assert code == 1 and "broken: failed" in err, err  # broken.off fails, as it should
+    assert sheet.is_file() and summary.is_file() and (out / "three.seg").is_file()
+    assert sorted(p.name for p in plots.iterdir()) == sorted(
+        f"{name}_{kind}.png" for name in faces for kind in ("pca", "protrusion"))
+    log = (out / ".pcaseg-work" / "broken" / "log.txt").read_text()
+    assert "file ends early" in log and "OpenColorIO" not in log, log
 
 
 def test_empty_folder_and_folder_options_on_a_file(addon, tmp_path, capsys):
@@ -185,3 +210,50 @@ def batch_background():
     from pcaseg_addon.blender import preview
 
     return np.array(preview.BACKGROUND)
+
+
+def _ink(tile):
+    return np.abs(tile - batch_background()).max(axis=2) > 0.05
+
+
+def _tiles(pixels):
+    return [pixels[r * 300 + 30:(r + 1) * 300 - 2, c * 400 + 2:(c + 1) * 400 - 2]
+            for r in range(2) for c in range(2)]
+
+
+def test_preview_is_upright_for_z_up_y_up_and_flat_meshes(addon, tmp_path, capsys):
+    """The same figure modelled Z up (OFF) and Y up (OBJ, as most OBJ files are) gives the
+    same upright preview; a flat cut-out is seen face-on in all four tiles."""
+    from pcaseg_addon import view_axes
+
+    vertices, faces = mannequin()
+    write_off(tmp_path / "z_up.off", vertices, faces)
+    y_up = vertices[:, [0, 2, 1]] * [1, 1, -1]  # (x, y, z) Z up is (x, z, -y) Y up
+    write_obj(tmp_path / "y_up.obj", y_up, faces)
+    flat_v, flat_f = cut_out()
+    write_obj(tmp_path / "flat.obj", flat_v, flat_f)
+    assert view_axes.orientation(vertices)[0].tolist() == [0, 0, 1]
+    assert view_axes.orientation(y_up)[0].tolist() == [0, 1, 0]
+    assert view_axes.orientation(flat_v)[2]
+    previews = {}
+    for name in ("z_up.off", "y_up.obj", "flat.obj"):
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        png = tmp_path / (name + ".png")
+        assert _main("--input", tmp_path / name, "--preview", png, "--iterations", 10) == 0, \
+            capsys.readouterr().err
+        previews[name] = _pixels(png)
+    # Z up and Y up: the same picture
+    assert np.abs(previews["z_up.off"] - previews["y_up.obj"]).max(axis=2).mean() < 0.01
+    front, side, top, three_quarter = [_ink(t) for t in _tiles(previews["z_up.off"])]
+    for ink in (front, side, three_quarter):  # standing: taller than wide
+        ys, xs = np.nonzero(ink)
+        assert ys.max() - ys.min() > 1.3 * (xs.max() - xs.min())
+    ys, xs = np.nonzero(front)  # head up: the head is narrower than the two feet
+    assert front[ys.min():ys.min() + 10].sum(axis=1).max() < 0.8 * front[ys.max() - 10:ys.max()].sum(axis=1).max()
+    ys, xs = np.nonzero(top)  # from above: the shoulders' width, the feet's depth
+    assert xs.max() - xs.min() > ys.max() - ys.min()
+    # the cut-out: every tile shows it, upright, as wide as from the front
+    flat_tiles = [_ink(t) for t in _tiles(previews["flat.obj"])]
+    for ink in flat_tiles:
+        ys, xs = np.nonzero(ink)
+        assert ink.mean() > 0.1 and ys.max() - ys.min() > 1.3 * (xs.max() - xs.min())
