@@ -307,7 +307,7 @@ def report(pkg, done, overrides, source=None):
     """The JSON report of a batch run (a dict); its schema is pcaseg_addon/report_schema.json."""
     import bpy
 
-    version = ".".join(map(str, pkg.bl_info["version"]))
+    version = _version(pkg)
     return {
         "report_version": REPORT_VERSION,
         "pcaseg_version": version,
@@ -332,6 +332,17 @@ def report(pkg, done, overrides, source=None):
             for obj, result, seconds in done
         ],
     }
+
+
+def _version(pkg):
+    """PCASeg's version: bl_info's, or, in an installed extension (Blender 4.2+ drops its
+    bl_info), the manifest's."""
+    if hasattr(pkg, "bl_info"):
+        return ".".join(map(str, pkg.bl_info["version"]))
+    import tomllib
+
+    with open(os.path.join(os.path.dirname(pkg.__file__), "blender_manifest.toml"), "rb") as fh:
+        return tomllib.load(fh)["version"]
 
 
 def render_preview(objects, path, size=(800, 600)):

@@ -10,8 +10,8 @@ runs in a subprocess with a throw-away profile.
   scipyless_python   scipyless_python("5.0.1") -> Path of a Python with that bpy module and
                      numpy but no scipy: a venv in .venv-install/bpy-X.Y.Z/ whose
                      site-packages holds only links to bpy and numpy of the test venv that
-                     has this bpy (.venv, .venv-bpy42; made by scripts/setup.sh). Created on
-                     first use, reused after.
+                     has this bpy (.venv-bpy53, .venv, .venv-bpy45, .venv-bpy42; made by
+                     scripts/setup.sh). Created on first use, reused after.
   isolated_env       isolated_env(tmp) -> (env, dirs): environment for a Blender subprocess
                      whose user resources, HOME and TMPDIR are all under tmp.
 """
@@ -29,7 +29,8 @@ if str(ROOT) not in sys.path:
 
 VENV_INSTALL = ROOT / ".venv-install"
 # bpy version -> the test venv that has it (scripts/setup.sh)
-BPY_VENVS = {"5.0.1": ROOT / ".venv", "4.2.23": ROOT / ".venv-bpy42"}
+BPY_VENVS = {"5.3.1": ROOT / ".venv-bpy53", "5.0.1": ROOT / ".venv", "4.5.17": ROOT / ".venv-bpy45",
+             "4.2.23": ROOT / ".venv-bpy42"}
 LINK = ("bpy", "numpy", "numpy.libs")  # all a bpy session needs; bpy's requests/zstandard are lazy
 FORBIDDEN = ("scipy",)
 
@@ -110,12 +111,12 @@ def scipyless_python():
 
 
 def clean_env(**extra):
-    """The environment minus anything that points Python or Blender elsewhere."""
-    env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("PYTHON", "BLENDER_", "VIRTUAL_ENV", "PCASEG_"))}
-    env["PYTHONDONTWRITEBYTECODE"] = "1"
-    env.update(extra)
-    return env
+    """The environment minus anything that points Python or Blender elsewhere (a child
+    Blender's environment, pcaseg_addon/child_env.py, without the tests' own settings)."""
+    from pcaseg_addon.child_env import clean_environment
+
+    return clean_environment(drop_prefixes=("BLENDER_", "VIRTUAL_ENV", "PCASEG_"),
+                             PYTHONDONTWRITEBYTECODE="1", **extra)
 
 
 @pytest.fixture
@@ -134,3 +135,22 @@ def isolated_env():
         return env, dirs
 
     return make
+
+
+TRIXIE_BLENDER = ROOT / "scripts" / "blender-trixie"
+
+
+@pytest.fixture(scope="session")
+def blender4_binary():
+    """scripts/blender-trixie: Debian trixie's Blender 4.3 (the chroot scripts/setup.sh makes),
+    a real Blender 4.x binary; skips, saying why, when the chroot is not there."""
+    try:
+        out = subprocess.run([str(TRIXIE_BLENDER), "--version"], capture_output=True, text=True,
+                             timeout=120, env=clean_env())
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        pytest.skip("no Blender 4.x binary: %s (%s)" % (TRIXIE_BLENDER, exc))
+    first = (out.stdout.strip().splitlines() or [""])[0]
+    if out.returncode != 0 or not first.startswith("Blender 4."):
+        pytest.skip("no Blender 4.x binary: %s says %r %s (scripts/setup.sh makes its trixie chroot; "
+                    "PCASEG_SKIP_TRIXIE=1 leaves it out)" % (TRIXIE_BLENDER, first, out.stderr.strip()[-300:]))
+    return str(TRIXIE_BLENDER)

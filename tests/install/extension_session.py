@@ -16,7 +16,7 @@ Steps, each recorded in the JSON report (tests/install/test_install.py checks it
     unpacked into the extensions' site-packages (.local/lib/pythonX.Y/site-packages);
  5. a creature (the installed package's generator) decomposed with bpy.ops.pcaseg.decompose();
     the scipy the add-on imported for it comes from those wheels, from this Python's wheel
-    only (cp311 here: not the cp313 one);
+    only (cp311 or cp313, not the other one);
  6. disabled (bpy.ops.preferences.addon_disable): operators and properties gone;
  7. uninstalled (bpy.ops.extensions.package_uninstall): the package directory and the
     unpacked wheels gone;
@@ -112,6 +112,7 @@ def main(session, args):
     scipy = sys.modules["scipy"]
     rep["scipy_file"] = origin
     rep["scipy_version"] = scipy.__version__
+    rep["numpy_version"] = sys.modules["numpy"].__version__ if "numpy" in sys.modules else None
     rep["scipy_modules_elsewhere"] = elsewhere
     session.check(origin.startswith(os.path.realpath(site) + os.sep),
                   "scipy comes from %s, not from the extension's wheels in %s" % (origin, site))

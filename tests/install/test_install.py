@@ -41,7 +41,11 @@ def _pcaseg_or_scipy(paths):
     return [p for p in paths if "pcaseg" in p.lower() or "scipy" in p.lower() or p.endswith(".whl")]
 
 
-@pytest.mark.parametrize("bpy_version", ["5.0.1", "4.2.23"])
+# bpy module -> the Python its Blender has, so the scipy wheel the package must give it
+PYTHON_OF = {"5.3.1": "3.13", "5.0.1": "3.11", "4.5.17": "3.11", "4.2.23": "3.11"}
+
+
+@pytest.mark.parametrize("bpy_version", ["5.3.1", "5.0.1", "4.5.17", "4.2.23"])
 def test_extension_package_installs_uses_its_wheels_and_uninstalls_cleanly(
         bpy_version, packages, scipyless_python, isolated_env, tmp_path):
     python = scipyless_python(bpy_version)
@@ -58,15 +62,21 @@ def test_extension_package_installs_uses_its_wheels_and_uninstalls_cleanly(
     assert rep["install_result"] == ["FINISHED"] and rep["enabled"] and rep["operators_registered"]
     assert rep["module"].startswith("bl_ext.") and rep["module"].endswith(".pcaseg")
 
-    # scipy: the package's cp311 wheel, unpacked into the extensions' site-packages
+    # scipy: the package's wheel for this Python (cp311, or cp313 for 5.1+), unpacked into
+    # the extensions' site-packages; numpy is the Blender's own (numpy 2 from 5.0 on)
+    py = PYTHON_OF[bpy_version]
+    tag = "cp" + py.replace(".", "")
+    assert rep["python"].startswith(py + ".")
     site = rep["wheel_site_packages"]
-    assert site.startswith(str(dirs["user"])) and site.endswith("python3.11/site-packages")
+    assert site.startswith(str(dirs["user"])) and site.endswith("python%s/site-packages" % py)
     assert rep["scipy_file"].startswith(os.path.realpath(site) + os.sep)
     assert rep["scipy_modules_elsewhere"] == []
     assert rep["scipy_version"] == "1.17.1"
-    assert rep["scipy_wheel_tags"] and all(t.startswith("cp311-cp311-manylinux") for t in rep["scipy_wheel_tags"])
+    assert rep["scipy_wheel_tags"] and all(t.startswith("%s-%s-manylinux" % (tag, tag)) for t in rep["scipy_wheel_tags"])
     assert sorted(n for n in rep["wheel_site_contents"] if n.startswith("scipy")) == [
-        "scipy", "scipy-1.17.1.dist-info", "scipy.libs"]  # one scipy: the cp313 wheel was left alone
+        "scipy", "scipy-1.17.1.dist-info", "scipy.libs"]  # one scipy: the other Python's wheel was left alone
+    if bpy_version >= "5.3":
+        assert rep["numpy_version"].startswith("2.")
 
     # the installed add-on did the work
     assert rep["decompose_result"] == ["FINISHED"]
@@ -122,6 +132,48 @@ def test_legacy_zip_installs_in_debian_blender_and_removes_cleanly(
     assert rep["remove_result"] == ["FINISHED"] and not rep["installed_after_remove"]
     assert rep["left_in_user_scripts"] == ["addons"], rep["left_in_user_scripts"]
     assert not (dirs["home"] / ".config" / "blender").exists()
+
+
+def test_blender_c_pcaseg_is_a_command_of_the_installed_extension_in_blender_4(
+        packages, blender4_binary, isolated_env, tmp_path):
+    """A real Blender 4.x binary (Debian trixie's 4.3): install the package with Blender's
+    own command line, then `blender -c pcaseg` does the batch, errors are one line."""
+    import numpy as np
+
+    from pcaseg_addon.core.creatures import make_creature
+
+    env, dirs = isolated_env(tmp_path)
+
+    def blender(*args):
+        proc = subprocess.run([blender4_binary] + [str(a) for a in args], env=env, capture_output=True,
+                              text=True, timeout=TIMEOUT, cwd=str(dirs["tmp"]))
+        print(proc.stdout[-3000:], proc.stderr[-3000:])
+        return proc
+
+    installed = blender("--command", "extension", "install-file", "--repo", "user_default", "--enable",
+                        packages["linux-x64"])
+    assert installed.returncode == 0, installed.stdout + installed.stderr
+    creature = make_creature(n_limbs=4, seed=3, resolution=40)
+    mesh = tmp_path / "creature.off"
+    with open(mesh, "w") as fh:
+        fh.write("OFF\n%d %d 0\n" % (len(creature.vertices), len(creature.faces)))
+        np.savetxt(fh, creature.vertices, fmt="%.6f")
+        np.savetxt(fh, np.c_[np.full(len(creature.faces), 3), creature.faces], fmt="%d")
+    out = tmp_path / "out" / "new"  # folders made as needed
+    ran = blender("-c", "pcaseg", "--input", mesh, "--seg", out / "c.seg", "--json", out / "c.json",
+                  "--preview", out / "c.png", "--output", out / "c.blend")
+    assert ran.returncode == 0, ran.stdout + ran.stderr
+    assert "creature: body + 4 parts" in ran.stdout
+    report = json.loads((out / "c.json").read_text())
+    assert report["blender_version"].startswith("4.") and report["objects"][0]["n_parts"] == 4
+    assert len((out / "c.seg").read_text().split()) == len(creature.faces)
+    assert (out / "c.png").stat().st_size > 10_000 and (out / "c.blend").is_file()
+    assert "Traceback" not in ran.stdout + ran.stderr
+    bad = blender("-c", "pcaseg", "--input", tmp_path / "missing.off")
+    assert bad.returncode == 2
+    assert [line for line in bad.stderr.splitlines() if line.startswith("pcaseg: error:")], bad.stderr
+    helped = blender("-c", "pcaseg", "--help")
+    assert helped.returncode == 0 and "blender -c pcaseg" in helped.stdout
 
 
 def test_without_its_wheels_the_package_fails_in_the_scipyless_python(
