@@ -7,13 +7,21 @@
 #
 # Stages, in order:
 #   core     tests/core with plain pytest (.venv: Python 3.11, numpy<2, scipy)
+#   bpy53    tests/blender under the bpy module 5.3.1 (the current release; Python 3.13,
+#            numpy 2: .venv-bpy53)
 #   bpy50    tests/blender under the bpy module 5.0.1 from PyPI (.venv)
+#   bpy45    tests/blender under the bpy module 4.5.17 LTS from PyPI (.venv-bpy45)
 #   bpy42    tests/blender under the bpy module 4.2.23 LTS from PyPI (.venv-bpy42)
 #   blender  tests/blender inside Debian's Blender 3.4: blender -b --factory-startup
 #            --python-exit-code 1 --python tests/run_in_blender.py -- tests/blender
+#   blender4 the same inside a real Blender 4.x binary: Debian trixie's 4.3 (Python 3.13,
+#            numpy 2) from the chroot scripts/setup.sh makes, via scripts/blender-trixie
 #   gui      tests/gui: Debian's Blender with a real window under Xvfb
 #   install  tests/install: build the linux-x64 and legacy packages (tools/build_packages),
-#            install/enable/decompose/remove them in bpy 5.0.1, 4.2.23 and Debian's Blender
+#            install/enable/decompose/remove them in bpy 5.3.1, 5.0.1, 4.5.17, 4.2.23 and
+#            Debian's Blender; in trixie's Blender 4.3: `blender -c pcaseg`, and Install
+#            from Disk in its GUI under Xvfb with the sidebar screenshot
+# A stage whose Blender is missing is not run, and the summary says so with the reason.
 # then a summary: passed / failed / skipped per stage and a TOTAL line.
 # Exit status: 0 when nothing failed, 1 otherwise.
 #
@@ -25,14 +33,14 @@ set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 cd "$ROOT"
 
-ALL_STAGES=(core bpy50 bpy42 blender gui install)
+ALL_STAGES=(core bpy53 bpy50 bpy45 bpy42 blender blender4 gui install)
 stages=()
 extra=()
 while [ $# -gt 0 ]; do
     case "$1" in
         --) shift; extra=("$@"); break ;;
-        -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
-        core|bpy50|bpy42|blender|gui|install) stages+=("$1"); shift ;;
+        -h|--help) sed -n '2,34p' "$0"; exit 0 ;;
+        core|bpy53|bpy50|bpy45|bpy42|blender|blender4|gui|install) stages+=("$1"); shift ;;
         *) echo "run_tests.sh: unknown stage '$1' (stages: ${ALL_STAGES[*]}; pytest options go after --)" >&2; exit 2 ;;
     esac
 done
@@ -90,10 +98,16 @@ for stage in "${stages[@]}"; do
         v="$(bpy_version .venv)"
         run_stage bpy50 "Blender $v (bpy module, PyPI)" "$v" \
             .venv/bin/python -m pytest tests/blender "${PYTEST_OPTS[@]}" --junitxml="$OUT/bpy50.xml" "${extra[@]}" ;;
-    bpy42)
-        v="$(bpy_version .venv-bpy42)"
-        run_stage bpy42 "Blender $v LTS (bpy module, PyPI)" "$v" \
-            .venv-bpy42/bin/python -m pytest tests/blender "${PYTEST_OPTS[@]}" --junitxml="$OUT/bpy42.xml" "${extra[@]}" ;;
+    bpy53|bpy45|bpy42)
+        venv=".venv-$stage"
+        lts=""; [ "$stage" != bpy53 ] && lts=" LTS"
+        if [ ! -x "$venv/bin/python" ]; then
+            skip_stage "$stage" "Blender bpy module ($venv)" "no $venv (scripts/setup.sh says why: for bpy53, no Python 3.13)"
+        else
+            v="$(bpy_version "$venv")"
+            run_stage "$stage" "Blender $v$lts (bpy module, PyPI, Python $("$venv/bin/python" -c 'import sys; print(sys.version.split()[0])'))" "$v" \
+                "$venv/bin/python" -m pytest tests/blender "${PYTEST_OPTS[@]}" --junitxml="$OUT/$stage.xml" "${extra[@]}"
+        fi ;;
     blender)
         if [ -z "$BLENDER_BIN" ]; then
             skip_stage blender "Debian Blender (blender -b)" "no blender on PATH (apt-get install blender)"
@@ -101,6 +115,16 @@ for stage in "${stages[@]}"; do
             run_stage blender "Blender $DEBIAN_BLENDER (Debian binary, blender -b)" "$DEBIAN_BLENDER" \
                 "$BLENDER_BIN" -b --factory-startup --python-exit-code 1 --python tests/run_in_blender.py -- \
                 tests/blender "${PYTEST_OPTS[@]}" --junitxml="$OUT/blender.xml" "${extra[@]}"
+        fi ;;
+    blender4)
+        b4="$ROOT/scripts/blender-trixie"
+        v4="$("$b4" --version 2>/dev/null | sed -n 's/^Blender \([0-9.]*\).*/\1/p' | head -1)"
+        if [ -z "$v4" ]; then
+            skip_stage blender4 "Blender 4.x binary (Debian trixie chroot)" "no trixie chroot (scripts/setup.sh makes it; needs root, mmdebstrap, bwrap)"
+        else
+            PCASEG_BLENDER=/usr/bin/blender run_stage blender4 "Blender $v4 (Debian trixie binary, blender -b)" "$v4" \
+                "$b4" -b --factory-startup --python-exit-code 1 --python tests/run_in_blender.py -- \
+                tests/blender "${PYTEST_OPTS[@]}" --junitxml="$OUT/blender4.xml" "${extra[@]}"
         fi ;;
     gui)
         if [ -z "$BLENDER_BIN" ]; then
@@ -110,7 +134,7 @@ for stage in "${stages[@]}"; do
                 .venv/bin/python -m pytest tests/gui "${PYTEST_OPTS[@]}" --junitxml="$OUT/gui.xml" "${extra[@]}"
         fi ;;
     install)
-        run_stage install "install: packages into Blender $(bpy_version .venv), $(bpy_version .venv-bpy42), $DEBIAN_BLENDER" "" \
+        PCASEG_GUI_OUT="$OUT/gui4" run_stage install "install: packages into Blender $(bpy_version .venv-bpy53), $(bpy_version .venv), $(bpy_version .venv-bpy45), $(bpy_version .venv-bpy42), $DEBIAN_BLENDER, trixie's 4.x" "" \
             .venv/bin/python -m pytest tests/install "${PYTEST_OPTS[@]}" --junitxml="$OUT/install.xml" "${extra[@]}" ;;
     esac
 done

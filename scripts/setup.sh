@@ -40,7 +40,7 @@ APT_PKGS=(blender xvfb xauth libgl1-mesa-dri
           python3-numpy python3-scipy python3-pytest python3-hypothesis
           mmdebstrap bubblewrap)
 # What the trixie chroot holds (Debian 13's Blender 4.3 and what the tests need in it).
-TRIXIE_PKGS=(blender xvfb xauth libgl1-mesa-dri libegl1 libegl-mesa0 libgbm1 python3-numpy python3-scipy python3-pytest
+TRIXIE_PKGS=(blender xvfb xauth x11-apps libgl1-mesa-dri libegl1 libegl-mesa0 libgbm1 python3-numpy python3-scipy python3-pytest
              python3-hypothesis ca-certificates)
 TRIXIE_ROOT="${PCASEG_TRIXIE_ROOT:-/var/cache/pcaseg/trixie}"
 

@@ -136,11 +136,14 @@ def test_folder_option_errors_exit_2(addon, tmp_path, capsys, argv, words):
 
 
 def test_folder_outputs_go_to_new_folders_and_workers_get_a_clean_environment(
-        folder, tmp_path, capfd, monkeypatch):
+        addon, tmp_path, capfd, monkeypatch):
     """Every output folder is created (mkdir -p); a worker starts without this process's
     OCIO: a broken colour configuration here would show in the workers' logs (the
     failing mesh's log is kept) as an OpenColorIO error."""
-    meshes, faces = folder
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    write_off(meshes / "figure.off", *mannequin())  # small: the workers are what is tested
+    (meshes / "broken.off").write_text("OFF\n3 1 0\n0 0 0\n1 0\n")
     bogus = tmp_path / "bogus.ocio"
     bogus.write_text("not: [an OCIO configuration\n")
     monkeypatch.setenv("OCIO", str(bogus))
@@ -151,9 +154,8 @@ def test_folder_outputs_go_to_new_folders_and_workers_get_a_clean_environment(
                  "--csv", summary, "--iterations", 30, "--jobs", 2)
     err = capfd.readouterr().err
     assert code == 1 and "broken: failed" in err, err  # broken.off fails, as it should
-    assert sheet.is_file() and summary.is_file() and (out / "three.seg").is_file()
-    assert sorted(p.name for p in plots.iterdir()) == sorted(
-        f"{name}_{kind}.png" for name in faces for kind in ("pca", "protrusion"))
+    assert sheet.is_file() and summary.is_file() and (out / "figure.seg").is_file()
+    assert sorted(p.name for p in plots.iterdir()) == ["figure_pca.png", "figure_protrusion.png"]
     log = (out / ".pcaseg-work" / "broken" / "log.txt").read_text()
     assert "file ends early" in log and "OpenColorIO" not in log, log
 

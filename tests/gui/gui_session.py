@@ -6,7 +6,12 @@ Run by Blender with a real window (Debian's blender under Xvfb):
         --python tests/gui/gui_session.py -- --out DIR [--module pcaseg_addon]
 
 Driven by a timer once the window is up, it does what a user would do:
-enable the add-on (installed in $BLENDER_USER_SCRIPTS/addons by the test),
+with --install-from-disk ZIP (Blender 4.2+), first Edit > Preferences > Get
+Extensions > Install from Disk: the file browser on the zip (a screenshot,
+install_file_browser.png), its Install from Disk button, the installed entry
+(install_installed.png), back to the 3D Viewport; then
+enable the add-on (installed in $BLENDER_USER_SCRIPTS/addons by the test, or the
+extension just installed: --module bl_ext.user_default.pcaseg),
 add a creature mesh, open the 3D Viewport sidebar (N), switch it to the
 PCASeg tab (the mouse wheel over the sidebar's tabs, simulated events, until a PCASeg
 panel is drawn), run Decompose from the viewport, wait for its results,
@@ -18,6 +23,8 @@ recorded in status.json; a watchdog quits after --timeout seconds.
 
 import json
 import os
+import shutil
+import subprocess
 import sys
 import time
 import traceback
@@ -33,6 +40,7 @@ def _arg(name, default=None):
 
 OUT = os.path.abspath(_arg("--out", "."))
 MODULE = _arg("--module", "pcaseg_addon")
+INSTALL_ZIP = _arg("--install-from-disk")
 TIMEOUT = float(_arg("--timeout", "240"))
 SCREENSHOT = os.path.join(OUT, "gui_screenshot.png")
 TAB = "PCASeg"
@@ -52,6 +60,8 @@ status = {
     "n_parts": None,
     "part_attribute": False,
     "screenshot": None,
+    "installed_from_disk": None,
+    "install_screenshots": [],
     "errors": [],
     "steps": [],
 }
@@ -74,6 +84,46 @@ def write_status():
     os.makedirs(OUT, exist_ok=True)
     with open(os.path.join(OUT, "status.json"), "w") as fh:
         json.dump(status, fh, indent=2)
+
+
+def capture(path):
+    """The window as a PNG at `path`; returns how it was taken, or None.
+
+    screen.screenshot, unless it reads back a black window (Blender 4.x on Mesa's
+    llvmpipe reads an empty front buffer although the window shows on the X server):
+    then the X server's own picture of it (xwd; the window fills the screen), saved
+    with Blender's PNG writer."""
+    import numpy as np
+
+    win = bpy.context.window_manager.windows[0]
+    with override(win):
+        bpy.ops.screen.screenshot(filepath=path)
+    if os.path.exists(path):
+        image = bpy.data.images.load(path)
+        pixels = np.empty(image.size[0] * image.size[1] * 4, np.float32)
+        image.pixels.foreach_get(pixels)
+        bpy.data.images.remove(image)
+        if pixels.reshape(-1, 4)[:, :3].max() > 0.05:
+            return "screen.screenshot"
+    xwd = shutil.which("xwd")
+    if not xwd or not os.environ.get("DISPLAY"):
+        return None
+    data = subprocess.run([xwd, "-root", "-silent"], capture_output=True, timeout=60).stdout
+    head = np.frombuffer(data[:100], ">u4")  # XWDFileHeader: 25 big-endian CARD32
+    header_size, width, height, bits, bytes_per_line, ncolors = (int(head[i]) for i in (0, 4, 5, 11, 12, 19))
+    if bits != 32:
+        return None
+    body = np.frombuffer(data, np.uint8, bytes_per_line * height, header_size + 12 * ncolors)
+    bgr = body.reshape(height, bytes_per_line // 4, 4)[:, :width, :3]
+    rgba = np.ones((height, width, 4), np.float32)
+    rgba[..., :3] = bgr[::-1, :, ::-1] / 255.0  # Blender's rows go bottom-up
+    image = bpy.data.images.new("~capture", width, height)
+    image.pixels.foreach_set(rgba.ravel())
+    image.filepath_raw = path
+    image.file_format = "PNG"
+    image.save()
+    bpy.data.images.remove(image)
+    return "xwd"
 
 
 def view3d():
@@ -150,13 +200,25 @@ def enable_addon():
     return True
 
 
+def _creature_generator():
+    """make_creature of the add-on under test (or of this repository's bench/)."""
+    import importlib
+
+    sys.path.append(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+    for name in (MODULE + ".core.creatures", "pcaseg_addon.core.creatures", "bench.creatures"):
+        try:
+            return importlib.import_module(name).make_creature
+        except ImportError:
+            continue
+    raise ImportError("no creature generator")
+
+
 def add_mesh():
     for obj in list(bpy.data.objects):
         if obj.type == "MESH":
             bpy.data.objects.remove(obj)
     try:
-        from pcaseg_addon.core.creatures import make_creature
-
+        make_creature = _creature_generator()
         creature = make_creature(n_limbs=5, seed=3, resolution=48)
         mesh = bpy.data.meshes.new("Creature")
         mesh.from_pydata(creature.vertices.tolist(), [], creature.faces.tolist())
@@ -214,6 +276,111 @@ def do_dismiss_splash():
     win.event_simulate(type="ESC", value="PRESS", x=x, y=y)
     win.event_simulate(type="ESC", value="RELEASE", x=x, y=y)
     note("splash screen dismissed (Esc)")
+    state["step"] = "install_open" if INSTALL_ZIP else "setup"
+
+
+def _area(kind):
+    win = bpy.context.window_manager.windows[0]
+    areas = [a for a in win.screen.areas if a.type == kind]
+    return win, (max(areas, key=lambda a: a.width * a.height) if areas else None)
+
+
+def _window_region(area):
+    return next(r for r in area.regions if r.type == "WINDOW")
+
+
+def _install_shot(name):
+    path = os.path.join(OUT, name)
+    how = capture(path)
+    if how:
+        status["install_screenshots"].append(path)
+        note("screenshot %s (%s)" % (path, how))
+    else:
+        fail("no screenshot written to %s" % path)
+
+
+def do_install_open():
+    # Edit > Preferences > Get Extensions, shown in the 3D Viewport's area; file
+    # browsers fill the window (not a new one), so they show in screenshots.
+    prefs = bpy.context.preferences
+    prefs.view.filebrowser_display_type = "SCREEN"
+    win, area, region, ui = view3d()
+    area.type = "PREFERENCES"
+    prefs.active_section = "EXTENSIONS"
+    note("Preferences > Get Extensions in the main window")
+    state["wait_until"] = state["ticks"] + 3
+    state["step"] = "install_invoke"
+
+
+def do_install_invoke():
+    if state["ticks"] < state["wait_until"]:
+        return
+    win, area = _area("PREFERENCES")
+    with override(win, area, _window_region(area)):
+        result = bpy.ops.extensions.package_install_files("INVOKE_DEFAULT")  # Install from Disk...
+    note("Install from Disk (extensions.package_install_files): %s" % sorted(result))
+    state["wait_until"] = state["ticks"] + 3
+    state["step"] = "install_choose"
+
+
+def do_install_choose():
+    if state["ticks"] < state["wait_until"]:
+        return
+    win, area = _area("FILE_BROWSER")
+    if area is None:
+        fail("no file browser after Install from Disk")
+        return
+    params = area.spaces.active.params
+    params.directory = os.path.dirname(INSTALL_ZIP).encode()
+    params.filename = os.path.basename(INSTALL_ZIP)
+    params.display_type = "LIST_VERTICAL"
+    with override(win, area, _window_region(area)):
+        bpy.ops.file.refresh()
+    note("file browser in %s, %s chosen" % (os.path.dirname(INSTALL_ZIP), params.filename))
+    state["wait_until"] = state["ticks"] + 3
+    state["step"] = "install_execute"
+
+
+def do_install_execute():
+    if state["ticks"] < state["wait_until"]:
+        return
+    _install_shot("install_file_browser.png")
+    win, area = _area("FILE_BROWSER")
+    with override(win, area, _window_region(area)):
+        result = bpy.ops.file.execute()  # the file browser's "Install from Disk" button
+    note("Install from Disk button: %s" % sorted(result))
+    state["wait_until"] = state["ticks"] + 4
+    state["step"] = "install_check"
+
+
+def do_install_check():
+    if state["ticks"] < state["wait_until"]:
+        return
+    win, area = _area("PREFERENCES")
+    if area is None:
+        fail("the Preferences did not come back after the file browser")
+        return
+    installed = MODULE in bpy.context.preferences.addons
+    status["installed_from_disk"] = installed
+    note("after Install from Disk: %s %s" % (MODULE, "enabled" if installed else "NOT enabled"))
+    if not installed:
+        fail("%s is not enabled after Install from Disk (enable on install)" % MODULE)
+        return
+    wm = bpy.context.window_manager
+    if hasattr(wm, "extension_search"):
+        wm.extension_search = "PCASeg"  # the list filtered down to it
+    area.tag_redraw()
+    state["wait_until"] = state["ticks"] + 3
+    state["step"] = "install_back"
+
+
+def do_install_back():
+    if state["ticks"] < state["wait_until"]:
+        return
+    _install_shot("install_installed.png")
+    win, area = _area("PREFERENCES")
+    area.type = "VIEW_3D"
+    note("back to the 3D Viewport")
     state["step"] = "setup"
 
 
@@ -343,11 +510,10 @@ def do_settle():
 def do_screenshot():
     win, area, region, ui = view3d()
     os.makedirs(OUT, exist_ok=True)
-    with override(win, area, region):
-        bpy.ops.screen.screenshot(filepath=SCREENSHOT)
-    if os.path.exists(SCREENSHOT):
+    how = capture(SCREENSHOT)
+    if how:
         status["screenshot"] = SCREENSHOT
-        note("screenshot %s (%d bytes)" % (SCREENSHOT, os.path.getsize(SCREENSHOT)))
+        note("screenshot %s (%d bytes, %s)" % (SCREENSHOT, os.path.getsize(SCREENSHOT), how))
     else:
         fail("screen.screenshot wrote no file")
     state["step"] = "quit"
@@ -356,11 +522,8 @@ def do_screenshot():
 def do_quit():
     if status["screenshot"] is None:  # a picture of what went wrong
         try:
-            win, area, region, ui = view3d()
             path = os.path.join(OUT, "gui_failure.png")
-            with override(win, area, region):
-                bpy.ops.screen.screenshot(filepath=path)
-            note("failure screenshot %s" % path)
+            note("failure screenshot %s (%s)" % (path, capture(path)))
         except Exception as ex:
             note("no failure screenshot: %s" % ex)
     write_status()

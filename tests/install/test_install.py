@@ -236,3 +236,54 @@ def test_install_from_disk_in_the_gui_legacy_zip(packages, blender_binary, tmp_p
             head = fh.read(24)
         assert head[:8] == b"\x89PNG\r\n\x1a\n"
         assert struct.unpack(">II", head[16:24]) == screenshot_install.SIZE
+
+
+@pytest.mark.gui
+def test_install_from_disk_in_the_gui_of_blender_4_and_the_sidebar(packages, blender4_binary, isolated_env, tmp_path):
+    """In a real Blender 4.x window (Debian trixie's 4.3 under Xvfb): Get Extensions >
+    Install from Disk > the zip > Install from Disk, enabled on install; then the 3D
+    Viewport's sidebar on the PCASeg tab, Decompose, a screenshot (tests/gui/gui_session.py).
+    Output kept in $PCASEG_GUI_OUT (run_tests.sh: build/test-results/gui4)."""
+    import shutil
+    import struct
+
+    if not shutil.which("xvfb-run"):
+        pytest.skip("needs xvfb-run (apt-get install xvfb xauth)")
+    out = Path(os.environ["PCASEG_GUI_OUT"]) if os.environ.get("PCASEG_GUI_OUT") else tmp_path / "gui4"
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
+    env, dirs = isolated_env(tmp_path)
+    downloads = dirs["home"] / "Downloads"  # the zip as a user has it
+    downloads.mkdir()
+    package = downloads / packages["linux-x64"].name
+    shutil.copy2(packages["linux-x64"], package)
+    session = HERE.parent / "gui" / "gui_session.py"
+    width, height = 1600, 900
+    cmd = ["xvfb-run", "-a", "-s", "-screen 0 %dx%dx24" % (width, height), blender4_binary,
+           "--factory-startup", "--enable-event-simulate", "-setaudio", "None",
+           "--window-geometry", "0", "0", str(width), str(height), "--python-exit-code", "1",
+           "--python", session, "--", "--out", out, "--install-from-disk", package,
+           "--module", "bl_ext.user_default.pcaseg", "--timeout", str(TIMEOUT - 120)]
+    proc = subprocess.run([str(c) for c in cmd], env=env, capture_output=True, text=True, timeout=TIMEOUT,
+                          cwd=str(dirs["tmp"]))
+    log = proc.stdout + "\n--- stderr ---\n" + proc.stderr
+    (out / "blender.log").write_text(log)
+    print(log[-6000:])
+    status = json.loads((out / "status.json").read_text()) if (out / "status.json").exists() else None
+    assert status is not None, "the GUI session wrote no status (exit %d); log %s" % (proc.returncode, out / "blender.log")
+    assert not status["errors"], status["errors"] + status["steps"]
+    assert proc.returncode == 0 and "Traceback" not in log
+    assert status["blender"].startswith("4.")
+    assert status["installed_from_disk"] and status["addon_enabled"] and "decompose" in status["operators"]
+    assert status["tab_active"] and status["part_attribute"] and status["n_parts"] >= 1
+    shots = [Path(p) for p in status["install_screenshots"]] + [Path(status["screenshot"])]
+    assert [p.name for p in shots] == ["install_file_browser.png", "install_installed.png", "gui_screenshot.png"]
+    for path in shots:
+        with open(path, "rb") as fh:
+            head = fh.read(24)
+        assert head[:8] == b"\x89PNG\r\n\x1a\n" and struct.unpack(">II", head[16:24]) == (width, height)
+        assert path.stat().st_size > 50_000, "%s: suspiciously small (blank window?)" % path
+    # installed where Blender puts extensions: the throw-away profile, with the cp313 wheel's scipy
+    site = dirs["user"] / "extensions" / ".local" / "lib" / "python3.13" / "site-packages"
+    assert (dirs["user"] / "extensions" / "user_default" / "pcaseg" / "blender_manifest.toml").is_file()
+    assert (site / "scipy").is_dir(), sorted(p.name for p in site.parent.rglob("*"))[:20]
