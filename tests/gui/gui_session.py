@@ -200,25 +200,16 @@ def enable_addon():
     return True
 
 
-def _creature_generator():
-    """make_creature of the add-on under test (or of this repository's bench/)."""
-    import importlib
-
-    sys.path.append(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
-    for name in (MODULE + ".core.creatures", "pcaseg_addon.core.creatures", "bench.creatures"):
-        try:
-            return importlib.import_module(name).make_creature
-        except ImportError:
-            continue
-    raise ImportError("no creature generator")
-
-
 def add_mesh():
     for obj in list(bpy.data.objects):
         if obj.type == "MESH":
             bpy.data.objects.remove(obj)
     try:
-        make_creature = _creature_generator()
+        repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        if repo not in sys.path:
+            sys.path.append(repo)  # last: the installed add-on must not be shadowed
+        from bench.creatures import make_creature
+
         creature = make_creature(n_limbs=5, seed=3, resolution=48)
         mesh = bpy.data.meshes.new("Creature")
         mesh.from_pydata(creature.vertices.tolist(), [], creature.faces.tolist())

@@ -140,7 +140,7 @@ def test_blender_c_pcaseg_is_a_command_of_the_installed_extension_in_blender_4(
     own command line, then `blender -c pcaseg` does the batch, errors are one line."""
     import numpy as np
 
-    from pcaseg_addon.core.creatures import make_creature
+    from bench.creatures import make_creature
 
     env, dirs = isolated_env(tmp_path)
 
