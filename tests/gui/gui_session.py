@@ -352,6 +352,8 @@ def do_install_check():
         fail("the Preferences did not come back after the file browser")
         return
     installed = MODULE in bpy.context.preferences.addons
+    if not installed and state["ticks"] < state["wait_until"] + 50:
+        return  # enabling on install can take a few ticks more
     status["installed_from_disk"] = installed
     note("after Install from Disk: %s %s" % (MODULE, "enabled" if installed else "NOT enabled"))
     if not installed:
@@ -435,7 +437,8 @@ def do_find_tab():
         note("PCASeg tab showing after %d tab switch(es)" % status["tab_switches"])
         state["step"] = "decompose"
         return
-    if state["tries"] >= 2 * 12:  # a draw can lag a tick; at most ~12 tabs
+    wheel_tries, click_tries = 2 * 12, 2 * 30  # a draw can lag a tick; at most ~12 tabs
+    if state["tries"] >= wheel_tries + click_tries:
         fail("the sidebar never showed the %r tab (%d switches)" % (TAB, status["tab_switches"]))
         return
     state["tries"] += 1
@@ -445,12 +448,20 @@ def do_find_tab():
         fail("the 3D Viewport has no visible sidebar region")
         return
     # The mouse wheel over the sidebar's tab column (its right edge, level with the
-    # first tab) flips to the next tab; there are no buttons there to edit.
+    # first tab) flips to the next tab (Blender 3.x); where it does not (4.x), click
+    # down the tab column, a tab's height at a time, as a user would. There are no
+    # buttons there to edit.
     scale = bpy.context.preferences.system.ui_scale
-    x = ui.x + ui.width - max(4, int(6 * scale))
-    y = ui.y + ui.height - int(40 * scale)
-    win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
-    win.event_simulate(type="WHEELDOWNMOUSE", value="PRESS", x=x, y=y)
+    x = ui.x + ui.width - max(4, int(8 * scale))
+    if state["tries"] <= wheel_tries:
+        y = ui.y + ui.height - int(40 * scale)
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+        win.event_simulate(type="WHEELDOWNMOUSE", value="PRESS", x=x, y=y)
+    else:
+        y = ui.y + ui.height - int((20 + 12 * (state["tries"] - wheel_tries) // 2) * scale)
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+        win.event_simulate(type="LEFTMOUSE", value="PRESS", x=x, y=y)
+        win.event_simulate(type="LEFTMOUSE", value="RELEASE", x=x, y=y)
     status["tab_switches"] += 1
     state["mark"] = time.time()
     area.tag_redraw()
