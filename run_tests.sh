@@ -26,8 +26,8 @@
 # Exit status: 0 when nothing failed, 1 otherwise.
 #
 # Environment: PCASEG_SKIP_SETUP=1 skips scripts/setup.sh; PCASEG_STAGE_TIMEOUT
-# (seconds, default 900) bounds each stage; results go to build/test-results/
-# (JUnit XML, logs, the GUI screenshot).
+# (seconds, default 900) bounds each stage; PCASEG_JOBS (default 2) stages run at a
+# time; results go to build/test-results/ (JUnit XML, logs, the GUI screenshots).
 set -uo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -39,7 +39,7 @@ extra=()
 while [ $# -gt 0 ]; do
     case "$1" in
         --) shift; extra=("$@"); break ;;
-        -h|--help) sed -n '2,34p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
         core|bpy53|bpy50|bpy45|bpy42|blender|blender4|gui|install) stages+=("$1"); shift ;;
         *) echo "run_tests.sh: unknown stage '$1' (stages: ${ALL_STAGES[*]}; pytest options go after --)" >&2; exit 2 ;;
     esac
@@ -59,29 +59,42 @@ unset PYTHONPATH PYTHONHOME
 STAGE_TIMEOUT="${PCASEG_STAGE_TIMEOUT:-900}"
 PYTEST_OPTS=(-ra --durations=5)
 
-order=0
+# Stages run PCASEG_JOBS at a time (default 2: the machine's cores; most of a Blender
+# stage is one Python thread), the longest first; each one's output is printed when it
+# ends, and the summary lists them in the order above.
+JOBS="${PCASEG_JOBS:-2}"
+RUN_FIRST=(install blender4 bpy53 bpy45 bpy42 bpy50 blender core gui)
+stage_order() { local i; for i in "${!ALL_STAGES[@]}"; do [ "${ALL_STAGES[$i]}" = "$1" ] && echo $((i + 1)); done; }
+
 run_stage() {  # NAME LABEL EXPECT_BLENDER COMMAND...
     local name="$1" label="$2" expect="$3"; shift 3
-    order=$((order + 1))
-    echo
-    echo "######## [$name] $label"
-    echo "######## $*"
-    local t rc
-    t=$(date +%s%N)
-    PCASEG_EXPECT_BLENDER="$expect" timeout --kill-after=30 "$STAGE_TIMEOUT" "$@" 2>&1 \
-        | tee "$OUT/$name.log"
-    rc=${PIPESTATUS[0]}
-    [ $rc -eq 124 ] && echo "run_tests.sh: stage $name timed out after $STAGE_TIMEOUT s"
-    local tenths=$(( ($(date +%s%N) - t) / 100000000 ))
-    printf 'name=%s\nlabel=%s\norder=%d\nrc=%d\nseconds=%d.%d\n' "$name" "$label" "$order" "$rc" \
-        $((tenths / 10)) $((tenths % 10)) > "$OUT/$name.stage"
+    local order
+    order="$(stage_order "$name")"
+    while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n; done
+    echo "######## [$name] $label: started $(date -u +%H:%M:%S)"
+    (
+        t=$(date +%s%N)
+        PCASEG_EXPECT_BLENDER="$expect" timeout --kill-after=30 "$STAGE_TIMEOUT" "$@" \
+            --basetemp="$OUT/tmp-$name" >"$OUT/$name.log" 2>&1 </dev/null
+        rc=$?
+        [ $rc -eq 124 ] && echo "run_tests.sh: stage $name timed out after $STAGE_TIMEOUT s" >>"$OUT/$name.log"
+        tenths=$(( ($(date +%s%N) - t) / 100000000 ))
+        printf 'name=%s\nlabel=%s\norder=%d\nrc=%d\nseconds=%d.%d\n' "$name" "$label" "$order" "$rc" \
+            $((tenths / 10)) $((tenths % 10)) > "$OUT/$name.stage"
+        {
+            flock 8
+            echo
+            echo "######## [$name] $label: $((tenths / 10)) s, exit $rc"
+            echo "######## $*"
+            cat "$OUT/$name.log"
+        } 8>"$OUT/.print.lock"
+    ) &
 }
 
 skip_stage() {  # NAME LABEL REASON
-    order=$((order + 1))
-    echo
     echo "######## [$1] $2: not run: $3"
-    printf 'name=%s\nlabel=%s\norder=%d\nrc=0\nseconds=0\nskipped=%s\n' "$1" "$2" "$order" "$3" > "$OUT/$1.stage"
+    printf 'name=%s\nlabel=%s\norder=%d\nrc=0\nseconds=0\nskipped=%s\n' "$1" "$2" "$(stage_order "$1")" "$3" \
+        > "$OUT/$1.stage"
 }
 
 bpy_version() { "$1/bin/python" -c 'import importlib.metadata as m; print(m.version("bpy"))' 2>/dev/null || echo "?"; }
@@ -89,7 +102,11 @@ BLENDER_BIN="$(command -v blender || true)"
 DEBIAN_BLENDER="?"
 [ -n "$BLENDER_BIN" ] && DEBIAN_BLENDER="$("$BLENDER_BIN" --version 2>/dev/null | sed -n 's/^Blender \([0-9.]*\).*/\1/p' | head -1)"
 
-for stage in "${stages[@]}"; do
+queue=()
+for stage in "${RUN_FIRST[@]}"; do
+    [[ " ${stages[*]} " == *" $stage "* ]] && queue+=("$stage")
+done
+for stage in "${queue[@]}"; do
     case "$stage" in
     core)
         run_stage core "core (plain Python $(.venv/bin/python -c 'import sys; print(sys.version.split()[0])'), no Blender)" "" \
@@ -139,6 +156,7 @@ for stage in "${stages[@]}"; do
     esac
 done
 
+wait
 echo
 python3 scripts/test_summary.py "$OUT"
 status=$?

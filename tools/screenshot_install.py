@@ -12,8 +12,9 @@ Runs Debian's Blender with a real window under Xvfb, in a throw-away profile
 2. Install Add-on: Blender installs it and filters the list down to it; the checkbox
    enables it, the entry expanded                                 ->  install-legacy-2-enabled.png
 
-Blender 4.2+ (Get Extensions > Install from Disk) cannot be shown here: the only 4.2+
-Blenders on this machine are the bpy modules, which have no GUI.
+Blender 4.2+ (Get Extensions > Install from Disk) is shown by the install test in Debian
+trixie's Blender 4.3 (tests/gui/gui_session.py --install-from-disk, run by
+tests/install/test_install.py): docs/images/install-4x-*.png and panel-blender-4.3.png.
 """
 
 import json
