@@ -5,33 +5,19 @@ changes the user's mesh.
 """
 
 import contextlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import bmesh
 import bpy
 import numpy as np
 
+from ..core.mesh import PolygonMesh, flatten_faces
+
 
 @dataclass
-class MeshArrays:
-    """A mesh's polygons stored flat, in Blender's vertex and face order."""
-
-    vertices: np.ndarray  # (n, 3) float64
-    corner_vertex: np.ndarray  # (c,) int64, the corners of face f are face_start[f]:face_start[f+1]
-    face_start: np.ndarray  # (m + 1,) int64
-    notes: list = field(default_factory=list)  # what the user should know about the input
-
-    @property
-    def n_faces(self):
-        return len(self.face_start) - 1
-
-    @property
-    def face_size(self):
-        return np.diff(self.face_start)
-
-    @property
-    def corner_face(self):
-        return np.repeat(np.arange(self.n_faces), self.face_size)
+class MeshArrays(PolygonMesh):
+    """A mesh's polygons as the core stores them, in Blender's vertex and face order;
+    `messages` holds what the user should know about the input."""
 
     def faces(self):
         """Faces in the form decompose() takes: one (m, k) array when all have k corners."""
@@ -39,6 +25,11 @@ class MeshArrays:
         if len(sizes) and np.all(sizes == sizes[0]):
             return self.corner_vertex.reshape(-1, int(sizes[0]))
         return np.split(self.corner_vertex, self.face_start[1:-1])
+
+    @classmethod
+    def of_faces(cls, vertices, faces):
+        """MeshArrays of vertices and faces (an (m, k) array or a list of polygons)."""
+        return cls(np.asarray(vertices, np.float64), *flatten_faces(faces))
 
 
 def _arrays(mesh, positions=None):
@@ -79,11 +70,11 @@ def read_object(obj):
     else:
         arrays = _arrays(mesh, _basis_positions(mesh))
     if mesh.shape_keys is not None and len(mesh.shape_keys.key_blocks) > 1:
-        arrays.notes.append(f"{obj.name} has {len(mesh.shape_keys.key_blocks) - 1} shape keys: "
+        arrays.messages.append(f"{obj.name} has {len(mesh.shape_keys.key_blocks) - 1} shape keys: "
                             "the base mesh was decomposed.")
     modifiers = [md for md in obj.modifiers if md.show_viewport]
     if modifiers:
-        arrays.notes.append(f"{obj.name} has {len(modifiers)} modifier(s): the mesh before "
+        arrays.messages.append(f"{obj.name} has {len(modifiers)} modifier(s): the mesh before "
                             "modifiers was decomposed.")
     return arrays
 
@@ -106,6 +97,34 @@ def _read_edit_mesh(obj):
         if layer is not None:
             arrays.vertices = np.array([v[layer] for v in bm.verts], np.float64).reshape(-1, 3)
     return arrays
+
+
+def new_object(name, arrays):
+    """A new mesh object of `arrays` (MeshArrays), faces in their order, linked to the scene;
+    returns (object, kept) where kept marks the faces Blender can hold (at least 3
+    distinct vertices)."""
+    flat, sizes, face_of = arrays.corner_vertex, arrays.face_size, arrays.corner_face
+    # A face with a repeated vertex has fewer distinct corners than corners.
+    order = np.lexsort((flat, face_of))
+    dup = np.zeros(len(flat), bool)
+    dup[order[1:]] = (flat[order[1:]] == flat[order[:-1]]) & (face_of[order[1:]] == face_of[order[:-1]])
+    kept = (sizes >= 3) & (np.bincount(face_of, weights=dup, minlength=len(sizes)) == 0)
+    flat, sizes = flat[np.repeat(kept, sizes)], sizes[kept]
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int32)
+
+    mesh = bpy.data.meshes.new(name)
+    mesh.vertices.add(len(arrays.vertices))
+    mesh.vertices.foreach_set("co", arrays.vertices.astype(np.float32).reshape(-1))
+    mesh.loops.add(len(flat))
+    mesh.loops.foreach_set("vertex_index", flat.astype(np.int32))
+    mesh.polygons.add(len(sizes))
+    mesh.polygons.foreach_set("loop_start", starts)
+    if bpy.app.version < (4, 0, 0):  # from 4.0 the sizes follow from loop_start
+        mesh.polygons.foreach_set("loop_total", sizes.astype(np.int32))
+    mesh.update(calc_edges=True)
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj, kept
 
 
 def loop_faces(mesh):
