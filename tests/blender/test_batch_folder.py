@@ -244,8 +244,10 @@ def test_preview_is_upright_for_z_up_y_up_and_flat_meshes(addon, tmp_path, capsy
         assert _main("--input", tmp_path / name, "--preview", png, "--iterations", 10) == 0, \
             capsys.readouterr().err
         previews[name] = _pixels(png)
-    # Z up and Y up: the same picture
-    assert np.abs(previews["z_up.off"] - previews["y_up.obj"]).max(axis=2).mean() < 0.01
+    # Z up and Y up: the same picture (the same silhouettes in every tile; the parts'
+    # colours may differ, Blender's OBJ importer ordering the faces its own way)
+    for a, b in zip(_tiles(previews["z_up.off"]), _tiles(previews["y_up.obj"])):
+        assert (_ink(a) != _ink(b)).mean() < 0.01
     front, side, top, three_quarter = [_ink(t) for t in _tiles(previews["z_up.off"])]
     for ink in (front, side, three_quarter):  # standing: taller than wide
         ys, xs = np.nonzero(ink)
