@@ -90,6 +90,15 @@ PARAMETERS = (
               tooltip="Weight of the face positions against the protrusion degree in the PCA "
                       "features; lower lets protrusion alone decide what sticks out",
               flag="--lambda", metavar="L", advanced=False),
+    # The part tree (core/part_tree.py). On the PSB development models the leaves score
+    # best at depth 2 (Rand index error 0.170 all, 0.112 limbs, against 0.184 and 0.118 at
+    # depth 1, 0.169 and 0.114 at depth 3, where the humans' hands split into fingers,
+    # which no human segmentation does), at half the cost of depth 3
+    # (python -m bench.evaluate --depth N).
+    Parameter("depth", int, default=2, low=1, high=8, soft_max=4, label="Depth",
+              tooltip="Levels of the part tree: 1 finds the parts; 2 also splits each part at "
+                      "its joints and into its own parts (a hand into fingers); more goes deeper",
+              flag="--depth", metavar="N", advanced=False),
     # Advanced.
     Parameter("preset", str, default="default", choices=PRESET_ITEMS, label="Preset",
               tooltip="Variant of the method", flag="--preset"),
@@ -108,6 +117,14 @@ PARAMETERS = (
               label="Boundary Clean-up",
               tooltip="Replace the saw-toothed border of each part by a shortest path",
               flag="--no-boundary-cleanup", panel_default=True),
+    # The skin weights' blend at each joint (core/rig.py: Create Armature and the Smooth Skin
+    # Weights output; decompose only carries it into the report). Its default is
+    # core.rig.DEFAULT_BLEND (a test keeps the two equal), measured there.
+    Parameter("blend_width", float, default=1.0, low=0.01, high=10.0, soft_max=3.0,
+              label="Blend Width",
+              tooltip="Half-width of the skin weights' smooth blend on each side of a joint, "
+                      "in joint radii (for Create Armature and Smooth Skin Weights)",
+              flag="--blend-width", metavar="W"),
     # Options only code sets (decompose(..., cut="zero")): the presets' differences.
     Parameter("cut", str, presets=dict(default="neck", paper="zero"),
               choices=(("neck", "", ""), ("merge", "", ""), ("zero", "", ""))),

@@ -3,8 +3,9 @@
     blender -b [FILE.blend] -P pcaseg_addon/batch.py -- [options]
     blender -c pcaseg [options]          (Blender 4.2+, with the extension enabled)
 
-From a script: ``pcaseg_addon.blender.batch.main(["--input", "cow.off", "--json", "cow.json"])``
-returns the exit code. Errors are one line on stderr and a non-zero exit code:
+From a script, with the add-on registered (``pcaseg_addon.register()``; the -P entry
+script does that): ``pcaseg_addon.blender.batch.main(["--input", "cow.off"])`` returns
+the exit code. Errors are one line on stderr and a non-zero exit code:
 2 for a bad option or path, 1 when the work itself fails.
 """
 
@@ -56,6 +57,9 @@ def _parser():
                      "variance, seconds per stage, versions")
     out.add_argument("--preview", metavar="OUT.png", help="Workbench renders coloured by part (front, side, "
                      "top, three-quarter views) tiled into one PNG")
+    out.add_argument("--armature", action="store_true",
+                     help="also build PCASeg's armature with smooth skin weights (as the "
+                          "Create Armature button)")
     out.add_argument("--plots", metavar="DIR", help="write <object>_pca.png (faces on PC1 x PC2 and "
                      "PC1 x PC3) and <object>_protrusion.png (histogram) into this folder")
     parameters.add_arguments(p)
@@ -140,17 +144,19 @@ def _inputs(args, overrides):
 
 
 def _run(args):
-    from .. import blender_registration
-
+    if not hasattr(bpy.types.Object, "pcaseg"):
+        raise BatchError("PCASeg is not registered in this Blender: enable the add-on, or "
+                         "call pcaseg_addon.register() before batch.main()")
     source = args.input
     if (args.input or "").lower().endswith(".blend"):
         args.blend, args.input = args.input, None  # a .blend is opened, not imported
     if args.blend:
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
-    if not blender_registration.is_registered():
-        blender_registration.register()
     overrides = parameters.given(args)
     jobs = _inputs(args, overrides)
+    if args.armature:
+        for job in jobs:
+            job.outputs = set(job.outputs) | {"armature"}
     if args.seg and len(jobs) != 1:
         raise BatchError(f"--seg needs exactly one mesh, but {len(jobs)} would be decomposed; "
                          "choose one with --object")
@@ -225,6 +231,21 @@ def _objects(names):
     return objects
 
 
+def tree_report(obj, result):
+    """The part tree's nodes: names as in Blender, parent, level, faces (with sub-parts),
+    and the joint (the ring where the node meets its parent; none for the body)."""
+    nodes = [{"node": int(part.label), "name": part.name, "parent": int(part.parent),
+              "level": int(part.level), "n_faces": int(part.n_faces),
+              "area_fraction": float(part.area_fraction), "joint": None}
+             for part in obj.pcaseg.parts]
+    for joint in getattr(result, "joints", None) or []:
+        if joint.node < len(nodes):
+            nodes[joint.node]["joint"] = {"centre": [float(x) for x in joint.centre],
+                                          "normal": [float(x) for x in joint.normal],
+                                          "radius": float(joint.radius), "kind": joint.kind}
+    return nodes
+
+
 REPORT_VERSION = 1  # of the report's layout: pcaseg_addon/report_schema.json, docs/report-schema.md
 
 
@@ -246,6 +267,7 @@ def report(done, overrides, source=None):
                                for k, v in result.parameters.items()},
                 "parts": [dict(info, name=part.name)
                           for info, part in zip(result.parts, obj.pcaseg.parts)],
+                "tree": tree_report(obj, result),
                 "explained_variance_ratio": [float(x) for x in result.explained_variance_ratio],
                 "stage_seconds": result.stage_seconds,
                 "seconds": round(seconds, 4),
