@@ -153,6 +153,7 @@ def _run(args):
     if args.blend:
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     overrides = parameters.given(args)
+    before = {o.name for o in bpy.data.objects}  # what this run did not make
     jobs = _inputs(args, overrides)
     if args.armature:
         for job in jobs:
@@ -189,8 +190,8 @@ def _run(args):
         files.export_scene(args.export)
     if args.output:
         if source and not source.lower().endswith(".blend"):
-            save_new_blend(os.path.abspath(args.output), [obj for obj, _, _ in done],
-                           os.path.splitext(os.path.basename(source))[0])
+            made = [o for o in bpy.context.scene.objects if o.name not in before]  # meshes, armatures
+            save_new_blend(os.path.abspath(args.output), made, os.path.splitext(os.path.basename(source))[0])
         else:
             bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.output), check_existing=False,
                                         copy=True)
@@ -201,8 +202,8 @@ def _run(args):
 
 
 def save_new_blend(path, objects, scene_name):
-    """A .blend of a scene holding only `objects` (with their meshes and materials): what a
-    mesh-file input becomes, without the startup file's Cube, Camera and Light."""
+    """A .blend of a scene holding only `objects` (with their meshes, materials, armatures):
+    what a mesh-file input becomes, without the startup file's Cube, Camera and Light."""
     scene = bpy.data.scenes.new(scene_name)
     try:
         for obj in objects:

@@ -141,12 +141,16 @@ def test_blend_from_a_mesh_file_holds_that_mesh_alone(off_file, tmp_path, capsys
         bpy.ops.object.camera_add()
         bpy.ops.object.light_add()
     blend = tmp_path / "limbs.blend"
-    assert _main("--input", path, "--iterations", 20, "--output", blend) == 0, capsys.readouterr().err
+    assert _main("--input", path, "--iterations", 20, "--output", blend, "--armature") == 0, \
+        capsys.readouterr().err
     assert "Cube" in bpy.data.objects  # this session's own scene is left as it was
     bpy.ops.wm.open_mainfile(filepath=str(blend))
-    assert [o.name for o in bpy.data.objects] == ["limbs"]
-    assert [o.name for o in bpy.context.scene.objects] == ["limbs"]
-    assert not bpy.data.cameras and not bpy.data.lights and list(bpy.data.meshes) == [bpy.data.objects[0].data]
+    meshes = [o for o in bpy.context.scene.objects if o.type == "MESH"]
+    assert [o.name for o in meshes] == ["limbs"]
+    # what the run made, and only that: the mesh and its armature, in the file's scene
+    assert sorted(o.type for o in bpy.context.scene.objects) == ["ARMATURE", "MESH"]
+    assert len(bpy.data.objects) == 2 and not bpy.data.cameras and not bpy.data.lights
+    assert list(bpy.data.meshes) == [meshes[0].data]
     obj = bpy.data.objects["limbs"]
     assert obj.pcaseg.has_result and len(obj.pcaseg.parts) == 5 and len(obj.data.polygons) == n_faces
     assert len(obj.data.materials) == 5
