@@ -27,10 +27,9 @@ class Parameter:
     flag: str = ""  # command-line option; a bool's flag turns it off ("--no-...")
     metavar: str = ""
     # The N-panel cannot show None: `panel_default` is the value it starts from, and the
-    # preset's value is asked for by 0 (`zero_is_auto`) or by a checkbox (`auto_toggle`:
-    # (property name, label, tooltip)).
+    # preset's value is asked for by a checkbox (`auto_toggle`: (property name, label,
+    # tooltip)), never by a magic value.
     panel_default: object = None
-    zero_is_auto: bool = False
     auto_toggle: tuple = ()
     soft_max: float = None
     subtype: str = "NONE"
@@ -62,7 +61,7 @@ class Parameter:
         text = f"{self.label}: {self.tooltip[0].lower()}{self.tooltip[1:]}"
         if self.type is bool:
             return f"{text} (the preset turns it on; this flag turns it off)"
-        if self.zero_is_auto or self.auto_toggle:
+        if self.auto_toggle:
             return f"{text}; {self.bounds()} (default: the preset's, {default})"
         return f"{text}; {self.bounds()} (default {default})" if not self.choices else f"{text} (default {default})"
 
@@ -104,8 +103,10 @@ PARAMETERS = (
               tooltip="Variant of the method", flag="--preset"),
     Parameter("n_base", int, presets=dict(default=128, paper=128), low=1, label="Base Patches",
               tooltip="Number of equal-area patches the protrusion degree is measured from; "
-                      "0 chooses automatically. More is more exact and slower",
-              flag="--base-patches", metavar="K", panel_default=0, zero_is_auto=True, soft_max=500),
+                      "more is more exact and slower",
+              flag="--base-patches", metavar="K", panel_default=128, soft_max=500,
+              auto_toggle=("use_auto_base", "Automatic Base Patches",
+                           "Use the preset's number of base patches")),
     Parameter("persistence", float, presets=dict(default=0.10, paper=0.08), low=0.0, high=1.0,
               label="Part Filtering",
               tooltip="Bumps rising less than this share of the first component's range are "

@@ -21,6 +21,7 @@ from .parameters import PANEL
 
 def _rename_part(self, context):
     results.rename_part(self.id_data, self)
+    display.part_renamed(self.id_data)
 
 
 def _display(self, context):
@@ -60,7 +61,7 @@ def parameter_properties():
         elif p.type is bool:
             props[p.name] = BoolProperty(default=default, **common)
         else:
-            limits = {k: v for k, v in dict(min=0 if p.zero_is_auto else p.low, max=p.high,
+            limits = {k: v for k, v in dict(min=p.low, max=p.high,
                                             soft_max=p.soft_max).items() if v is not None}
             if p.type is int:
                 props[p.name] = IntProperty(default=default, **limits, **common)
@@ -136,7 +137,7 @@ class PCASegSettings(bpy.types.PropertyGroup):
         values = {}
         for p in PANEL:
             value = getattr(self, p.name)
-            if (p.zero_is_auto and value == 0) or (p.auto_toggle and getattr(self, p.auto_toggle[0])):
+            if p.auto_toggle and getattr(self, p.auto_toggle[0]):
                 value = None
             values[p.name] = value
         return values
