@@ -75,9 +75,7 @@ def _check(args):
     def writable(path, option, ext):
         if ext and not path.lower().endswith(ext):
             raise BatchError(f"{option} {path!r} must end in {ext}")
-        folder = os.path.dirname(os.path.abspath(path))
-        if not os.path.isdir(folder):
-            raise BatchError(f"{option} {path!r}: the folder {folder!r} does not exist")
+        batch_folder.make_folder(os.path.dirname(os.path.abspath(path)), f"{option} {path!r}", BatchError)
 
     if args.input:
         readable(args.input, "--input")
@@ -93,8 +91,8 @@ def _check(args):
             writable(path, option, ext)
     if args.export:
         files.check_writable(args.export)
-    if args.plots and not os.path.isdir(args.plots):
-        raise BatchError(f"--plots {args.plots!r} is not a folder")
+    if args.plots:
+        batch_folder.make_folder(os.path.abspath(args.plots), f"--plots {args.plots!r}", BatchError)
 
 
 def main(argv=None):
@@ -155,6 +153,7 @@ def _run(args):
     if args.blend:
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     overrides = parameters.given(args)
+    before = {o.name for o in bpy.data.objects}  # what this run did not make
     jobs = _inputs(args, overrides)
     if args.armature:
         for job in jobs:
@@ -190,12 +189,28 @@ def _run(args):
     if args.export:
         files.export_scene(args.export)
     if args.output:
-        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.output), check_existing=False,
-                                    copy=True)
+        if source and not source.lower().endswith(".blend"):
+            made = [o for o in bpy.context.scene.objects if o.name not in before]  # meshes, armatures
+            save_new_blend(os.path.abspath(args.output), made, os.path.splitext(os.path.basename(source))[0])
+        else:
+            bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.output), check_existing=False,
+                                        copy=True)
     for option in ("seg", "json", "preview", "plots", "export", "output"):
         if getattr(args, option):
             print(f"wrote {getattr(args, option)}")
     return 0
+
+
+def save_new_blend(path, objects, scene_name):
+    """A .blend of a scene holding only `objects` (with their meshes, materials, armatures):
+    what a mesh-file input becomes, without the startup file's Cube, Camera and Light."""
+    scene = bpy.data.scenes.new(scene_name)
+    try:
+        for obj in objects:
+            scene.collection.objects.link(obj)
+        bpy.data.libraries.write(path, {scene}, fake_user=False)
+    finally:
+        bpy.data.scenes.remove(scene)
 
 
 def _objects(names):
@@ -237,11 +252,9 @@ REPORT_VERSION = 1  # of the report's layout: pcaseg_addon/report_schema.json, d
 
 def report(done, overrides, source=None):
     """The JSON report of a batch run (a dict); its schema is pcaseg_addon/report_schema.json."""
-    from .. import bl_info
-
     return {
         "report_version": REPORT_VERSION,
-        "pcaseg_version": ".".join(map(str, bl_info["version"])),
+        "pcaseg_version": _version(),
         "blender_version": bpy.app.version_string,
         "input": source,
         "overrides": overrides,
@@ -264,3 +277,15 @@ def report(done, overrides, source=None):
             for obj, result, seconds in done
         ],
     }
+
+
+def _version():
+    """PCASeg's version: bl_info's, or, in an installed extension (Blender 4.2+ drops its
+    bl_info), the manifest's."""
+    package = sys.modules[__name__.rsplit(".", 2)[0]]  # pcaseg_addon, or bl_ext.<repo>.pcaseg
+    if hasattr(package, "bl_info"):
+        return ".".join(map(str, package.bl_info["version"]))
+    import tomllib
+
+    with open(os.path.join(os.path.dirname(package.__file__), "blender_manifest.toml"), "rb") as fh:
+        return tomllib.load(fh)["version"]

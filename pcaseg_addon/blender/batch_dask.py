@@ -27,7 +27,7 @@ import os
 import sys
 import uuid
 
-from . import batch_task
+from . import batch_folder, batch_task
 
 RETRIES = 2  # more runs of a task that raised (not of one that returned a failure)
 SEND_LIMIT = 32 * 2**20  # bytes: a bigger mesh goes to the workers by scatter, not in its task
@@ -108,9 +108,12 @@ class DaskWorkers:
             mesh = fh.read()
         if len(mesh) > SEND_LIMIT:  # to one worker directly, fetched from there by the task
             mesh = self.client.scatter(mesh, hash=False)
+        # A LocalCluster's workers are this machine: the same environment as the local
+        # batch's; a remote worker's processes get that worker's own.
+        env = batch_folder.child_environment(command) if self.local else None
         return self.client.submit(
             batch_task.run_mesh, command, os.path.basename(plan.path), mesh, options,
-            plan.wanted(), self.stop, key=f"pcaseg-{plan.name}-{uuid.uuid4().hex}",
+            plan.wanted(), self.stop, env=env, key=f"pcaseg-{plan.name}-{uuid.uuid4().hex}",
             retries=RETRIES, pure=False)
 
     def wait(self, pending, timeout):
@@ -120,8 +123,6 @@ class DaskWorkers:
             return set(), set(pending)
 
     def outcome(self, future):
-        from . import batch_folder
-
         try:
             return future.result()
         except self.distributed.KilledWorker as exc:

@@ -33,6 +33,7 @@ import threading
 import time
 
 from .. import contact_sheet, parameters
+from ..child_env import clean_environment
 from . import batch_task, files, images
 
 CSV_COLUMNS = ("mesh", "faces", "parts", "seconds", "explained_pc1", "explained_pc2",
@@ -137,23 +138,31 @@ def _check(args):
 
         if batch_dask.check():
             raise FolderError(batch_dask.check())
-    out_parent = os.path.dirname(os.path.abspath(args.out_dir))
-    if not os.path.isdir(out_parent):
-        raise FolderError(f"--out-dir {args.out_dir!r}: the folder {out_parent!r} does not exist")
+    # Every output folder is created as mkdir -p does (after the checks).
+    folders = [(os.path.abspath(args.out_dir), f"--out-dir {args.out_dir!r}")]
     for option, path, ext in (("--contact-sheet", args.contact_sheet or args.preview, ".png"),
                               ("--csv", args.csv, ".csv")):
         if path:
             if not path.lower().endswith(ext):
                 raise FolderError(f"{option} {path!r} must end in {ext}")
-            folder = os.path.dirname(os.path.abspath(path))
-            if not os.path.isdir(folder) and folder != os.path.abspath(args.out_dir):
-                raise FolderError(f"{option} {path!r}: the folder {folder!r} does not exist")
-    if args.plots and not os.path.isdir(args.plots):
-        raise FolderError(f"--plots {args.plots!r} is not a folder")
+            folders.append((os.path.dirname(os.path.abspath(path)), f"{option} {path!r}"))
+    if args.plots:
+        folders.append((os.path.abspath(args.plots), f"--plots {args.plots!r}"))
     meshes = mesh_files(args.input)
     if not meshes:
         raise FolderError(f"--input {args.input!r}: no mesh files ({', '.join(files.readable())}) in it")
+    for folder, what in folders:
+        make_folder(folder, what)
     return meshes
+
+
+def make_folder(folder, what, error=FolderError):
+    """Create the folder and its parents, as mkdir -p does; `error` with one clear line
+    (naming `what` needed it) when it cannot be."""
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        raise error(f"{what}: cannot create the folder {folder!r}: {exc.strerror or exc}") from None
 
 
 class Plan:
@@ -234,6 +243,11 @@ def worker_command():
     return [sys.executable, "-c", _BPY_WORKER, os.path.dirname(package_dir), PACKAGE]
 
 
+def child_environment(command):
+    """A worker that is another Blender gets none of this one's OCIO or Python settings."""
+    return clean_environment(keep_python=command[0] == sys.executable)
+
+
 def failure(error):
     """A task result for a mesh that never got a process of its own."""
     return dict(files={}, error=error, seconds=0.0, log="", host=None)
@@ -257,7 +271,8 @@ class LocalWorkers:
 
     def submit(self, plan, command, options):
         return self.pool.submit(batch_task.run_mesh, command, os.path.basename(plan.path),
-                                plan.path, options, plan.wanted(), self.stop)
+                                plan.path, options, plan.wanted(), self.stop,
+                                env=child_environment(command))
 
     def wait(self, pending, timeout):
         return concurrent.futures.wait(pending, timeout, concurrent.futures.FIRST_COMPLETED)

@@ -48,7 +48,7 @@ def worker_command(submitted):
     return list(submitted)
 
 
-def run_mesh(command, file_name, mesh, options, wanted, stop=None, poll=1.0):
+def run_mesh(command, file_name, mesh, options, wanted, stop=None, poll=1.0, env=None):
     """Decompose one mesh file in a new process; returns what it made.
 
     command: the worker command (see worker_command); file_name: the mesh file's name
@@ -56,7 +56,8 @@ def run_mesh(command, file_name, mesh, options, wanted, stop=None, poll=1.0):
     or the path of a file this machine can read; options: the parameter options
     (["--iterations", "60", ...]); wanted: the outputs besides "json" and "seg" ("preview",
     "pca", "protrusion"); stop: an object with is_set() (threading.Event, distributed.Event)
-    that ends the process early, looked at every poll seconds.
+    that ends the process early, looked at every poll seconds; env: the process's
+    environment (default: this one's).
 
     Returns a dict: files {output: bytes} (all of json, seg and wanted, or empty when it
     failed), error (None or one line), seconds (the process's run time), log (its output,
@@ -83,7 +84,8 @@ def run_mesh(command, file_name, mesh, options, wanted, stop=None, poll=1.0):
         start = time.perf_counter()
         with open(log_path, "wb") as log:
             proc = subprocess.Popen(command + argv + list(options), stdout=log,
-                                    stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+                                    stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                    env=env)
             try:
                 while True:
                     try:
