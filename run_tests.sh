@@ -66,7 +66,7 @@ PYTEST_OPTS=(-ra --durations=5)
 # stage is one Python thread), the longest first; each one's output is printed when it
 # ends, and the summary lists them in the order above.
 JOBS="${PCASEG_JOBS:-2}"
-RUN_FIRST=(install blender4 bpy53 bpy45 bpy42 bpy50 blender core gui)
+RUN_FIRST=(install blender4 bpy53 bpy45 bpy42 bpy50 cluster blender core gui)
 stage_order() { local i; for i in "${!ALL_STAGES[@]}"; do [ "${ALL_STAGES[$i]}" = "$1" ] && echo $((i + 1)); done; }
 
 run_stage() {  # NAME LABEL EXPECT_BLENDER COMMAND...
