@@ -148,8 +148,11 @@ def test_poisoned_meshes_fail_and_the_rest_finish(cluster, blender, meshes, refe
     assert errors["crash.off"].startswith("Blender crashed (SIGSEGV)"), errors
     assert "killed every worker that ran it, 4 of them" in errors["poison.off"], errors
     assert [errors[f"{n}.off"] for n in good] == [""] * 4, errors
-    assert len(crash_log.read_text().split()) == 1  # not run again
-    assert len(poison_log.read_text().splitlines()) == 4  # allowed-failures 3, then failed
+    deaths = len(poison_log.read_text().splitlines())
+    assert deaths == 4  # allowed-failures 3, then failed
+    # A returned failure is not retried (a raise would be, RETRIES times); the crash runs
+    # again only when its result was lost with a worker that the poison killed first.
+    assert 1 <= len(crash_log.read_text().split()) <= 1 + deaths
     assert_same_labels(out, reference, good)
     # Blender's output for the crash is kept; the poisoned mesh never got to say anything.
     assert os.listdir(out / ".pcaseg-work") == ["crash"]
