@@ -28,6 +28,7 @@ PRESETS = {
         band_width=boundary.DEFAULT_BAND_WIDTH,
         max_border_ratio=10.0,
         drop_hollows=True,
+        body_core=0.05,
     ),
     "paper": dict(
         n_base=protrusion.DEFAULT_BASE_PATCHES,
@@ -39,6 +40,7 @@ PRESETS = {
         band_width=boundary.DEFAULT_BAND_WIDTH,
         max_border_ratio=0.0,
         drop_hollows=False,
+        body_core=0.0,
     ),
 }
 
@@ -246,8 +248,14 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
             # back to its neck; regions that already look like limbs are left alone.
             length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
             limit = params["max_border_ratio"] or np.inf
-            hoods = [labelling.neck_cut(h, c1, graph.face_a, graph.face_b, length, area_orig)
-                     if labelling.border_ratio(h, graph.face_a, graph.face_b, length, area_orig) > limit
+            core = (labelling.body_core(p, area_orig, params["body_core"])
+                    if params["body_core"] > 0 else np.zeros(m, bool))
+            # The body test: a region larger than what is left for the body has flooded it.
+            left = area_orig[~np.any(hoods, axis=0)].sum() if hoods else area_orig.sum()
+            big = params["body_core"] > 0
+            hoods = [labelling.neck_cut(h, c1, graph.face_a, graph.face_b, length, area_orig, core)
+                     if (h & core).any() or (big and area_orig[h].sum() > left)
+                     or labelling.border_ratio(h, graph.face_a, graph.face_b, length, area_orig) > limit
                      else h for h in hoods]
         return hoods
 
@@ -256,8 +264,10 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     # Both the clean-up's concavity test and the hollow test need outward normals.
     normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig)
     if params["boundary_cleanup"] and labels.max() > 0:
+        core = (labelling.body_core(p, area_orig, params["body_core"])
+                if params["body_core"] > 0 else None)
         labels = tracker.run("boundary", boundary.clean_boundaries, labels, graph, vertices,
-                             centroid_orig, normal_orig, params["band_width"], share=share)
+                             centroid_orig, normal_orig, params["band_width"], core, share=share)
     if params["max_border_ratio"] > 0 and labels.max() > 0:
         labels = drop_unattached_parts(labels, graph, vertices, area_orig,
                                        params["max_border_ratio"])
