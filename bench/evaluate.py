@@ -80,6 +80,7 @@ def evaluate_model(psb_dir, model_id, presets, segmenter=segment):
         "n_faces": len(faces),
         "n_truths": len(truths),
         "one_segment_RI": float(np.mean([rand_index_error(one, t) for t in truths])),
+        "human_segments": float(np.median([len(np.unique(t)) for t in truths])),
         "presets": {},
     }
     for preset in presets:
@@ -88,10 +89,12 @@ def evaluate_model(psb_dir, model_id, presets, segmenter=segment):
             labels, n_parts = segmenter(vertices, faces, preset)
             seconds = time.perf_counter() - t0
             scores = evaluator.evaluate_mean(labels, truths)
-            scores.update(seconds=seconds, n_parts=n_parts, error="")
+            scores.update(seconds=seconds, n_parts=n_parts, error="",
+                          jaggedness=evaluator.border_jaggedness(labels).tolist())
         except Exception as exc:  # one broken model must not sink a 76-model run
             scores = {name: float("nan") for name in METRIC_NAMES}
-            scores.update(seconds=time.perf_counter() - t0, n_parts=0, error=f"{type(exc).__name__}: {exc}")
+            scores.update(seconds=time.perf_counter() - t0, n_parts=0, error=f"{type(exc).__name__}: {exc}",
+                          jaggedness=[])
         out["presets"][preset] = scores
     return out
 
@@ -151,6 +154,14 @@ def summarise(results, models, presets):
             ok = [r["presets"][preset] for r in members if not r["presets"][preset]["error"]]
             per_preset[preset] = {key: _mean([s[key] for s in ok]) for key in (*METRIC_NAMES, "seconds")}
             per_preset[preset]["failed"] = len(members) - len(ok)
+            # segments (parts + body) against the median of the human segmentations
+            counts = [(r["presets"][preset]["n_parts"] + 1, r["human_segments"]) for r in members
+                      if not r["presets"][preset]["error"]]
+            per_preset[preset]["count"] = (sum(n < h for n, h in counts), sum(n == h for n, h in counts),
+                                           sum(n > h for n, h in counts))
+            jagged = np.concatenate([np.asarray(s["jaggedness"], float) for s in ok] or [np.zeros(0)])
+            per_preset[preset]["jag_median"] = float(np.median(jagged)) if jagged.size else float("nan")
+            per_preset[preset]["jag_p95"] = float(np.percentile(jagged, 95)) if jagged.size else float("nan")
         rows.append((name, len(members), per_preset, _mean([r["one_segment_RI"] for r in members])))
     return rows
 
@@ -163,7 +174,8 @@ def format_table(rows, presets):
     """Markdown table: per preset RI, HD, GCE, LCE, CD; then the one-segment RI."""
     header = ["category", "models"]
     for preset in presets:
-        header += [f"{preset} {TABLE_METRICS[0]}", *TABLE_METRICS[1:]]
+        header += [f"{preset} {TABLE_METRICS[0]}", *TABLE_METRICS[1:], "parts </=/> human",
+                   "jagged med", "jagged p95"]
     header.append("one-segment RI")
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for name, n_models, per_preset, one_segment_ri in rows:
@@ -171,6 +183,8 @@ def format_table(rows, presets):
         cells = [f"**{name}**" if summary_row else name, str(n_models)]
         for preset in presets:
             cells += [_fmt(per_preset[preset][key]) for key in TABLE_METRICS]
+            cells.append("/".join(map(str, per_preset[preset]["count"])))
+            cells += [_fmt(per_preset[preset][key]) for key in ("jag_median", "jag_p95")]
         cells.append(_fmt(one_segment_ri))
         if summary_row:
             cells[2:] = [f"**{c}**" for c in cells[2:]]
@@ -183,14 +197,17 @@ def format_table(rows, presets):
     if failed:
         lines.append("Failed models (left out of the means): " + ", ".join(f"{p} {n}" for p, n in failed.items()))
     lines.append("Lower is better everywhere. CD is averaged over the ground truths where it is defined "
-                 "(both segmentations have a cut); n/a when it never is.")
+                 "(both segmentations have a cut); n/a when it never is. \"parts </=/> human\": models "
+                 "with fewer, as many and more segments (parts + body) than the median human "
+                 "segmentation. \"jagged\": every border's length over its length after smoothing "
+                 "its own points (1 = smooth), median and 95th percentile over the borders.")
     return "\n".join(lines)
 
 
 def write_csv(path, results, models):
     category = {m["model_id"]: m["category"] for m in models}
     fields = ["model_id", "category", "n_faces", "n_truths", "preset", "seconds", "n_parts",
-              *METRIC_NAMES, "one_segment_RI", "error"]
+              "human_segments", *METRIC_NAMES, "jagged_median", "one_segment_RI", "error"]
     with open(path, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=fields)
         writer.writeheader()
@@ -200,6 +217,8 @@ def write_csv(path, results, models):
                     "model_id": r["model_id"], "category": category[r["model_id"]], "n_faces": r["n_faces"],
                     "n_truths": r["n_truths"], "preset": preset, "one_segment_RI": f"{r['one_segment_RI']:.6f}",
                     "seconds": f"{scores['seconds']:.4f}", "n_parts": scores["n_parts"], "error": scores["error"],
+                    "human_segments": r["human_segments"],
+                    "jagged_median": f"{np.median(scores['jaggedness']):.4f}" if scores["jaggedness"] else "",
                     **{name: f"{scores[name]:.6f}" for name in METRIC_NAMES},
                 })
 

@@ -20,7 +20,7 @@ Everything works on the non-empty cells of the contingency table, so the cost is
 
 import numpy as np
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse.csgraph import connected_components, dijkstra
 
 from pcaseg_addon.core.mesh import PolygonMesh, face_geometry, flatten_faces
 
@@ -32,6 +32,8 @@ __all__ = [
     "evaluate_segmentation",
     "SegmentationEvaluator",
     "METRIC_NAMES",
+    "border_jaggedness",
+    "mirror_consistency",
 ]
 
 METRIC_NAMES = ("RI", "HD", "Rm", "Rf", "GCE", "LCE", "CD")
@@ -169,6 +171,47 @@ class SegmentationEvaluator:
             return cut, distance
         return self._cache[key]
 
+    def border_jaggedness(self, labels, iterations=10):
+        """One figure per border (a connected chain of mesh edges between the same two
+        labels): its length over its length after smoothing its own points, 1 for a smooth
+        loop, about 1.2-1.4 for a saw-tooth one along triangle edges. The smoothing is
+        Taubin's (lambda 0.5, mu -0.53, ``iterations`` pairs), which removes the zigzag of
+        one edge per step at once but does not shrink a loop of 30 or more edges by more
+        than 0.5 %; chain ends (where three labels meet) stay put. Borders of fewer than
+        four edges are left out."""
+        labels = self._check(labels)
+        corner_label = labels[self._corner_face][self._corner_order]
+        low = np.minimum.reduceat(corner_label, self._edge_first_corner)
+        high = np.maximum.reduceat(corner_label, self._edge_first_corner)
+        cut = low != high
+        if not cut.any():
+            return np.zeros(0)
+        _, pair = np.unique(low[cut].astype(np.int64) * (labels.max() + 1) + high[cut], return_inverse=True)
+        pair = np.asarray(pair).ravel()
+        ends = self.edges[cut]
+        keys = ends.astype(np.int64) * (pair.max() + 1) + pair[:, None]
+        node_key, node = np.unique(keys.ravel(), return_inverse=True)
+        node = np.asarray(node).reshape(-1, 2)
+        n = len(node_key)
+        points = self.vertices[node_key // (pair.max() + 1)]
+        adjacency = csr_matrix((np.ones(2 * len(node)), (node.T.ravel(), node[:, ::-1].T.ravel())), shape=(n, n))
+        degree = np.asarray(adjacency.sum(axis=1)).ravel()
+        free = (degree == 2)[:, None]
+        smooth = points.copy()
+        for _ in range(iterations):
+            for step in (0.5, -0.53):
+                smooth = smooth + step * free * (adjacency @ smooth / degree[:, None] - smooth)
+        _, component = connected_components(adjacency, directed=False)
+        edge_component = component[node[:, 0]]
+
+        def lengths(p):
+            return np.bincount(edge_component, np.linalg.norm(p[node[:, 0]] - p[node[:, 1]], axis=1))
+
+        before, after = lengths(points), lengths(smooth)
+        n_edges = np.bincount(edge_component)
+        keep = (n_edges >= 4) & (after > 0)
+        return before[keep] / after[keep]
+
     def cut_discrepancy(self, labels, ground_truth):
         cut_a, dist_a = self.distance_to_cut(labels)
         if cut_a.size == 0:
@@ -235,3 +278,19 @@ def evaluate_segmentation(vertices, faces, labels, ground_truth, face_area=None)
     if several:
         return evaluator.evaluate_mean(labels, list(ground_truth))
     return evaluator.evaluate(labels, ground_truth)
+
+
+def mirror_consistency(labels, area, mirror):
+    """Share of the area whose mirror image carries the mirrored label. ``mirror[f]`` is
+    the face at the mirror image of face f; a label's mirrored label is the one its mirror
+    images carry most (itself for a part across the plane, the twin for a pair); a face
+    counts when its label and its image's label are each other's mirrored labels."""
+    labels = np.asarray(labels).ravel()
+    k = int(labels.max()) + 1
+    shared = np.zeros((k, k))
+    np.add.at(shared, (labels, labels[mirror]), area)
+    twin = shared.argmax(axis=1)
+    image = labels[mirror]
+    # both ways: a part whose image is body is not consistent just because body maps to body
+    consistent = (twin[labels] == image) & (twin[image] == labels)
+    return float(area[consistent].sum() / area.sum())

@@ -37,23 +37,16 @@ def edge_cut_costs(graph, vertices, centroid, normal):
     return np.maximum(length / (1.0 + CONCAVITY_DISCOUNT * bend * concave), 1e-15), length
 
 
-def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH,
-                     body_core=None):
-    """Return new labels where every part's border to the body is a shortest separating loop.
-
-    Faces of ``body_core`` (the body's least protruding middle) never join a part: a part
-    whose region already spilled over most of the body has a long border, so a wide band,
-    and its shortest loop could run around what is left of the body and take all of it
-    (hard creature 7 lost its whole body this way).
-    """
+def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH):
+    """Return new labels where every part's border to the body is a shortest separating loop."""
     labels = labels.copy()
     cost, length = edge_cut_costs(graph, vertices, centroid, normal)
     for part in range(1, int(labels.max()) + 1):
-        clean_part_border(labels, part, graph, cost, length, band_width, body_core)
+        clean_part_border(labels, part, graph, cost, length, band_width)
     return labels
 
 
-def clean_part_border(labels, part, graph, cost, length, band_width, body_core=None):
+def clean_part_border(labels, part, graph, cost, length, band_width):
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     la, lb = labels[fa], labels[fb]
@@ -62,8 +55,6 @@ def clean_part_border(labels, part, graph, cost, length, band_width, body_core=N
         return
     radius = length[border].sum() / (2 * np.pi)
     movable = (labels == part) | (labels == 0)
-    if body_core is not None:
-        movable &= ~(body_core & (labels == 0))
     keep = movable[fa] & movable[fb]
     sub = sp.csr_matrix(
         (np.r_[graph.weight[keep], graph.weight[keep]],

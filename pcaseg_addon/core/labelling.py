@@ -160,31 +160,13 @@ def zero_level_neighbourhoods(tree, c1, kept):
     return [(region[tree.basin] == region[k]) & positive for k in kept.tolist()]
 
 
-def body_core(p, area, share):
-    """The least protruding faces, ``share`` of the area: the middle of the main body.
-
-    No part may contain them. On creatures with few limbs, the region of one limb grows
-    down to the level where it meets the other's, which lies across the body, and takes
-    the whole body with it (hard creatures 7 and 35: the body kept 0% of its faces). The
-    core is where the body test bites: a share of 0.05 (measured: the core lay wholly in
-    the true body on all 40 hard creatures) stops that flood.
-    """
-    order = np.argsort(p, kind="stable")
-    core = np.zeros(len(p), bool)
-    core[order[np.cumsum(area[order]) <= share * area.sum()]] = True
-    core[order[0]] = True
-    return core
-
-
-def neck_cut(region, c1, face_a, face_b, edge_length, area, forbidden=None):
+def neck_cut(region, c1, face_a, face_b, edge_length, area):
     """Shrink a neighbourhood to its faces above the level where it meets the body.
 
     Going down from the peak, a limb's superlevel region grows in area while its border
     stays about as long (a tube); past the limb's root the border lengthens quickly.
     The cut is the level where border^2 / area is smallest, computed for every level at
     once: each dual edge is on the border for a range of ranks, added by a difference array.
-    With ``forbidden`` (the body's core), only levels above the first forbidden face count:
-    a region that reaches the core is cut back before it (empty if its peak is there).
     """
     faces = np.flatnonzero(region)
     if len(faces) < 3:
@@ -205,13 +187,8 @@ def neck_cut(region, c1, face_a, face_b, edge_length, area, forbidden=None):
     border = np.cumsum(change)[:n]
     grown = np.cumsum(area[order])
     score = border ** 2 / np.maximum(grown, 1e-300)
-    shrunk = np.zeros_like(region)
-    if forbidden is not None and forbidden[order].any():
-        first = int(np.argmax(forbidden[order]))
-        if first == 0:
-            return shrunk
-        score = score[:first]
     best = int(np.argmin(score))
+    shrunk = np.zeros_like(region)
     shrunk[order[: best + 1]] = True
     return shrunk
 

@@ -7,12 +7,23 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from . import boolean, boundary, features, labelling, protrusion
+from . import boolean, boundary, features, labelling, protrusion, symmetry
 from .dual_graph import DualGraph, build_dual_graph, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
 
 STAGES = ("smoothing", "dual_graph", "protrusion", "pca", "labelling", "boolean", "boundary")
+
+# The body test: a part's region larger than this many times the area left for the body
+# (covered by no region) has flooded the body and is cut back at its neck. With few limbs
+# a limb's region grows down to where it meets the other's, across the body, and takes the
+# body with it; its border (around the other limb's root) stays short, so the border test
+# does not catch it. Measured on the 40 hard creatures (bench.hard_creatures): without the
+# test the body kept 0 % of its faces on creatures 7 and 35 (two limbs); at 3 it keeps
+# 99 % on both, at 4 creature 7 fails again. On PSB: at 1 it costs Human 1 +0.09, the
+# Pliers +0.01-0.05 each; at 2-3 those are back to their earlier scores; the Glasses lose
+# 0.07-0.12 each at 1-3 and recover at 6 (their lenses outweigh the frame six times).
+BODY_TEST = 3.0
 
 # "paper" is the literal reading, with only the fixes it cannot run without: p normalised
 # by (max - min) as its text says (Eq. 5 as printed divides by max), the first component's
@@ -28,7 +39,8 @@ PRESETS = {
         band_width=boundary.DEFAULT_BAND_WIDTH,
         max_border_ratio=10.0,
         drop_hollows=True,
-        body_core=0.05,
+        body_test=BODY_TEST,
+        mirror_tolerance=symmetry.MIRROR_TOLERANCE,
     ),
     "paper": dict(
         n_base=protrusion.DEFAULT_BASE_PATCHES,
@@ -40,7 +52,8 @@ PRESETS = {
         band_width=boundary.DEFAULT_BAND_WIDTH,
         max_border_ratio=0.0,
         drop_hollows=False,
-        body_core=0.0,
+        body_test=0.0,
+        mirror_tolerance=0.0,
     ),
 }
 
@@ -248,26 +261,27 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
             # back to its neck; regions that already look like limbs are left alone.
             length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
             limit = params["max_border_ratio"] or np.inf
-            core = (labelling.body_core(p, area_orig, params["body_core"])
-                    if params["body_core"] > 0 else np.zeros(m, bool))
-            # The body test: a region larger than what is left for the body has flooded it.
             left = area_orig[~np.any(hoods, axis=0)].sum() if hoods else area_orig.sum()
-            big = params["body_core"] > 0
-            hoods = [labelling.neck_cut(h, c1, graph.face_a, graph.face_b, length, area_orig, core)
-                     if (h & core).any() or (big and area_orig[h].sum() > left)
+            flooded = params["body_test"] * left if params["body_test"] > 0 else np.inf
+            hoods = [labelling.neck_cut(h, c1, graph.face_a, graph.face_b, length, area_orig)
+                     if area_orig[h].sum() > flooded
                      or labelling.border_ratio(h, graph.face_a, graph.face_b, length, area_orig) > limit
                      else h for h in hoods]
         return hoods
 
     hoods = tracker.run("labelling", label, share=share)
     labels = tracker.run("boolean", boolean.split_body_and_parts, hoods, m, share=share)
+    if params["mirror_tolerance"] > 0 and labels.max() > 0:
+        # Mirrored parts cut alike, before the clean-up smooths the borders on both sides.
+        plane, mirror = symmetry.find_mirror_plane(centroid_orig, area_orig,
+                                                   params["mirror_tolerance"])
+        if plane is not None:
+            labels = symmetry.symmetrise_parts(labels, area_orig, mirror)
     # Both the clean-up's concavity test and the hollow test need outward normals.
     normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig)
     if params["boundary_cleanup"] and labels.max() > 0:
-        core = (labelling.body_core(p, area_orig, params["body_core"])
-                if params["body_core"] > 0 else None)
         labels = tracker.run("boundary", boundary.clean_boundaries, labels, graph, vertices,
-                             centroid_orig, normal_orig, params["band_width"], core, share=share)
+                             centroid_orig, normal_orig, params["band_width"], share=share)
     if params["max_border_ratio"] > 0 and labels.max() > 0:
         labels = drop_unattached_parts(labels, graph, vertices, area_orig,
                                        params["max_border_ratio"])

@@ -351,3 +351,41 @@ def test_benchmark_command_rejects_unknown_presets_and_models(tmp_path):
         main(["--psb", str(tmp_path), "--presets", "nonsense"])
     with pytest.raises(SystemExit):
         main(["--psb", str(tmp_path), "--presets", "one-segment", "--models", "7"])
+
+
+def _cylinder(n_around=48, n_along=30):
+    """An open tube of triangles (radius 1, height 3) and each face's ring index."""
+    angle = np.arange(n_around) * 2 * np.pi / n_around
+    z = np.linspace(0.0, 3.0, n_along + 1)
+    vertices = np.array([[np.cos(a), np.sin(a), h] for h in z for a in angle])
+    faces, ring = [], []
+    for k in range(n_along):
+        for i in range(n_around):
+            a, b = k * n_around + i, k * n_around + (i + 1) % n_around
+            faces += [[a, b, b + n_around], [a, b + n_around, a + n_around]]
+            ring += [k, k]
+    return vertices, np.array(faces), np.array(ring)
+
+
+def test_jaggedness_of_a_straight_and_of_a_saw_tooth_border():
+    from bench.metrics import SegmentationEvaluator
+
+    vertices, faces, ring = _cylinder()
+    evaluator = SegmentationEvaluator(vertices, faces)
+    straight = (ring >= 15).astype(np.int64)
+    assert np.allclose(evaluator.border_jaggedness(straight), 1.0, atol=0.005)
+    # every other triangle of the border ring sticks out: a saw-tooth loop
+    teeth = straight.copy()
+    teeth[(ring == 14) & (np.arange(len(faces)) % 4 == 1)] = 1
+    assert evaluator.border_jaggedness(teeth)[0] > 1.15
+    assert len(evaluator.border_jaggedness(np.zeros(len(faces), np.int64))) == 0
+
+
+def test_mirror_consistency_counts_swapped_pairs_as_consistent():
+    from bench.metrics import mirror_consistency
+
+    labels = np.array([0, 1, 2, 0, 3])
+    mirror = np.array([3, 2, 1, 0, 4])  # faces 1 and 2 are each other's images, 4 its own
+    area = np.ones(5)
+    assert mirror_consistency(labels, area, mirror) == 1.0
+    assert mirror_consistency(np.array([0, 1, 0, 0, 3]), area, mirror) == 0.6

@@ -1,0 +1,109 @@
+"""Bilateral symmetry: find a mirror plane among the mesh's own principal planes, and cut
+mirrored parts alike.
+
+A mirror-symmetric shape's area-weighted covariance has the mirror plane's normal as one
+of its eigenvectors, so the three principal planes through the area-weighted centroid are
+the only candidates to test. A plane is accepted when the mirror images of the face
+centroids land, on average, within ``tolerance`` (a fraction of the RMS radius) of a face
+centroid; a mesh posed asymmetrically (a human walking) is then left alone.
+"""
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+# Accepted when 95 % of the area lies within this many times its own spacing (the
+# distance from a face centroid to the nearest other centroid) of the nearest centroid
+# once mirrored: the two sides need not be triangulated alike, so a perfect mirror image
+# scores about 1. Measured, 95th percentile: symmetric hard creatures 1.01-1.03,
+# asymmetric ones 12-23; PSB models 1 0.54, 23 0.98, 242 0.85, 381 1.10, 384 0.99, 141
+# 1.14, 321 1.19 (symmetric as modelled) against 383 1.75, 103 1.63, 2 2.45, 364 2.64,
+# 161 8.1 (posed or shaped asymmetrically: left alone). A mean-distance test instead let
+# a cup with a small one-sided handle through.
+MIRROR_TOLERANCE = 1.5
+
+
+# Pairs that agree to within this share of their area are left as they are.
+ALIKE = 0.15
+
+
+def reflect(points, plane):
+    """Mirror images of points in the plane (nx, ny, nz, d): n . x = d."""
+    normal, offset = plane[:3], plane[3]
+    return points - 2.0 * (points @ normal - offset)[:, None] * normal
+
+
+def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE):
+    """(plane, mirror) or (None, None): the principal plane whose mirror image of the
+    centroids lies nearest to them, if it passes, and for every face the index of the face
+    nearest to its mirror image."""
+    if len(centroid) < 8 or area.sum() <= 0:
+        return None, None
+    w = area / area.sum()
+    centre = w @ centroid
+    rel = centroid - centre
+    _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
+    tree = cKDTree(centroid)
+    spacing = np.maximum(tree.query(centroid, k=2)[0][:, 1], 1e-300)
+    best = (np.inf, None, None)
+    for normal in axes.T:
+        plane = np.r_[normal, normal @ centre]
+        gap, mirror = tree.query(reflect(centroid, plane))
+        if w @ gap < best[0]:
+            best = (w @ gap, plane, mirror, gap)
+    _, plane, mirror, gap = best
+    relative = gap / spacing
+    order = np.argsort(relative)
+    p95 = relative[order][min(np.searchsorted(np.cumsum(w[order]), 0.95), len(order) - 1)]
+    if not p95 <= tolerance:
+        return None, None
+    return plane, mirror
+
+
+def symmetrise_parts(labels, area, mirror):
+    """Labels where every part and its mirror image are cut alike.
+
+    A part's twin is the part that lies at least half inside its mirror image (or it inside
+    the twin's); itself when it lies across the plane. Of a pair,
+    the larger side is kept and mirrored onto the other (one arm taken whole at the
+    shoulder, the other only as the hand: both become the whole arm); a part that lies
+    across the plane (a head, a tail) gets the union with its own mirror image; a part
+    whose mirror image is body (found on one side only) gets a mirrored twin as a new
+    part. Only body faces and the pair's own faces change hands, and a pair already cut
+    alike (intersection over union of one side and the other's mirror image at least
+    1 - ALIKE) is left as it is: the mirror image taken face by face has a ragged border
+    (a cup whose two halves matched lost its handle once its border was redrawn that way).
+    """
+    k = int(labels.max())
+    if k == 0:
+        return labels
+    shared = np.zeros((k + 1, k + 1))
+    np.add.at(shared, (labels, labels[mirror]), area)
+    part_area = np.bincount(labels, weights=area, minlength=k + 1)
+    new = labels.copy()
+    done = np.zeros(k + 1, bool)
+    done[0] = True
+    next_label = k + 1
+    for a in np.argsort(-part_area[1:], kind="stable") + 1:
+        if done[a]:
+            continue
+        # its twin: the part that lies mostly inside its mirror image, or it inside the twin's
+        overlap = shared[a, 1:] / np.maximum(np.minimum(part_area[a], part_area[1:]), 1e-300)
+        b = a if overlap[a - 1] >= 0.5 else int(np.argmax(overlap)) + 1
+        if overlap[b - 1] < 0.5:
+            b = 0
+        image = labels[mirror] == a  # faces whose mirror image is in part a
+        done[a] = True
+        if b == a:
+            if area[image & (labels != a)].sum() > ALIKE * part_area[a]:
+                new[image & (new == 0)] = a
+        elif b == 0 or done[b]:
+            new[image & (new == 0)] = next_label
+            next_label += 1
+        else:
+            done[b] = True
+            inter = area[image & (labels == b)].sum()
+            union = part_area[b] + area[image].sum() - inter
+            if inter < (1.0 - ALIKE) * union:
+                new[(new == b) & ~image] = 0
+                new[image & ((new == 0) | (new == b))] = b
+    return new
