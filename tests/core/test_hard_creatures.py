@@ -5,12 +5,14 @@ import numpy as np
 
 from bench.hard_creatures import score, summary
 
-# measured at the commit that added this test: see the module docstring of bench.hard_creatures
-MAX_MEAN_RI = 0.035
+# `python -m bench.hard_creatures` measured: mean RI 0.0278, right part count 36/40 (4
+# under), body keeps >= 90 % on 38/40 (min 0.89), mirrored >= 95 % on 29/30 (min 0.929).
+# Issue 11 asks for <= 0.04, >= 36, all 40 and all 30.
+MAX_MEAN_RI = 0.030
 MIN_RIGHT_COUNT = 36
 MIN_BODY_OK = 38
-MIN_BODY_KEPT = 0.85
-MIN_MIRRORED_OK = 28
+MIN_BODY_KEPT = 0.88
+MIN_MIRRORED_OK = 29
 
 
 def test_forty_hard_creatures():

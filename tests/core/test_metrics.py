@@ -331,13 +331,16 @@ def test_benchmark_command_end_to_end(tmp_path, capsys):
     printed = capsys.readouterr().out
     table = [line for line in printed.splitlines() if line.startswith("|")]
     assert table[0].split("|")[1:-1] == [
-        " category ", " models ", " one-segment RI ", " HD ", " GCE ", " LCE ", " CD ", " one-segment RI "]
+        " category ", " models ", " one-segment RI ", " HD ", " GCE ", " LCE ", " CD ",
+        " parts </=/> human ", " jagged med ", " jagged p95 ", " one-segment RI "]
     names = [line.split("|")[1].strip() for line in table[2:]]
     assert names == ["Human", "Cup", "**all 2**", "**limbs 1**"]
     # Both truths of a cube split it into equal halves: one segment disagrees on the pairs
     # across the cut, 24*24 of C(48,2) = 1128 -> 0.5106; HD = (0 + 1/2) / 2 = 0.25.
     human = table[2].split("|")[3:-1]
-    assert [c.strip() for c in human] == ["0.511", "0.250", "0.000", "0.000", "n/a", "0.511"]
+    # one segment against the humans' two: below the median; no border, so no jaggedness
+    assert [c.strip() for c in human] == ["0.511", "0.250", "0.000", "0.000", "n/a", "1/0/0", "n/a", "n/a",
+                                          "0.511"]
     with open(out_csv, newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert [r["model_id"] for r in rows] == ["1", "21"] and float(rows[0]["RI"]) == pytest.approx(576 / 1128)

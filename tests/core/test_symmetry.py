@@ -68,3 +68,19 @@ def test_mirror_half_is_one_closed_symmetric_surface():
     area, centroid = geometry(vertices, faces)
     found, _ = find_mirror_plane(centroid, area)
     assert found is not None and abs(abs(found[:3] @ plane[:3]) - 1) < 1e-3
+
+
+@pytest.mark.shared_data
+@pytest.mark.parametrize("model_id,least", [(382, 0.99), (1, 0.99)])
+def test_mirror_symmetrised_psb_models_are_cut_alike(shared_data, model_id, least):
+    """bench.mirror measured 0.977-1.000 on the 12 Human/Fourleg/Armadillo models (horse
+    382: 0.869 without the symmetry step, 1.000 with it)."""
+    from bench.mirror import best_plane
+    from pcaseg_addon.core import decompose
+    from pcaseg_addon.core.meshio import read_mesh
+
+    vertices, faces = read_mesh(shared_data / "psb" / "off" / f"{model_id}.off")
+    plane = best_plane(vertices, faces)
+    vertices, faces = mirror_half(vertices, faces, plane)
+    result = decompose(vertices, faces)
+    assert mirror_consistency(result.labels, result.face_area, mirror_of_faces(vertices, faces, plane)) >= least
