@@ -28,7 +28,7 @@ from scipy.spatial import cKDTree
 from bench.evaluate import DEFAULT_PSB, load_manifest
 from bench.metrics import mirror_consistency
 from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
-from pcaseg_addon.core.meshio import read_mesh
+from bench.meshes import read_mesh
 from pcaseg_addon.core.symmetry import find_mirror_plane, reflect
 
 

@@ -1,4 +1,7 @@
-"""Per-object PCASeg settings and results, saved in the .blend (``object.pcaseg``)."""
+"""Per-object PCASeg settings and results, saved in the .blend (``object.pcaseg``).
+
+The parameters' properties are made from the table in parameters.py.
+"""
 
 import bpy
 from bpy.props import (
@@ -12,28 +15,78 @@ from bpy.props import (
     StringProperty,
 )
 
+from .blender import display, results
+from .parameters import PANEL
+
 
 def _rename_part(self, context):
-    # Imported here: results imports this module for its types.
-    from .blender import results
-
     results.rename_part(self.id_data, self)
 
 
 def _display(self, context):
-    from .blender import display
-
     display.apply(self.id_data, context)
 
 
+# The optional outputs of Decompose: (name, label, tooltip); a property write_<name> each.
+OUTPUTS = (
+    ("vertex_groups", "Vertex Groups", "One vertex group per leaf of the part tree, weighted by face "
+     "area so borders blend (the weights of every vertex sum to 1)"),
+    ("part_groups", "Part Groups", "Also one vertex group per part with all its sub-parts (when "
+     "the depth is above 1)"),
+    ("smooth_weights", "Smooth Skin Weights", "Vertex groups one per node of the part tree, "
+     "named as the bones Create Armature makes, blending smoothly across each joint and never "
+     "reaching a part that is not the joint's parent or child (instead of the face-area ones)"),
+    ("armature", "Armature", "Also PCASeg's armature, as Create Armature makes it"),
+    ("materials", "Materials", "One coloured material per part, added as new slots"),
+    ("face_sets", "Face Sets", "One sculpt face set per part"),
+    ("face_masks", "Face Attributes", "One boolean face attribute per part (and face maps before Blender 4.0)"),
+    ("analysis", "Analysis Attributes", "Float face attributes pcaseg_protrusion and pcaseg_c1"),
+    ("plots", "Plots", "A PCA plot and a protrusion histogram as images packed in the .blend"),
+)
+OFF_BY_DEFAULT = {"part_groups", "smooth_weights", "armature"}
+
+
+def parameter_properties():
+    """{name: bpy property} of every parameter shown in the N-panel, from the table."""
+    props = {}
+    for p in PANEL:
+        common = dict(name=p.label, description=p.tooltip)
+        default = p.default if p.panel_default is None else p.panel_default
+        if p.auto_toggle:
+            name, label, tooltip = p.auto_toggle
+            props[name] = BoolProperty(name=label, description=tooltip, default=True)
+        if p.choices:
+            props[p.name] = EnumProperty(items=[tuple(c) for c in p.choices], default=default, **common)
+        elif p.type is bool:
+            props[p.name] = BoolProperty(default=default, **common)
+        else:
+            limits = {k: v for k, v in dict(min=0 if p.zero_is_auto else p.low, max=p.high,
+                                            soft_max=p.soft_max).items() if v is not None}
+            if p.type is int:
+                props[p.name] = IntProperty(default=default, **limits, **common)
+            else:
+                props[p.name] = FloatProperty(default=default, subtype=p.subtype, **limits, **common)
+    return props
+
+
 class PCASegPart(bpy.types.PropertyGroup):
-    """One part found by Decompose and the names of what was written for it."""
+    """One node of the part tree found by Decompose (the body, a part, a sub-part or a
+    segment) and the names of what was written for it."""
 
     # `name` is the label shown and edited in the panel; renaming it renames the
     # part's vertex group, face attribute, face map and material.
     name: StringProperty(name="Name", description="Name of the part, used for its vertex group, "
                          "face attribute and material", update=_rename_part)
-    label: IntProperty(name="Label", description="Value of this part in the pcaseg_part attribute")
+    label: IntProperty(name="Node", description="Value of this node in the pcaseg_leaf attribute "
+                       "(for the body and the parts also in pcaseg_part)")
+    parent: IntProperty(name="Parent", default=-1, description="The parent node, -1 for the body")
+    level: IntProperty(name="Level", description="0 body, 1 part, 2 sub-part or segment, ...")
+    expanded: BoolProperty(name="Expanded", default=True,
+                           description="Show this node's sub-parts in the list")
+    joint_centre: FloatVectorProperty(name="Joint Centre", size=3, subtype="XYZ",
+                                      description="Centre of the ring where it meets its parent")
+    joint_normal: FloatVectorProperty(name="Joint Normal", size=3, subtype="XYZ")
+    joint_radius: FloatProperty(name="Joint Radius", min=0.0)
     colour: FloatVectorProperty(name="Colour", subtype="COLOR", size=4, min=0.0, max=1.0,
                                 description="Viewport colour of the part's material")
     n_faces: IntProperty(name="Faces")
@@ -43,60 +96,11 @@ class PCASegPart(bpy.types.PropertyGroup):
     vertex_group: StringProperty(options={"HIDDEN"})
     attribute: StringProperty(options={"HIDDEN"})
     face_map: StringProperty(options={"HIDDEN"})
+    subtree_group: StringProperty(options={"HIDDEN"})
 
 
 class PCASegSettings(bpy.types.PropertyGroup):
     """PCASeg parameters and the last result of one object."""
-
-    # The paper's parameters (§2.1 smoothing, §2.3 coordinate weight).
-    delta: FloatProperty(
-        name="Smoothing Step δ", default=0.5, min=0.0, max=1.0,
-        description="How far each vertex moves towards the average of its neighbours in one "
-                    "smoothing iteration; smoothing removes small bumps before the analysis")
-    iterations: IntProperty(
-        name="Iterations", default=100, min=0, max=10000, soft_max=500,
-        description="Number of smoothing iterations; more removes larger details")
-    lam: FloatProperty(
-        name="Coordinate Weight λ", default=1 / 3, min=0.0, max=1.0,
-        description="Weight of the face positions against the protrusion degree in the PCA "
-                    "features; lower lets protrusion alone decide what sticks out")
-    # Advanced.
-    preset: EnumProperty(
-        name="Preset", default="default",
-        items=[("default", "Default", "The paper's method with the fixes that measure better"),
-               ("paper", "Paper", "The paper taken as literally as it can run")],
-        description="Variant of the method")
-    n_base: IntProperty(
-        name="Base Patches", default=0, min=0, soft_max=500,
-        description="Number of equal-area patches the protrusion degree is measured from; "
-                    "0 chooses automatically. More is more exact and slower")
-    use_auto_filtering: BoolProperty(
-        name="Automatic Part Filtering", default=True,
-        description="Use the preset's threshold for ignoring small bumps")
-    persistence: FloatProperty(
-        name="Part Filtering", default=0.08, min=0.0, max=1.0, subtype="FACTOR",
-        description="Bumps rising less than this share of the first component's range are "
-                    "not parts; higher gives fewer parts")
-    boundary_cleanup: BoolProperty(
-        name="Boundary Clean-up", default=True,
-        description="Replace the saw-toothed border of each part by a shortest path")
-    write_vertex_groups: BoolProperty(
-        name="Vertex Groups", default=True,
-        description="One vertex group per part, weighted by face area so borders blend")
-    write_materials: BoolProperty(
-        name="Materials", default=True,
-        description="One coloured material per part, added as new slots")
-    write_face_sets: BoolProperty(
-        name="Face Sets", default=True, description="One sculpt face set per part")
-    write_face_masks: BoolProperty(
-        name="Face Attributes", default=True,
-        description="One boolean face attribute per part (and face maps before Blender 4.0)")
-    write_analysis: BoolProperty(
-        name="Analysis Attributes", default=True,
-        description="Float face attributes pcaseg_protrusion and pcaseg_c1")
-    write_plots: BoolProperty(
-        name="Plots", default=True,
-        description="A PCA plot and a protrusion histogram as images packed in the .blend")
 
     display: EnumProperty(
         name="Show", default="OFF", update=_display,
@@ -117,6 +121,10 @@ class PCASegSettings(bpy.types.PropertyGroup):
     report: StringProperty(options={"HIDDEN"})
     pca_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
     protrusion_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
+    # PCASeg's armature (Create Armature), its modifier on this mesh and its vertex groups.
+    armature: PointerProperty(type=bpy.types.Object, options={"HIDDEN"})
+    rig_modifier: StringProperty(options={"HIDDEN"})
+    rig_groups: StringProperty(options={"HIDDEN"})  # one name a line
     # Book-keeping for Clear (what the mesh had before Decompose).
     n_user_slots: IntProperty(options={"HIDDEN"})
     had_material_index: BoolProperty(options={"HIDDEN"})
@@ -124,18 +132,28 @@ class PCASegSettings(bpy.types.PropertyGroup):
     had_face_maps: BoolProperty(options={"HIDDEN"})
 
     def parameters(self):
-        """Keyword arguments for pcaseg_addon.core.decompose()."""
-        return dict(delta=self.delta, iterations=self.iterations, lam=self.lam,
-                    preset=self.preset, n_base=self.n_base or None,
-                    persistence=None if self.use_auto_filtering else self.persistence,
-                    boundary_cleanup=self.boundary_cleanup)
+        """Keyword arguments for pcaseg_addon.core.decompose() (None: the preset's value)."""
+        values = {}
+        for p in PANEL:
+            value = getattr(self, p.name)
+            if (p.zero_is_auto and value == 0) or (p.auto_toggle and getattr(self, p.auto_toggle[0])):
+                value = None
+            values[p.name] = value
+        return values
 
     def outputs(self):
         """Which optional outputs to write, as a set of names."""
-        names = ("vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots")
-        return {n for n in names if getattr(self, "write_" + n)}
+        return {name for name, _, _ in OUTPUTS if getattr(self, "write_" + name)}
 
 
+# The parameters and outputs first (Blender reads the annotations at registration).
+PCASegSettings.__annotations__ = {
+    **parameter_properties(),
+    **{"write_" + name: BoolProperty(name=label, description=tooltip,
+                                     default=name not in OFF_BY_DEFAULT)
+       for name, label, tooltip in OUTPUTS},
+    **PCASegSettings.__annotations__,
+}
 classes = (PCASegPart, PCASegSettings)
 
 

@@ -15,6 +15,11 @@ import json
 import os
 import re
 
+try:
+    from .parameters import CLI, PARAMETERS
+except ImportError:  # run as a script: python3 pcaseg_addon/report_schema.py
+    from parameters import CLI, PARAMETERS
+
 SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "report_schema.json")
 ANNOTATIONS = {"$schema", "$id", "title", "description", "$defs"}
 KEYWORDS = {"type", "const", "enum", "pattern", "minLength", "minimum", "maximum", "required",
@@ -22,9 +27,56 @@ KEYWORDS = {"type", "const", "enum", "pattern", "minLength", "minimum", "maximum
 
 
 def load():
-    """The report schema as a dict."""
+    """The report schema as a dict, its parameters and overrides made from the table in
+    parameters.py (report_schema.json holds the same, for other validators; a test keeps
+    the file in step)."""
     with open(SCHEMA_PATH, encoding="utf-8") as fh:
-        return json.load(fh)
+        schema = json.load(fh)
+    schema["$defs"].update(parameter_defs())
+    return schema
+
+
+def write_parameter_defs(path=SCHEMA_PATH):
+    """Rewrite the "overrides" and "parameters" definitions of report_schema.json from the
+    table (after a parameter was added): ``python3 pcaseg_addon/report_schema.py --update``."""
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    start, end = text.index('    "overrides": {\n'), text.index('    "part": {\n')
+    blocks = []
+    for name, definition in parameter_defs().items():
+        lines = []
+        for key, value in definition.items():
+            if key == "properties":
+                inner = ",\n".join(f'        "{k}": {json.dumps(v)}' for k, v in value.items())
+                lines.append(f'      "properties": {{\n{inner}\n      }}')
+            else:
+                lines.append(f'      "{key}": {json.dumps(value)}')
+        blocks.append(f'    "{name}": {{\n' + ",\n".join(lines) + "\n    },\n")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text[:start] + "".join(blocks) + text[end:])
+
+
+def parameter_defs():
+    """The schema's "parameters" and "overrides" definitions, from the parameter table."""
+    def value(p):
+        if p.choices:
+            return {"enum": [c[0] for c in p.choices]}
+        if p.type is bool:
+            return {"type": "boolean"}
+        if p.type is float and (p.low, p.high) == (0.0, 1.0):
+            return {"$ref": "#/$defs/fraction"}
+        bounds = {k: v for k, v in (("minimum", p.low), ("maximum", p.high)) if v is not None}
+        return {"type": "integer" if p.type is int else "number", **bounds}
+
+    return {
+        "overrides": {"type": "object", "additionalProperties": False,
+                      "properties": {p.name: value(p) for p in CLI}},
+        "parameters": {
+            "description": "Every parameter the core ran with (the preset's values with the "
+                           "object's settings and the overrides applied).",
+            "type": "object", "required": [p.name for p in PARAMETERS], "additionalProperties": False,
+            "properties": {p.name: value(p) for p in PARAMETERS}},
+    }
 
 
 def _is_type(value, name):
@@ -114,7 +166,8 @@ def validate(document, schema=None):
 
 
 def consistency(document):
-    """Checks a schema cannot express: parts labelled 0..n_parts, face counts adding up."""
+    """Checks a schema cannot express: parts labelled 0..n_parts, face counts adding up,
+    tree nodes numbered 0..n with every parent before its children."""
     errors = []
     for i, obj in enumerate(document.get("objects", [])):
         labels = [p.get("label") for p in obj.get("parts", [])]
@@ -125,12 +178,26 @@ def consistency(document):
         share = sum(p.get("area_fraction", 0) for p in obj.get("parts", []))
         if abs(share - 1) > 1e-6:
             errors.append(f"/objects/{i}: the parts' area fractions add up to {share}, not 1")
+        tree = obj.get("tree", [])
+        nodes = [n.get("node") for n in tree]
+        if nodes != list(range(len(tree))) or len(tree) < len(labels):
+            errors.append(f"/objects/{i}: tree nodes {nodes} are not 0..n, the parts first")
+        for n in tree:
+            parent, node = n.get("parent", -1), n.get("node", 0)
+            if (node == 0) != (parent == -1) or not -1 <= parent < max(node, 1) \
+                    or (node > 0 and (n.get("joint") is None
+                                      or n.get("level") != tree[parent].get("level", 0) + 1)):
+                errors.append(f"/objects/{i}/tree/{node}: parent {parent}, level or joint "
+                              "do not fit the tree")
     return errors
 
 
-if __name__ == "__main__":  # python3 pcaseg_addon/report_schema.py REPORT.json ...
+if __name__ == "__main__":  # python3 pcaseg_addon/report_schema.py [--update] REPORT.json ...
     import sys
 
+    if sys.argv[1:] == ["--update"]:
+        write_parameter_defs()
+        sys.exit(0)
     status = 0
     for name in sys.argv[1:]:
         with open(name, encoding="utf-8") as fh:

@@ -5,13 +5,13 @@ A corner colour attribute ``pcaseg_display`` is made the active colour attribute
 restores the user's shading and active colour attribute and removes the attribute.
 """
 
-import bpy
 import numpy as np
 
 from .. import plots
 from . import mesh_data, results
 
 DISPLAY_ATTRIBUTE = results.DISPLAY_ATTRIBUTE
+
 
 def ramp(values):
     """(n, 4) linear RGBA for values in [0, 1]."""
@@ -29,7 +29,10 @@ def face_colours(obj, mode):
         return np.zeros(len(mesh.polygons), dtype)
 
     if mode == "PARTS":
-        labels = face_attribute(results.PART_ATTRIBUTE, np.int32)
+        # Every leaf of the part tree in its colour (the leaves are the parts at depth 1).
+        name = results.LEAF_ATTRIBUTE if results.LEAF_ATTRIBUTE in mesh.attributes \
+            else results.PART_ATTRIBUTE
+        labels = face_attribute(name, np.int32)
         palette = np.array([results.part_colour(k) for k in range(int(labels.max(initial=0)) + 1)])
         return palette[labels]
     if mode == "PROTRUSION":
@@ -90,7 +93,16 @@ def _remove(mesh, state):
 
 
 def switch_off(obj, context):
-    """Back to the user's shading, without calling the property's update callback."""
-    if obj.pcaseg.display != "OFF":
+    """Back to the user's shading, without calling the property's update callback; returns
+    what was shown (give it to ``show`` to show it again)."""
+    shown = obj.pcaseg.display
+    if shown != "OFF":
         obj.pcaseg["display"] = 0
         apply(obj, context)
+    return shown
+
+
+def show(obj, mode):
+    """Show `mode` ("OFF", "PARTS", ...) through the property (its update applies it)."""
+    if mode != "OFF":
+        obj.pcaseg.display = mode

@@ -7,55 +7,16 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from . import boolean, boundary, features, labelling, protrusion, symmetry
+from .. import parameters
+from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
 from .dual_graph import DualGraph, build_dual_graph, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
 
-STAGES = ("smoothing", "dual_graph", "protrusion", "pca", "labelling", "boolean", "boundary")
+STAGES = ("smoothing", "dual_graph", "protrusion", "pca", "labelling", "boolean", "boundary",
+          "tree")
 
-# The body test: a part's region larger than this many times the area left for the body
-# (covered by no region) has flooded the body and is cut back at its neck. With few limbs
-# a limb's region grows down to where it meets the other's, across the body, and takes the
-# body with it; its border (around the other limb's root) stays short, so the border test
-# does not catch it. Measured on the 40 hard creatures (bench.hard_creatures): without the
-# test the body kept 0 % of its faces on creatures 7 and 35 (two limbs); at 3 it keeps
-# 99 % on both, at 4 creature 7 fails again. On PSB: at 1 it costs Human 1 +0.09, the
-# Pliers +0.01-0.05 each; at 2-3 those are back to their earlier scores; the Glasses lose
-# 0.07-0.12 each at 1-3 and recover at 6 (their lenses outweigh the frame six times).
-BODY_TEST = 3.0
-
-# "paper" is the literal reading, with only the fixes it cannot run without: p normalised
-# by (max - min) as its text says (Eq. 5 as printed divides by max), the first component's
-# sign fixed, and noise maxima filtered. "default" adds what the measurements favour.
-PRESETS = {
-    "default": dict(
-        n_base=protrusion.DEFAULT_BASE_PATCHES,
-        persistence=0.10,
-        cut="neck",
-        align_axes=True,
-        protrusion_normalisation="range",
-        boundary_cleanup=True,
-        band_width=boundary.DEFAULT_BAND_WIDTH,
-        max_border_ratio=10.0,
-        drop_hollows=True,
-        body_test=BODY_TEST,
-        mirror_tolerance=symmetry.MIRROR_TOLERANCE,
-    ),
-    "paper": dict(
-        n_base=protrusion.DEFAULT_BASE_PATCHES,
-        persistence=0.08,
-        cut="zero",
-        align_axes=False,
-        protrusion_normalisation="range",
-        boundary_cleanup=True,
-        band_width=boundary.DEFAULT_BAND_WIDTH,
-        max_border_ratio=0.0,
-        drop_hollows=False,
-        body_test=0.0,
-        mirror_tolerance=0.0,
-    ),
-}
+PRESETS = parameters.PRESETS
 
 # A piece smaller than this share of the largest piece's area takes its nearest neighbour's
 # label instead of being decomposed (eyes and teeth are not body parts).
@@ -64,6 +25,8 @@ SMALL_PIECE_SHARE = 0.1
 MIN_PROTRUSION_CONTRAST = 0.05
 # A part whose surface faces inwards (score below this) is a hollow, not a salient part.
 CAVITY_SCORE = -0.5
+# Levels of the part tree decompose() builds unless told (parameters.py says why 2).
+DEFAULT_DEPTH = parameters.BY_NAME["depth"].default
 
 
 class Cancelled(Exception):
@@ -84,13 +47,24 @@ class DecomposeResult:
     messages: list
     parameters: dict
     principal_axes: np.ndarray = field(default=None, repr=False)
+    # The part tree (core/part_tree.py): the finest node of every face, each node's parent
+    # and level (nodes 0..n_parts are the body and the level-1 parts, as in labels), and
+    # per node but the body the ring where it meets its parent.
+    leaves: np.ndarray = field(default=None, repr=False)
+    parent: np.ndarray = field(default=None, repr=False)
+    level: np.ndarray = field(default=None, repr=False)
+    joints: list = field(default_factory=list, repr=False)
+
+    @property
+    def node_names(self):
+        return part_tree.node_names(self.parent)
 
 
 class _Progress:
     """Maps per-stage progress to one overall fraction; the callback may cancel."""
 
     WEIGHTS = dict(smoothing=0.1, dual_graph=0.05, protrusion=0.6, pca=0.02,
-                   labelling=0.08, boolean=0.02, boundary=0.13)
+                   labelling=0.08, boolean=0.02, boundary=0.13, tree=0.0)
 
     def __init__(self, callback):
         self.callback = callback
@@ -114,25 +88,25 @@ class _Progress:
         return out
 
 
-def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="default",
+def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="default",
               n_base=None, persistence=None, boundary_cleanup=None, progress=None,
-              face_sizes=None, **options):
+              face_sizes=None, depth=None, **options):
     """Split a mesh into its main body (label 0) and salient parts (labels 1..K).
 
     `faces` is an (m, k) index array, a sequence of polygons, or (with `face_sizes`, the
     corner count of each face) one flat array of every face's vertex indices in turn.
+    `depth` is the number of levels of the part tree (1: the parts only; 2: also their
+    joints and sub-parts; ...): result.leaves, .parent, .level, .joints.
+    The parameters, their ranges and defaults (None: the default or the preset's value)
+    are in pcaseg_addon/parameters.py; `options` are that table's options only code sets.
     """
-    if preset not in PRESETS:
-        raise MeshError(f"Unknown preset {preset!r}; choose one of {', '.join(PRESETS)}.")
-    params = dict(PRESETS[preset])
-    for key, value in dict(n_base=n_base, persistence=persistence,
-                           boundary_cleanup=boundary_cleanup, **options).items():
-        if key not in params:
-            raise TypeError(f"decompose() got an unexpected option {key!r}")
-        if value is not None:
-            params[key] = value
-    _check_parameters(delta, iterations, lam, params)
-    params.update(preset=preset, delta=float(delta), iterations=int(iterations), lam=float(lam))
+    try:
+        params = parameters.resolve(delta=delta, iterations=iterations, lam=lam, preset=preset,
+                                    n_base=n_base, persistence=persistence,
+                                    boundary_cleanup=boundary_cleanup, depth=depth, **options)
+    except parameters.ParameterError as exc:
+        raise MeshError(str(exc)) from None
+    delta, iterations, depth = params["delta"], params["iterations"], params["depth"]
 
     tracker = _Progress(progress)
     mesh, valid = prepare_mesh(vertices, faces, face_sizes)
@@ -197,15 +171,20 @@ def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="def
             projection[small] = projection[big_faces[nearest]]
 
     labels = _number_by_area(labels, area_orig, centroid_orig)
+    tree = tracker.run("tree", _part_tree, labels, depth, graph, mesh.vertices, area,
+                       centroid, area_orig, centroid_orig, normal_orig, params, tracker)
     # Back to the input's faces: degenerate ones take their nearest valid neighbour's values.
     full_labels = np.zeros(m_in, np.int64)
+    full_leaves = np.zeros(m_in, np.int64)
     full_p = np.zeros(m_in)
     full_proj = np.zeros((m_in, 4))
     full_labels[valid], full_p[valid], full_proj[valid] = labels, p_all, projection
+    full_leaves[valid] = tree.leaves
     if not valid.all():
         input_centroid = _input_centroids(vertices, faces, face_sizes, ~valid)
         _, nearest = cKDTree(centroid_orig).query(input_centroid)
         full_labels[~valid] = labels[nearest]
+        full_leaves[~valid] = tree.leaves[nearest]
         full_p[~valid] = p_all[nearest]
         full_proj[~valid] = projection[nearest]
     face_area = np.zeros(m_in)
@@ -228,7 +207,34 @@ def decompose(vertices, faces, delta=0.5, iterations=100, lam=1 / 3, preset="def
         messages=messages,
         parameters=params,
         principal_axes=axes_main,
+        leaves=full_leaves.astype(np.int32),
+        parent=tree.parent,
+        level=tree.level,
+        joints=tree.joints,
     )
+
+
+def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centroid_orig,
+               normal_orig, params, tracker):
+    """The part tree below `labels`; its sub-parts come from stages 3-7 run on a node's
+    faces with fewer base patches (part_tree.TREE_BASE_PATCHES), under one progress
+    stage that can still be cancelled."""
+    m = len(labels)
+    sub_params = dict(params, n_base=min(params["n_base"], part_tree.TREE_BASE_PATCHES))
+    inner = _Progress(None if tracker.callback is None else
+                      (lambda fraction, stage: tracker.report("tree", 0.0)))
+
+    def salient_parts(idx):
+        sub = _subgraph(graph, idx, m)
+        out = _decompose_piece(sub, area[idx], centroid[idx], area_orig[idx],
+                               centroid_orig[idx], normal_orig[idx], vertices, sub_params,
+                               inner, 0.0, [])
+        return out[0]
+
+    mid = 0.5 * (vertices[graph.vertex_a] + vertices[graph.vertex_b])
+    length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+    return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
+                                centroid_orig, area_orig, depth, salient_parts)
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,
@@ -401,29 +407,3 @@ def _input_centroids(vertices, faces, face_sizes, mask):
     face_of = np.repeat(np.arange(len(sizes)), sizes)
     sums = np.stack([np.bincount(face_of, v[cv, k], minlength=len(sizes)) for k in range(3)], 1)
     return (sums / np.maximum(sizes, 1)[:, None])[mask]
-
-
-def _check_parameters(delta, iterations, lam, params):
-    def number(name, value):
-        try:
-            value = float(value)
-        except (TypeError, ValueError):
-            raise MeshError(f"{name} must be a number, got {value!r}.") from None
-        if not np.isfinite(value):
-            raise MeshError(f"{name} must be finite, got {value}.")
-        return value
-
-    if not 0.0 <= number("delta (smoothing step)", delta) <= 1.0:
-        raise MeshError(f"delta (smoothing step) must be between 0 and 1, got {delta}.")
-    if number("iterations", iterations) < 0 or float(iterations) != int(float(iterations)):
-        raise MeshError(f"iterations must be a whole number >= 0, got {iterations}.")
-    if not 0.0 <= number("lambda (coordinate weight)", lam) <= 1.0:
-        raise MeshError(f"lambda (coordinate weight) must be between 0 and 1, got {lam}.")
-    if number("base patches", params["n_base"]) < 1:
-        raise MeshError(f"base patches must be at least 1, got {params['n_base']}.")
-    if not 0.0 <= number("part filtering", params["persistence"]) <= 1.0:
-        raise MeshError(f"part filtering must be between 0 and 1, got {params['persistence']}.")
-    if params["cut"] not in ("neck", "merge", "zero"):
-        raise MeshError(f"cut must be 'neck', 'merge' or 'zero', got {params['cut']!r}.")
-    if params["protrusion_normalisation"] not in ("range", "max"):
-        raise MeshError("protrusion_normalisation must be 'range' or 'max'.")

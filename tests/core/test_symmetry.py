@@ -77,10 +77,18 @@ def test_mirror_symmetrised_psb_models_are_cut_alike(shared_data, model_id, leas
     382: 0.869 without the symmetry step, 1.000 with it)."""
     from bench.mirror import best_plane
     from pcaseg_addon.core import decompose
-    from pcaseg_addon.core.meshio import read_mesh
+    from bench.meshes import read_mesh
 
     vertices, faces = read_mesh(shared_data / "psb" / "off" / f"{model_id}.off")
     plane = best_plane(vertices, faces)
     vertices, faces = mirror_half(vertices, faces, plane)
     result = decompose(vertices, faces)
     assert mirror_consistency(result.labels, result.face_area, mirror_of_faces(vertices, faces, plane)) >= least
+
+
+def test_the_parameter_table_uses_the_measured_tolerance():
+    from pcaseg_addon.core.symmetry import MIRROR_TOLERANCE
+    from pcaseg_addon.parameters import PRESETS
+
+    assert PRESETS["default"]["mirror_tolerance"] == MIRROR_TOLERANCE
+    assert PRESETS["paper"]["mirror_tolerance"] == 0 and PRESETS["paper"]["body_test"] == 0
