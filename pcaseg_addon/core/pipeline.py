@@ -60,21 +60,41 @@ class DecomposeResult:
         return part_tree.node_names(self.parent)
 
 
+def expected_work(n_vertices, n_faces, iterations, n_base, boundary_cleanup, depth=1):
+    """Each stage's share of the expected run time, from the sizes that drive it.
+
+    Microseconds per unit, measured on the paper's meshes (4k-100k faces, ``bench``): the
+    smoothing costs per vertex and iteration, the protrusion as protrusion.expected_work
+    says, the rest per face.
+    """
+    work = dict(smoothing=0.025 * n_vertices * iterations,
+                dual_graph=1.0 * n_faces,
+                protrusion=sum(protrusion.expected_work(n_faces, n_base)),
+                pca=0.3 * n_faces,
+                labelling=1.5 * n_faces,
+                boolean=0.1 * n_faces,
+                boundary=8.0 * n_faces if boundary_cleanup else 0.0)
+    # Each level of the part tree below the first costs about 0.4 of the first (bench:
+    # depth 2 takes 1.42x depth 1 at 100k faces).
+    work["tree"] = 0.4 * (depth - 1) * sum(work.values())
+    total = sum(work.values()) or 1.0
+    return {stage: w / total for stage, w in work.items()}
+
+
 class _Progress:
-    """Maps per-stage progress to one overall fraction; the callback may cancel."""
+    """Maps per-stage progress to one overall fraction, each stage weighted by its expected
+    work so that the bar moves at an even pace; the callback may cancel."""
 
-    WEIGHTS = dict(smoothing=0.1, dual_graph=0.05, protrusion=0.6, pca=0.02,
-                   labelling=0.08, boolean=0.02, boundary=0.13, tree=0.0)
-
-    def __init__(self, callback):
+    def __init__(self, callback, weights):
         self.callback = callback
+        self.weights = weights
         self.done = 0.0
         self.seconds = dict.fromkeys(STAGES, 0.0)
 
     def report(self, stage, fraction):
         if self.callback is None:
             return
-        overall = self.done + self.WEIGHTS[stage] * min(max(fraction, 0.0), 1.0)
+        overall = self.done + self.weights[stage] * min(max(fraction, 0.0), 1.0)
         if self.callback(min(overall, 1.0), stage) is False:
             raise Cancelled(f"Cancelled during {stage}.")
 
@@ -83,7 +103,7 @@ class _Progress:
         t0 = time.perf_counter()
         out = fn(*args, **kwargs)
         self.seconds[stage] += time.perf_counter() - t0
-        self.done += self.WEIGHTS[stage] * share
+        self.done += self.weights[stage] * share
         self.report(stage, 0.0)
         return out
 
@@ -108,8 +128,12 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
         raise MeshError(str(exc)) from None
     delta, iterations, depth = params["delta"], params["iterations"], params["depth"]
 
-    tracker = _Progress(progress)
+    if progress is not None and progress(0.0, "preparing") is False:
+        raise Cancelled("Cancelled before the smoothing.")
     mesh, valid = prepare_mesh(vertices, faces, face_sizes)
+    tracker = _Progress(progress, expected_work(len(mesh.vertices), mesh.n_faces, iterations,
+                                                params["n_base"], params["boundary_cleanup"],
+                                                depth))
     messages = list(mesh.messages)
     m_in = len(valid)
 
@@ -221,10 +245,17 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
     stage that can still be cancelled."""
     m = len(labels)
     sub_params = dict(params, n_base=min(params["n_base"], part_tree.TREE_BASE_PATCHES))
+    # The nodes to refine are not known in advance: the bar moves by one level-1 part's
+    # share per node looked at, which is the common case at depth 2.
+    expected_nodes = max(int(labels.max()), 1) * max(depth - 1, 1)
+    visited = [0]
     inner = _Progress(None if tracker.callback is None else
-                      (lambda fraction, stage: tracker.report("tree", 0.0)))
+                      (lambda fraction, stage: tracker.report(
+                          "tree", (visited[0] + fraction) / expected_nodes)),
+                      dict.fromkeys(STAGES, 0.0))
 
     def salient_parts(idx):
+        visited[0] = min(visited[0] + 1, expected_nodes - 1)
         sub = _subgraph(graph, idx, m)
         out = _decompose_piece(sub, area[idx], centroid[idx], area_orig[idx],
                                centroid_orig[idx], normal_orig[idx], vertices, sub_params,
@@ -257,6 +288,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
 
     def label():
         tree = labelling.merge_tree(graph.face_a, graph.face_b, c1)
+        tracker.report("labelling", 0.5 * share)
         kept = labelling.kept_maxima(tree, c1, params["persistence"])
         kept = kept[c1[tree.basin_peak[kept]] > 0]
         if params["cut"] == "zero":
@@ -287,7 +319,8 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig)
     if params["boundary_cleanup"] and labels.max() > 0:
         labels = tracker.run("boundary", boundary.clean_boundaries, labels, graph, vertices,
-                             centroid_orig, normal_orig, params["band_width"], share=share)
+                             centroid_orig, normal_orig, params["band_width"], share=share,
+                             progress=lambda f: tracker.report("boundary", f * share))
     if params["max_border_ratio"] > 0 and labels.max() > 0:
         labels = drop_unattached_parts(labels, graph, vertices, area_orig,
                                        params["max_border_ratio"])
