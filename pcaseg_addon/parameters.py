@@ -144,8 +144,10 @@ PARAMETERS = (
     # (python -m bench.hard_creatures): without it the body kept 0 % of its faces on
     # creatures 7 and 35 (two limbs); at 3 it keeps 99 % on both, at 4 creature 7 fails
     # again. On PSB: at 1 it costs Human 1 +0.09 and the Pliers +0.01-0.05 each, at 2-3
-    # those are back to their earlier scores; the Glasses lose 0.07-0.12 each at 1-3 and
-    # recover at 6 (their lenses outweigh the frame six times).
+    # those are back to their earlier scores. Only one region may flood the body: when two
+    # outgrow what is left (the two lenses of a pair of glasses, 9-35 times the bridge
+    # between them), the body is that bridge and nothing is cut; at 3 the Glasses lost
+    # 0.056 before that rule, with it they keep their earlier 0.280.
     Parameter("body_test", float, presets=dict(default=3.0, paper=0.0), low=0.0),
     # Bilateral symmetry (core/symmetry.py, which measures it; its MIRROR_TOLERANCE is the
     # default, a test keeps the two equal): a principal plane is a mirror plane when 95 % of

@@ -301,32 +301,55 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
             limit = params["max_border_ratio"] or np.inf
             left = area_orig[~np.any(hoods, axis=0)].sum() if hoods else area_orig.sum()
             flooded = params["body_test"] * left if params["body_test"] > 0 else np.inf
+            # The body is flooded by one region; when two outgrow what is left (the lenses
+            # of a pair of glasses), the body is the small piece that joins them: no cut.
+            big = [area_orig[h].sum() > flooded for h in hoods]
+            flood = big if sum(big) == 1 else [False] * len(hoods)
             hoods = [labelling.neck_cut(h, c1, graph.face_a, graph.face_b, length, area_orig)
-                     if area_orig[h].sum() > flooded
+                     if f
                      or labelling.border_ratio(h, graph.face_a, graph.face_b, length, area_orig) > limit
-                     else h for h in hoods]
+                     else h for h, f in zip(hoods, flood)]
         return hoods
 
     hoods = tracker.run("labelling", label, share=share)
     labels = tracker.run("boolean", boolean.split_body_and_parts, hoods, m, share=share)
+    # Both the clean-up's concavity test and the hollow test need outward normals.
+    normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig)
+
+    def finish(labels):
+        """The clean-up, then the unattached parts and the hollows back to the body."""
+        if params["boundary_cleanup"] and labels.max() > 0:
+            labels = tracker.run("boundary", boundary.clean_boundaries, labels, graph, vertices,
+                                 centroid_orig, normal_orig, params["band_width"], share=share,
+                                 progress=lambda f: tracker.report("boundary", f * share))
+        if params["max_border_ratio"] > 0 and labels.max() > 0:
+            labels = drop_unattached_parts(labels, graph, vertices, area_orig,
+                                           params["max_border_ratio"])
+        if params["drop_hollows"] and labels.max() > 0:
+            labels = drop_cavities(labels, area_orig, centroid_orig, normal_orig)
+        return labels
+
+    symmetric = labels
     if params["mirror_tolerance"] > 0 and labels.max() > 0:
         # Mirrored parts cut alike, before the clean-up smooths the borders on both sides.
         plane, mirror = symmetry.find_mirror_plane(centroid_orig, area_orig,
                                                    params["mirror_tolerance"])
         if plane is not None:
-            labels = symmetry.symmetrise_parts(labels, area_orig, mirror)
-    # Both the clean-up's concavity test and the hollow test need outward normals.
-    normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig)
-    if params["boundary_cleanup"] and labels.max() > 0:
-        labels = tracker.run("boundary", boundary.clean_boundaries, labels, graph, vertices,
-                             centroid_orig, normal_orig, params["band_width"], share=share,
-                             progress=lambda f: tracker.report("boundary", f * share))
-    if params["max_border_ratio"] > 0 and labels.max() > 0:
-        labels = drop_unattached_parts(labels, graph, vertices, area_orig,
-                                       params["max_border_ratio"])
-    if params["drop_hollows"] and labels.max() > 0:
-        labels = drop_cavities(labels, area_orig, centroid_orig, normal_orig)
+            symmetric = symmetry.symmetrise_parts(labels, area_orig, mirror)
+    if symmetric is labels or np.array_equal(symmetric, labels):
+        labels = finish(labels)
+    else:
+        # Symmetry never costs a part: a mirrored twin the clean-up cannot cut off loses
+        # both sides to the border test (Bearing 342 lost its only part that way); then
+        # the labels as cut are kept.
+        as_cut, symmetric = finish(labels), finish(symmetric)
+        labels = symmetric if n_parts(symmetric) >= n_parts(as_cut) else as_cut
     return _compact(labels), p, proj, ratio, axes
+
+
+def n_parts(labels):
+    """How many parts (labels above 0) are in use."""
+    return int(np.count_nonzero(np.bincount(labels)[1:]))
 
 
 def drop_cavities(labels, area, centroid, normal):

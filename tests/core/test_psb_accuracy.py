@@ -6,21 +6,33 @@ import pytest
 from bench.evaluate import columns, leaves_column, load_manifest, run, summarise
 
 # Measured with `python -m bench.evaluate` (Rand index error, lower is better): 0.184 all,
-# 0.118 limbs at f9f3991; 0.1894 and 0.1196 with the body test and the symmetry step
+# 0.118 limbs at f9f3991; 0.182 and 0.117 with the body test and the symmetry step
 # (issue 11), which fix bodies given away and sides cut unlike on the hard creatures.
-MAX_RI_ALL = 0.190
-MAX_RI_LIMBS = 0.120
+MAX_RI_ALL = 0.184
+MAX_RI_LIMBS = 0.118
+# Issue 11: no category more than 0.01 worse than before the body test and the symmetry
+# step. Level 1 and leaves (depth 2) measured then, per category:
+BEFORE_ISSUE_11 = {  # category: (level 1 RI, leaves RI)
+    "Human": (0.093, 0.080), "Cup": (0.082, 0.082), "Glasses": (0.280, 0.159),
+    "Airplane": (0.231, 0.210), "Ant": (0.075, 0.078), "Chair": (0.144, 0.141),
+    "Octopus": (0.050, 0.051), "Table": (0.199, 0.199), "Teddy": (0.105, 0.093),
+    "Hand": (0.147, 0.147), "Plier": (0.046, 0.046), "Fish": (0.450, 0.391),
+    "Bird": (0.135, 0.124), "Armadillo": (0.151, 0.139), "Bust": (0.221, 0.209),
+    "Mech": (0.070, 0.070), "Bearing": (0.472, 0.472), "Vase": (0.276, 0.285),
+    "Fourleg": (0.260, 0.252),
+}
+MAX_WORSE_THAN_BEFORE = 0.01
 # Border jaggedness (length over smoothed length, every border of every model), measured
-# median 1.050 and 95th percentile 1.364; issue 11 asks for 1.05 and 1.15.
+# median 1.050 and 95th percentile 1.363; issue 11 asks for 1.05 and 1.15.
 MAX_JAGGED_MEDIAN = 1.052
 MAX_JAGGED_P95 = 1.37
-# The part tree's leaves at the default depth 2 (the same runs): 0.170 all, 0.112 limbs;
+# The part tree's leaves at the default depth 2 (the same runs): 0.169 all, 0.111 limbs;
 # Human 0.080, Fourleg 0.252, Armadillo 0.139, Teddy 0.093, each below level 1 (0.093,
 # 0.260, 0.151, 0.105); no category more than 0.01 worse than level 1 (the most: Vase
 # +0.009, Ant +0.003).
 TREE_DEPTH = 2
-MAX_LEAF_RI_ALL = 0.176
-MAX_LEAF_RI_LIMBS = 0.116
+MAX_LEAF_RI_ALL = 0.171
+MAX_LEAF_RI_LIMBS = 0.113
 LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy")
 MAX_LEAVES_WORSE = 0.01
 
@@ -40,6 +52,11 @@ def test_default_preset_on_the_benchmark(shared_data):
     assert rows["all"][0]["jag_p95"] <= MAX_JAGGED_P95, rows["all"]
     worse = {name: (round(s["RI"], 3), round(b, 3)) for name, (s, b, _) in rows.items() if s["RI"] >= b}
     assert not worse, f"categories worse than one segment: {worse}"
+    slid = {c: (round(rows[c][0]["RI"], 3), round(rows[c][2]["RI"], 3), before)
+            for c, before in BEFORE_ISSUE_11.items()
+            if rows[c][0]["RI"] > before[0] + MAX_WORSE_THAN_BEFORE
+            or rows[c][2]["RI"] > before[1] + MAX_WORSE_THAN_BEFORE}
+    assert not slid, f"categories worse than before issue 11 by more than 0.01: {slid}"
     # The part tree's leaves.
     assert rows["all"][2]["RI"] <= MAX_LEAF_RI_ALL, rows["all"][2]
     assert rows["limbs"][2]["RI"] <= MAX_LEAF_RI_LIMBS, rows["limbs"][2]
