@@ -6,7 +6,12 @@ Run by Blender with a real window (Debian's blender under Xvfb):
         --python tests/gui/gui_session.py -- --out DIR [--module pcaseg_addon]
 
 Driven by a timer once the window is up, it does what a user would do:
-enable the add-on (installed in $BLENDER_USER_SCRIPTS/addons by the test),
+with --install-from-disk ZIP (Blender 4.2+), first Edit > Preferences > Get
+Extensions > Install from Disk: the file browser on the zip (a screenshot,
+install_file_browser.png), its Install from Disk button, the installed entry
+(install_installed.png), back to the 3D Viewport; then
+enable the add-on (installed in $BLENDER_USER_SCRIPTS/addons by the test, or the
+extension just installed: --module bl_ext.user_default.pcaseg),
 add a creature mesh, open the 3D Viewport sidebar (N) at its default width, switch it
 to the PCASeg tab (the mouse wheel over the sidebar's tabs, simulated events, until a
 PCASeg panel is drawn), run Decompose by F3 search (F3, type "decompose", Enter: it is
@@ -21,6 +26,8 @@ recorded in status.json; a watchdog quits after --timeout seconds.
 
 import json
 import os
+import shutil
+import subprocess
 import sys
 import time
 import traceback
@@ -36,6 +43,7 @@ def _arg(name, default=None):
 
 OUT = os.path.abspath(_arg("--out", "."))
 MODULE = _arg("--module", "pcaseg_addon")
+INSTALL_ZIP = _arg("--install-from-disk")
 TIMEOUT = float(_arg("--timeout", "240"))
 SCREENSHOT = os.path.join(OUT, "gui_screenshot.png")
 TAB = "PCASeg"
@@ -63,6 +71,8 @@ status = {
     "n_parts": None,
     "part_attribute": False,
     "screenshot": None,
+    "installed_from_disk": None,
+    "install_screenshots": [],
     "errors": [],
     "steps": [],
 }
@@ -85,6 +95,46 @@ def write_status():
     os.makedirs(OUT, exist_ok=True)
     with open(os.path.join(OUT, "status.json"), "w") as fh:
         json.dump(status, fh, indent=2)
+
+
+def capture(path):
+    """The window as a PNG at `path`; returns how it was taken, or None.
+
+    screen.screenshot, unless it reads back a black window (Blender 4.x on Mesa's
+    llvmpipe reads an empty front buffer although the window shows on the X server):
+    then the X server's own picture of it (xwd; the window fills the screen), saved
+    with Blender's PNG writer."""
+    import numpy as np
+
+    win = bpy.context.window_manager.windows[0]
+    with override(win):
+        bpy.ops.screen.screenshot(filepath=path)
+    if os.path.exists(path):
+        image = bpy.data.images.load(path)
+        pixels = np.empty(image.size[0] * image.size[1] * 4, np.float32)
+        image.pixels.foreach_get(pixels)
+        bpy.data.images.remove(image)
+        if pixels.reshape(-1, 4)[:, :3].max() > 0.05:
+            return "screen.screenshot"
+    xwd = shutil.which("xwd")
+    if not xwd or not os.environ.get("DISPLAY"):
+        return None
+    data = subprocess.run([xwd, "-root", "-silent"], capture_output=True, timeout=60).stdout
+    head = np.frombuffer(data[:100], ">u4")  # XWDFileHeader: 25 big-endian CARD32
+    header_size, width, height, bits, bytes_per_line, ncolors = (int(head[i]) for i in (0, 4, 5, 11, 12, 19))
+    if bits != 32:
+        return None
+    body = np.frombuffer(data, np.uint8, bytes_per_line * height, header_size + 12 * ncolors)
+    bgr = body.reshape(height, bytes_per_line // 4, 4)[:, :width, :3]
+    rgba = np.ones((height, width, 4), np.float32)
+    rgba[..., :3] = bgr[::-1, :, ::-1] / 255.0  # Blender's rows go bottom-up
+    image = bpy.data.images.new("~capture", width, height)
+    image.pixels.foreach_set(rgba.ravel())
+    image.filepath_raw = path
+    image.file_format = "PNG"
+    image.save()
+    bpy.data.images.remove(image)
+    return "xwd"
 
 
 def view3d():
@@ -244,6 +294,113 @@ def do_dismiss_splash():
     win.event_simulate(type="ESC", value="PRESS", x=x, y=y)
     win.event_simulate(type="ESC", value="RELEASE", x=x, y=y)
     note("splash screen dismissed (Esc)")
+    state["step"] = "install_open" if INSTALL_ZIP else "setup"
+
+
+def _area(kind):
+    win = bpy.context.window_manager.windows[0]
+    areas = [a for a in win.screen.areas if a.type == kind]
+    return win, (max(areas, key=lambda a: a.width * a.height) if areas else None)
+
+
+def _window_region(area):
+    return next(r for r in area.regions if r.type == "WINDOW")
+
+
+def _install_shot(name):
+    path = os.path.join(OUT, name)
+    how = capture(path)
+    if how:
+        status["install_screenshots"].append(path)
+        note("screenshot %s (%s)" % (path, how))
+    else:
+        fail("no screenshot written to %s" % path)
+
+
+def do_install_open():
+    # Edit > Preferences > Get Extensions, shown in the 3D Viewport's area; file
+    # browsers fill the window (not a new one), so they show in screenshots.
+    prefs = bpy.context.preferences
+    prefs.view.filebrowser_display_type = "SCREEN"
+    win, area, region, ui = view3d()
+    area.type = "PREFERENCES"
+    prefs.active_section = "EXTENSIONS"
+    note("Preferences > Get Extensions in the main window")
+    state["wait_until"] = state["ticks"] + 3
+    state["step"] = "install_invoke"
+
+
+def do_install_invoke():
+    if state["ticks"] < state["wait_until"]:
+        return
+    win, area = _area("PREFERENCES")
+    with override(win, area, _window_region(area)):
+        result = bpy.ops.extensions.package_install_files("INVOKE_DEFAULT")  # Install from Disk...
+    note("Install from Disk (extensions.package_install_files): %s" % sorted(result))
+    state["wait_until"] = state["ticks"] + 3
+    state["step"] = "install_choose"
+
+
+def do_install_choose():
+    if state["ticks"] < state["wait_until"]:
+        return
+    win, area = _area("FILE_BROWSER")
+    if area is None:
+        fail("no file browser after Install from Disk")
+        return
+    params = area.spaces.active.params
+    params.directory = os.path.dirname(INSTALL_ZIP).encode()
+    params.filename = os.path.basename(INSTALL_ZIP)
+    params.display_type = "LIST_VERTICAL"
+    with override(win, area, _window_region(area)):
+        bpy.ops.file.refresh()
+    note("file browser in %s, %s chosen" % (os.path.dirname(INSTALL_ZIP), params.filename))
+    state["wait_until"] = state["ticks"] + 3
+    state["step"] = "install_execute"
+
+
+def do_install_execute():
+    if state["ticks"] < state["wait_until"]:
+        return
+    _install_shot("install_file_browser.png")
+    win, area = _area("FILE_BROWSER")
+    with override(win, area, _window_region(area)):
+        result = bpy.ops.file.execute()  # the file browser's "Install from Disk" button
+    note("Install from Disk button: %s" % sorted(result))
+    state["wait_until"] = state["ticks"] + 4
+    state["step"] = "install_check"
+
+
+def do_install_check():
+    if state["ticks"] < state["wait_until"]:
+        return
+    win, area = _area("PREFERENCES")
+    if area is None:
+        fail("the Preferences did not come back after the file browser")
+        return
+    installed = MODULE in bpy.context.preferences.addons
+    if not installed and state["ticks"] < state["wait_until"] + 50:
+        return  # enabling on install can take a few ticks more
+    status["installed_from_disk"] = installed
+    note("after Install from Disk: %s %s" % (MODULE, "enabled" if installed else "NOT enabled"))
+    if not installed:
+        fail("%s is not enabled after Install from Disk (enable on install)" % MODULE)
+        return
+    wm = bpy.context.window_manager
+    if hasattr(wm, "extension_search"):
+        wm.extension_search = "PCASeg"  # the list filtered down to it
+    area.tag_redraw()
+    state["wait_until"] = state["ticks"] + 3
+    state["step"] = "install_back"
+
+
+def do_install_back():
+    if state["ticks"] < state["wait_until"]:
+        return
+    _install_shot("install_installed.png")
+    win, area = _area("PREFERENCES")
+    area.type = "VIEW_3D"
+    note("back to the 3D Viewport")
     state["step"] = "setup"
 
 
@@ -290,7 +447,8 @@ def do_find_tab():
         note("PCASeg tab showing after %d tab switch(es)" % status["tab_switches"])
         state["step"] = "decompose"
         return
-    if state["tries"] >= 2 * 12:  # a draw can lag a tick; at most ~12 tabs
+    wheel_tries, click_tries = 2 * 12, 2 * 30  # a draw can lag a tick; at most ~12 tabs
+    if state["tries"] >= wheel_tries + click_tries:
         fail("the sidebar never showed the %r tab (%d switches)" % (TAB, status["tab_switches"]))
         return
     state["tries"] += 1
@@ -300,12 +458,20 @@ def do_find_tab():
         fail("the 3D Viewport has no visible sidebar region")
         return
     # The mouse wheel over the sidebar's tab column (its right edge, level with the
-    # first tab) flips to the next tab; there are no buttons there to edit.
+    # first tab) flips to the next tab (Blender 3.x); where it does not (4.x), click
+    # down the tab column, a tab's height at a time, as a user would. There are no
+    # buttons there to edit.
     scale = bpy.context.preferences.system.ui_scale
-    x = ui.x + ui.width - max(4, int(6 * scale))
-    y = ui.y + ui.height - int(40 * scale)
-    win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
-    win.event_simulate(type="WHEELDOWNMOUSE", value="PRESS", x=x, y=y)
+    x = ui.x + ui.width - max(4, int(8 * scale))
+    if state["tries"] <= wheel_tries:
+        y = ui.y + ui.height - int(40 * scale)
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+        win.event_simulate(type="WHEELDOWNMOUSE", value="PRESS", x=x, y=y)
+    else:
+        y = ui.y + ui.height - int((20 + 12 * (state["tries"] - wheel_tries) // 2) * scale)
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+        win.event_simulate(type="LEFTMOUSE", value="PRESS", x=x, y=y)
+        win.event_simulate(type="LEFTMOUSE", value="RELEASE", x=x, y=y)
     status["tab_switches"] += 1
     state["mark"] = time.time()
     area.tag_redraw()
@@ -337,9 +503,7 @@ def search_tick():
         type_text(win, srch["text"], srch["x"], srch["y"])
     elif srch["phase"] == 2:
         path = os.path.join(OUT, srch["shot"])
-        with override(win):
-            bpy.ops.screen.screenshot(filepath=path)
-        note("F3 search for %r: screenshot %s" % (srch["text"], path))
+        note("F3 search for %r: screenshot %s (%s)" % (srch["text"], path, capture(path)))
     elif srch["phase"] == 3:
         win.event_simulate(type="RET", value="PRESS", x=srch["x"], y=srch["y"])
         win.event_simulate(type="RET", value="RELEASE", x=srch["x"], y=srch["y"])
@@ -399,8 +563,7 @@ def do_status_finished():
     """The summary in the status bar, one tick after the results (it stays a few seconds)."""
     win, area, region, ui = view3d()
     path = os.path.join(OUT, "finished_full.png")
-    with override(win, area, region):
-        bpy.ops.screen.screenshot(filepath=path)
+    capture(path)
     crop(path, "status-finished.png", status_bar())
     os.remove(path)
     state["settle"] = state["ticks"]
@@ -416,11 +579,10 @@ def do_settle():
 def do_screenshot():
     win, area, region, ui = view3d()
     os.makedirs(OUT, exist_ok=True)
-    with override(win, area, region):
-        bpy.ops.screen.screenshot(filepath=SCREENSHOT)
-    if os.path.exists(SCREENSHOT):
+    how = capture(SCREENSHOT)
+    if how:
         status["screenshot"] = SCREENSHOT
-        note("screenshot %s (%d bytes)" % (SCREENSHOT, os.path.getsize(SCREENSHOT)))
+        note("screenshot %s (%d bytes, %s)" % (SCREENSHOT, os.path.getsize(SCREENSHOT), how))
     else:
         fail("screen.screenshot wrote no file")
         return
@@ -444,8 +606,7 @@ def do_panel_bottom():
         return
     win, area, region, ui = view3d()
     path = os.path.join(OUT, "panel_full_bottom.png")
-    with override(win, area, region):
-        bpy.ops.screen.screenshot(filepath=path)
+    capture(path)
     status["panel_bottom_screenshot"] = crop(path, "panel-results.png", ui)
     os.remove(path)
     scroll_sidebar(ui, "WHEELUPMOUSE")
@@ -487,8 +648,7 @@ def do_show():
     if state.get("showing"):
         mode = state["showing"]
         path = os.path.join(OUT, "show_full_%s.png" % mode.lower())
-        with override(win, area, region):
-            bpy.ops.screen.screenshot(filepath=path)
+        capture(path)
         status["show_screenshots"][mode] = crop(path, "show-%s.png" % mode.lower(), area)
         os.remove(path)
     if not state["shows"]:
@@ -565,8 +725,7 @@ def do_cancel():
             fail("no 'cancelled' message in the status bar after Esc")
         return
     path = os.path.join(OUT, "cancelled_full.png")
-    with override(win, area, region):
-        bpy.ops.screen.screenshot(filepath=path)
+    capture(path)
     crop(path, "status-cancelled.png", status_bar())
     os.remove(path)
     status["cancelled"] = not obj.pcaseg.has_result and "pcaseg_part" not in obj.data.attributes
@@ -577,11 +736,8 @@ def do_cancel():
 def do_quit():
     if status["screenshot"] is None:  # a picture of what went wrong
         try:
-            win, area, region, ui = view3d()
             path = os.path.join(OUT, "gui_failure.png")
-            with override(win, area, region):
-                bpy.ops.screen.screenshot(filepath=path)
-            note("failure screenshot %s" % path)
+            note("failure screenshot %s (%s)" % (path, capture(path)))
         except Exception as ex:
             note("no failure screenshot: %s" % ex)
     write_status()
