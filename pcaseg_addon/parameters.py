@@ -136,6 +136,23 @@ PARAMETERS = (
     Parameter("band_width", float, presets=dict(default=0.75, paper=0.75), low=0.0),
     Parameter("max_border_ratio", float, presets=dict(default=10.0, paper=0.0), low=0.0),
     Parameter("drop_hollows", bool, presets=dict(default=True, paper=False)),
+    # The body test (core/pipeline.py): a part's region larger than this many times the area
+    # left for the body (covered by no region) has flooded the body and is cut back at its
+    # neck. With few limbs a limb's region grows down to where it meets the other's, across
+    # the body, and takes the body with it; its border (around the other limb's root) stays
+    # short, so the border test does not catch it. Measured on the 40 hard creatures
+    # (python -m bench.hard_creatures): without it the body kept 0 % of its faces on
+    # creatures 7 and 35 (two limbs); at 3 it keeps 99 % on both, at 4 creature 7 fails
+    # again. On PSB: at 1 it costs Human 1 +0.09 and the Pliers +0.01-0.05 each, at 2-3
+    # those are back to their earlier scores. Only one region may flood the body: when two
+    # outgrow what is left (the two lenses of a pair of glasses, 9-35 times the bridge
+    # between them), the body is that bridge and nothing is cut; at 3 the Glasses lost
+    # 0.056 before that rule, with it they keep their earlier 0.280.
+    Parameter("body_test", float, presets=dict(default=3.0, paper=0.0), low=0.0),
+    # Bilateral symmetry (core/symmetry.py, which measures it; its MIRROR_TOLERANCE is the
+    # default, a test keeps the two equal): a principal plane is a mirror plane when 95 % of
+    # the area mirrors to within this many face spacings; mirrored parts are then cut alike.
+    Parameter("mirror_tolerance", float, presets=dict(default=1.5, paper=0.0), low=0.0),
 )
 
 BY_NAME = {p.name: p for p in PARAMETERS}

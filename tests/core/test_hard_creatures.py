@@ -1,0 +1,25 @@
+"""Accuracy guard on the 40 hard creatures of issue 11 (bench/hard_creatures.py): the
+reached scores may not slide back. Measured values are in bench/README and the report."""
+
+import numpy as np
+
+from bench.hard_creatures import score, summary
+
+# `python -m bench.hard_creatures` measured: mean RI 0.0278, right part count 36/40 (4
+# under), body keeps >= 90 % on 38/40 (min 0.89), mirrored >= 95 % on 29/30 (min 0.929).
+# Issue 11 asks for <= 0.04, >= 36, all 40 and all 30.
+MAX_MEAN_RI = 0.030
+MIN_RIGHT_COUNT = 36
+MIN_BODY_OK = 38
+MIN_BODY_KEPT = 0.88
+MIN_MIRRORED_OK = 29
+
+
+def test_forty_hard_creatures():
+    rows = [score(index) for index in range(40)]
+    s = summary(rows)
+    assert s["mean_ri"] <= MAX_MEAN_RI, s
+    assert s["right"] >= MIN_RIGHT_COUNT, s
+    assert s["body_ok"] >= MIN_BODY_OK and s["min_body"] >= MIN_BODY_KEPT, s
+    assert s["mirrored_ok"] >= MIN_MIRRORED_OK, s
+    assert np.isfinite(s["min_mirrored"])
