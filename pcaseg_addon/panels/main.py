@@ -4,6 +4,9 @@ from ..blender import run
 from ..parameters import PANEL
 from ..properties import OUTPUTS
 
+# Share of a results row for the part's name; faces and area share the rest.
+NAME_COLUMN = 0.5
+
 
 class _PCASegPanel:
     bl_space_type = "VIEW_3D"
@@ -84,23 +87,27 @@ class PCASEG_UL_parts(bpy.types.UIList):
     """The part tree: colour, name (editable), faces with sub-parts, share of the area"""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
-        row = layout.row(align=True)
+        # The name side gets the room: faces and share of the area are short numbers.
+        split = layout.split(factor=NAME_COLUMN)
+        row = split.row(align=True)
         # Indented by level (the parts under the body one step in), with a triangle that
-        # folds a node's sub-parts away.
-        for _ in range(max(item.level - 1, 0)):
-            row.label(icon="BLANK1")
-        if any(p.parent == item.label for p in data.parts) and item.level > 0:
-            row.prop(item, "expanded", text="", emboss=False,
-                     icon="DISCLOSURE_TRI_DOWN" if item.expanded else "DISCLOSURE_TRI_RIGHT")
-        elif item.level > 0:
-            row.label(icon="BLANK1")
+        # folds a node's sub-parts away; a tree of one level needs neither.
+        if any(p.level > 1 for p in data.parts):
+            for _ in range(max(item.level - 1, 0)):
+                row.label(icon="BLANK1")
+            if any(p.parent == item.label for p in data.parts) and item.level > 0:
+                row.prop(item, "expanded", text="", emboss=False,
+                         icon="DISCLOSURE_TRI_DOWN" if item.expanded else "DISCLOSURE_TRI_RIGHT")
+            elif item.level > 0:
+                row.label(icon="BLANK1")
         swatch = row.row()
         swatch.enabled = False  # the colour belongs to the material; shown, not edited here
         swatch.ui_units_x = 1
         swatch.prop(item, "colour", text="")
         row.prop(item, "name", text="", emboss=False)
-        row.label(text=f"{item.n_faces}")
-        row.label(text=f"{100 * item.area_fraction:.1f}%")
+        numbers = split.row(align=True)
+        numbers.label(text=f"{item.n_faces}")
+        numbers.label(text=f"{100 * item.area_fraction:.1f}%")
 
     def filter_items(self, context, data, propname):
         """Hide the sub-parts of folded nodes (and, with a name filter, non-matching ones)."""
@@ -130,10 +137,11 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
     def draw(self, context):
         settings = context.active_object.pcaseg
         layout = self.layout
-        head = layout.row()
+        head = layout.split(factor=NAME_COLUMN)
         head.label(text="Part")
-        head.label(text="Faces")
-        head.label(text="Area")
+        numbers = head.row()
+        numbers.label(text="Faces")
+        numbers.label(text="Area")
         layout.template_list("PCASEG_UL_parts", "", settings, "parts", settings, "active_part",
                              rows=min(max(len(settings.parts), 2), 8))
         layout.prop(settings, "display")
@@ -142,9 +150,8 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
             if 0 <= settings.active_part < len(settings.parts) else 0
         row.operator("pcaseg.select_part", icon="RESTRICT_SELECT_OFF").part = node
         row.operator("pcaseg.split_parts", icon="MOD_EDGESPLIT").node = node
-        row = layout.row(align=True)
-        row.operator("pcaseg.create_armature", icon="ARMATURE_DATA")
-        row.prop(settings, "blend_width", text="Blend")
+        # Its blend width is with the other settings, under Advanced.
+        layout.operator("pcaseg.create_armature", icon="ARMATURE_DATA")
         ev = settings.explained_variance
         box = layout.box()
         box.label(text="PCA explained variance")
