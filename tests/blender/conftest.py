@@ -31,6 +31,14 @@ def link(mesh, name=None):
     return obj
 
 
+def link_bmesh(bm, name):
+    """link() for a mesh made from bm (which is freed)."""
+    mesh = bpy.data.meshes.new(name)
+    bm.to_mesh(mesh)
+    bm.free()
+    return link(mesh, name)
+
+
 def creature_object(n_limbs=4, seed=1, resolution=16, name="Creature"):
     """A synthetic creature (about 3k triangles at resolution 16) as a Blender object."""
     from bench.creatures import make_creature
@@ -65,10 +73,7 @@ def limbs_object(name="Limbs"):
             # extrude_face_region keeps the faces it started from: remove them (inside now).
             bmesh.ops.delete(bm, geom=region, context="FACES_ONLY")
             region = [e for e in out["geom"] if isinstance(e, bmesh.types.BMFace)]
-    mesh = bpy.data.meshes.new(name)
-    bm.to_mesh(mesh)
-    bm.free()
-    return link(mesh, name)
+    return link_bmesh(bm, name)
 
 
 

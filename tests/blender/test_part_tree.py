@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import bpy, face_values, link
+from conftest import bpy, face_values, link_bmesh
 
 
 def tree_object(name="Arms"):
@@ -23,10 +23,7 @@ def tree_object(name="Arms"):
     verts = [bm.verts.new(v) for v in c.vertices.tolist()]
     for f in c.faces.tolist():
         bm.faces.new([verts[i] for i in f])
-    mesh = bpy.data.meshes.new(name)
-    bm.to_mesh(mesh)
-    bm.free()
-    return link(mesh, name)
+    return link_bmesh(bm, name)
 
 
 @pytest.fixture
