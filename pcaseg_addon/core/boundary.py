@@ -27,6 +27,8 @@ CONCAVITY_DISCOUNT = 8.0
 # the body and the concave crease makes the loop cheap.
 INWARD_SHARE = 0.3
 OUTWARD_SHARE = 1.75
+# A band that cannot be cut is tried again this many times, each at half the width.
+NARROWER_RETRIES = 2
 
 
 def edge_cut_costs(graph, vertices, centroid, normal):
@@ -54,7 +56,10 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
     return labels
 
 
-def clean_part_border(labels, part, graph, cost, length, band_width):
+def clean_part_border(labels, part, graph, cost, length, band_width, retries=NARROWER_RETRIES):
+    """Redraw one part's borders to the body in place; a band whose loop does not
+    separate (the band wraps around the body: the head region of PSB 383 reaches along the
+    back) is tried again at half the width, `retries` times."""
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     la, lb = labels[fa], labels[fb]
@@ -79,13 +84,42 @@ def clean_part_border(labels, part, graph, cost, length, band_width):
     outside = ~(labels == part) & ~band
     if not inside.any() or not outside.any():
         return
+    band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m)
     n_comp, comp = csgraph.connected_components(_face_subgraph(graph, band, m), directed=False)
     # Every face outside the band is a component of its own: visit only the band's
     # components with at least two faces (one pass, not one mask per component).
     size = np.bincount(comp[band], minlength=n_comp)
+    failed = False
     for c in np.flatnonzero(size >= 2).tolist():
         members = band & (comp == c)
-        _cut_band(labels, part, members, inside, outside, graph, cost)
+        failed |= not _cut_band(labels, part, members, inside, outside, graph, cost)
+    if failed and retries > 0:
+        clean_part_border(labels, part, graph, cost, length, 0.5 * band_width, retries - 1)
+
+
+def _fill_band_holes(graph, band, inside, outside, movable, m):
+    """(band, inside, outside) with every island off the band (a speck of body inside the
+    part's side of the band, a dent of the part out in the body, a stray patch) made band.
+
+    The loop must go once around the part between the part's interior and the body; an
+    island in the band is a hole in it, and the shortest loop crossing the seam once may
+    wind around that hole instead, which separates nothing, and the band was left as cut:
+    the head of PSB 383 (a 124-edge border, jaggedness 1.41) and of 381 kept their
+    saw-toothed borders that way. Only the largest piece of the part's interior and of
+    the rest stay fixed; the islands' faces go to the side of the loop they fall on (other
+    parts' faces never move).
+    """
+    off_band = inside | outside
+    n_comp, comp = csgraph.connected_components(_face_subgraph(graph, off_band, m),
+                                                directed=False)
+    keep = np.zeros(n_comp, bool)
+    for side in (inside, outside):
+        size = np.bincount(comp[side], minlength=n_comp)
+        keep[int(np.argmax(size))] = True
+    island = off_band & ~keep[comp] & movable
+    if not island.any():
+        return band, inside, outside
+    return band | island, inside & ~island, outside & ~island
 
 
 def _shortest_loop(sheets, sources, nv):
@@ -141,7 +175,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     s_side = usable & (inside[fa] | inside[fb])
     t_side = usable & (outside[fa] | outside[fb])
     if not s_side.any() or not t_side.any():
-        return
+        return False
     # The seam: a shortest face path from one inside face across the band to the outside.
     starts = np.where(inside[fa[s_side]], fa[s_side], fb[s_side])
     start = int(starts.min())
@@ -157,7 +191,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
                                   return_predecessors=True)
     reached_outside = np.flatnonzero(outside & np.isfinite(dist))
     if not len(reached_outside):
-        return
+        return False
     path = [int(reached_outside[np.argmin(dist[reached_outside])])]
     while path[-1] != start:
         path.append(int(pred[path[-1]]))
@@ -183,10 +217,10 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     sheets = sp.csr_matrix((np.r_[w, w, w, w], (rows, cols)), shape=(2 * nv, 2 * nv))
     sources = np.unique(np.r_[la[flips], lb[flips]])
     if not len(sources):
-        return
+        return False
     best, best_len, pred = _shortest_loop(sheets, sources, nv)
     if not np.isfinite(best_len):
-        return
+        return False
     node = int(sources[best] + nv)
     loop_nodes = [node]
     while node != sources[best]:
@@ -205,6 +239,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     part_comps = np.unique(comp[inside])
     side = np.isin(comp, part_comps) & region
     if (side & outside).any():
-        return  # the loop does not separate: leave this band as it was
+        return False  # the loop does not separate: leave this band as it was
     labels[band & side] = part
     labels[band & ~side] = 0
+    return True
