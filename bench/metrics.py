@@ -178,7 +178,14 @@ class SegmentationEvaluator:
         Taubin's (lambda 0.5, mu -0.53, ``iterations`` pairs), which removes the zigzag of
         one edge per step at once but does not shrink a loop of 30 or more edges by more
         than 0.5 %; chain ends (where three labels meet) stay put. Borders of fewer than
-        four edges are left out."""
+        four edges are left out.
+
+        A closed loop of n edges is measured against a regular n-gon, which the same
+        smoothing shrinks by a known factor (it is the loop's lowest mode, eigenvalue
+        1 - cos(2 pi / n) of the loop's Laplacian): a regular 7-gon loses 23 % of its length
+        and scored 1.31 uncorrected, so the thin tentacles of PSB Octopus 124, cut round at
+        7-8 edges, ranked among the most jagged borders. Corrected, a circle scores 1 at
+        every n (30 edges: 0.995 before)."""
         labels = self._check(labels)
         corner_label = labels[self._corner_face][self._corner_order]
         low = np.minimum.reduceat(corner_label, self._edge_first_corner)
@@ -209,6 +216,10 @@ class SegmentationEvaluator:
 
         before, after = lengths(points), lengths(smooth)
         n_edges = np.bincount(edge_component)
+        closed = np.bincount(component, degree != 2) == 0
+        mode = np.where(n_edges >= 4, 1.0 - np.cos(2.0 * np.pi / np.maximum(n_edges, 1)), 0.0)
+        circle = ((1.0 - 0.5 * mode) * (1.0 + 0.53 * mode)) ** iterations
+        after = np.where(closed, after / circle, after)
         keep = (n_edges >= 4) & (after > 0)
         return before[keep] / after[keep]
 

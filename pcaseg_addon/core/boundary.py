@@ -29,6 +29,11 @@ INWARD_SHARE = 0.3
 OUTWARD_SHARE = 1.75
 # A band that cannot be cut is tried again this many times, each at half the width.
 NARROWER_RETRIES = 2
+# An open border's band, as a share of a loop's of the same length. Measured on the PSB
+# models (level 1): at 1.0 the Birds lost 0.015 (RI 0.123 -> 0.138; the straight path
+# between the ends of a curved wing-root border moves up to 30 % of the wing), at 0.5
+# 0.009 (0.132), with the same jaggedness (median 1.047, p95 1.145); at 0.25 Bird 0.139.
+CHAIN_BAND = 0.5
 
 
 def edge_cut_costs(graph, vertices, centroid, normal):
@@ -242,4 +247,112 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
         return False  # the loop does not separate: leave this band as it was
     labels[band & side] = part
     labels[band & ~side] = 0
+    return True
+
+
+def clean_open_borders(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH):
+    """Return new labels where every open border (a chain of edges between two labels that
+    ends where a third label begins: a part touching another part, a leg touching the tail)
+    is a shortest path between its two ends.
+
+    The loop clean-up redraws a part's border only where it goes all the way round the
+    part between the part and the body; a chain that stops at another part stays as the
+    labelling left it, saw-toothed (PSB Birds 243/244, Table 143, Glasses 43/44: 1.37-1.57
+    before this). Around each such chain a band of the two labels' faces is taken (half-
+    width band_width * chain length / 2 pi, lopsided towards the body as for loops), the
+    shortest path along mesh edges inside it between the chain's two ends (concave
+    creases cheaper, as for loops) is the new border, and the band's faces go to the side
+    of it they fall on. Where the path does not split the band in two, the chain is kept.
+    """
+    labels = labels.copy()
+    cost, length = edge_cut_costs(graph, vertices, centroid, normal)
+    fa, fb = graph.face_a, graph.face_b
+    la, lb = labels[fa], labels[fb]
+    on_border = np.flatnonzero(la != lb)
+    if not len(on_border):
+        return labels
+    k = int(labels.max()) + 1
+    lo, hi = np.minimum(la, lb)[on_border], np.maximum(la, lb)[on_border]
+    va, vb = graph.vertex_a[on_border], graph.vertex_b[on_border]
+    # One node per (vertex, label pair): chains of different pairs meet at a vertex.
+    pair = lo.astype(np.int64) * k + hi
+    keys = np.r_[va, vb].astype(np.int64) * (k * k) + np.r_[pair, pair]
+    node_key, node = np.unique(keys, return_inverse=True)
+    node = np.asarray(node).ravel()
+    na, nb = node[: len(on_border)], node[len(on_border):]
+    n = len(node_key)
+    # Non-manifold edges repeat a vertex pair: count each mesh edge once.
+    edge_key = np.minimum(na, nb).astype(np.int64) * n + np.maximum(na, nb)
+    _, first = np.unique(edge_key, return_index=True)
+    chain_graph = sp.coo_matrix((np.ones(len(first)), (na[first], nb[first])), shape=(n, n))
+    chain_graph = (chain_graph + chain_graph.T).tocsr()
+    degree = np.diff(chain_graph.indptr)
+    n_chain, chain = csgraph.connected_components(chain_graph, directed=False)
+    # Two ends; a vertex the border passes twice (faces touching at a corner) may be inside.
+    ends = np.bincount(chain[degree == 1], minlength=n_chain)
+    edge_chain = chain[na]
+    for c in np.flatnonzero(ends == 2).tolist():
+        edges = on_border[edge_chain == c]
+        if len(edges) < 4:
+            continue
+        end_nodes = np.flatnonzero((chain == c) & (degree == 1))
+        end_vertices = node_key[end_nodes] // (k * k)
+        _redraw_chain(labels, edges, end_vertices, graph, cost, length, band_width)
+    return labels
+
+
+def _redraw_chain(labels, edges, end_vertices, graph, cost, length, band_width):
+    """Replace one open border (dual edges `edges`) by the shortest path between its end
+    vertices inside a band of its two labels' faces, in place."""
+    fa, fb = graph.face_a, graph.face_b
+    m = len(labels)
+    a_label, b_label = labels[fa[edges[0]]], labels[fb[edges[0]]]
+    low, high = min(a_label, b_label), max(a_label, b_label)
+    movable = (labels == low) | (labels == high)
+    keep = movable[fa] & movable[fb]
+    sub = sp.csr_matrix(
+        (np.r_[graph.weight[keep], graph.weight[keep]],
+         (np.r_[fa[keep], fb[keep]], np.r_[fb[keep], fa[keep]])), shape=(m, m))
+    reach = CHAIN_BAND * band_width * length[edges].sum() / (2 * np.pi)
+    # Towards the body the band reaches further, as for loops; between two parts alike.
+    share_low, share_high = (OUTWARD_SHARE, INWARD_SHARE) if low == 0 else (1.0, 1.0)
+    seeds = np.unique(np.r_[fa[edges], fb[edges]])
+    dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
+                            limit=reach * max(share_low, share_high))
+    band = movable & np.where(labels == low, dist <= reach * share_low, dist <= reach * share_high)
+    inner = band[fa] & band[fb]
+    ue = np.flatnonzero(inner)
+    verts, local = np.unique(np.r_[graph.vertex_a[ue], graph.vertex_b[ue]], return_inverse=True)
+    local = np.asarray(local).ravel()
+    ea, eb = local[: len(ue)], local[len(ue):]
+    nv = len(verts)
+    where = np.searchsorted(verts, end_vertices)
+    if np.any(where >= nv) or np.any(verts[np.minimum(where, nv - 1)] != end_vertices):
+        return False
+    w = cost[ue]
+    path_graph = sp.csr_matrix((np.r_[w, w], (np.r_[ea, eb], np.r_[eb, ea])), shape=(nv, nv))
+    d, pred = csgraph.dijkstra(path_graph, directed=True, indices=int(where[0]),
+                               return_predecessors=True)
+    if not np.isfinite(d[where[1]]):
+        return False
+    path = [int(where[1])]
+    while path[-1] != where[0]:
+        path.append(int(pred[path[-1]]))
+    path = np.array(path)
+    path_keys = np.minimum(path[:-1], path[1:]).astype(np.int64) * nv + np.maximum(path[:-1], path[1:])
+    ue_keys = np.minimum(ea, eb).astype(np.int64) * nv + np.maximum(ea, eb)
+    cut = np.zeros(len(fa), bool)
+    cut[ue[np.isin(ue_keys, path_keys)]] = True
+    # The two labels' other borders stay closed; inside the band the old border opens.
+    la, lb = labels[fa], labels[fb]
+    cut |= (la != lb) & ~inner
+    n_comp, comp = csgraph.connected_components(
+        _face_subgraph(graph, movable, m, blocked=cut), directed=False)
+    fixed = movable & ~band
+    low_comp = np.bincount(comp[fixed & (labels == low)], minlength=n_comp) > 0
+    high_comp = np.bincount(comp[fixed & (labels == high)], minlength=n_comp) > 0
+    if np.any(low_comp & high_comp):
+        return False  # the path does not split the band: keep the chain
+    labels[band & low_comp[comp]] = low
+    labels[band & high_comp[comp]] = high
     return True

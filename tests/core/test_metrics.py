@@ -384,6 +384,15 @@ def test_jaggedness_of_a_straight_and_of_a_saw_tooth_border():
     assert len(evaluator.border_jaggedness(np.zeros(len(faces), np.int64))) == 0
 
 
+@pytest.mark.parametrize("n_around", [6, 8, 40])
+def test_a_round_loop_scores_one_however_few_its_edges(n_around):
+    from bench.metrics import SegmentationEvaluator
+
+    vertices, faces, ring = _cylinder(n_around=n_around)
+    evaluator = SegmentationEvaluator(vertices, faces)
+    assert np.allclose(evaluator.border_jaggedness((ring >= 15).astype(np.int64)), 1.0, atol=0.005)
+
+
 def test_mirror_consistency_counts_swapped_pairs_as_consistent():
     from bench.metrics import mirror_consistency
 
