@@ -8,8 +8,10 @@ creases, where people cut shapes into parts. A closed separating path is found b
 on a two-sheeted copy of the band's edge graph: a "seam" of faces runs from the part across
 the band to the body, each crossing of the seam switches sheet, and the shortest path from
 a seam vertex on sheet 0 to itself on sheet 1 crosses the seam an odd number of times, i.e.
-goes once around the part. If anything about a band is not an annulus, that band is left
-as it was.
+goes once around the part. Islands in the band are filled first; a band whose loop still
+does not separate is tried again narrower, then left as it was. A border that does not go
+round its part (it ends where a third label begins) is redrawn by clean_open_borders as the
+shortest path between its two ends.
 """
 
 import numpy as np
