@@ -346,7 +346,30 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         # the labels as cut are kept.
         as_cut, symmetric = finish(labels), finish(symmetric)
         labels = symmetric if n_parts(symmetric) >= n_parts(as_cut) else as_cut
+    if params["body_test"] > 0 and labels.max() > 0:
+        labels = keep_the_body(labels, area_orig, p)
     return _compact(labels), p, proj, ratio, axes
+
+
+def keep_the_body(labels, area, p):
+    """Labels where the body is the largest, least protruding piece: a part larger than
+    the body whose area-weighted mean protrusion is lower swaps labels with it.
+
+    With few limbs the region of one limb can take the body and leave its own tip as
+    "body" (the bunny's and Spot's trunks were a part and the head the body, the Venus's
+    bust a part and the head the body); the body test cuts a region that floods the body
+    only when little is left, which those pass."""
+    k = int(labels.max())
+    part_area = np.bincount(labels, weights=area, minlength=k + 1)
+    mean_p = np.bincount(labels, weights=area * p, minlength=k + 1) / np.maximum(part_area, 1e-300)
+    core = np.flatnonzero((part_area > part_area[0]) & (mean_p < mean_p[0]))
+    if not len(core):
+        return labels
+    new_body = int(core[np.argmin(mean_p[core])])
+    swapped = labels.copy()
+    swapped[labels == new_body] = 0
+    swapped[labels == 0] = new_body
+    return swapped
 
 
 def n_parts(labels):

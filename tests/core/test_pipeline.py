@@ -199,3 +199,15 @@ def test_protrusion_on_the_patch_graph_reports_while_building_it():
     steps = np.diff([0.0] + seen)
     assert (steps >= 0).all() and seen[-1] == pytest.approx(1.0)
     assert len([f for f in seen if 0 < f < 0.5]) >= 2  # the grids report before the sampling
+
+
+def test_the_largest_least_protruding_piece_is_the_body():
+    from pcaseg_addon.core.pipeline import keep_the_body
+
+    # The "body" (label 0) is a small tip; part 1 is large and protrudes least: they swap.
+    labels = np.array([0, 0, 1, 1, 1, 1, 2])
+    area = np.ones(7)
+    p = np.array([0.9, 0.8, 0.1, 0.2, 0.1, 0.2, 1.0])
+    assert keep_the_body(labels, area, p).tolist() == [1, 1, 0, 0, 0, 0, 2]
+    # A large part that protrudes more than the body (a long tail) stays a part.
+    assert keep_the_body(labels, area, 1.0 - p).tolist() == labels.tolist()
