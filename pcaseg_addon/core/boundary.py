@@ -36,6 +36,11 @@ NARROWER_RETRIES = 2
 # between the ends of a curved wing-root border moves up to 30 % of the wing), at 0.5
 # 0.009 (0.132), with the same jaggedness (median 1.047, p95 1.145); at 0.25 Bird 0.139.
 CHAIN_BAND = 0.5
+# A redrawn open border may move at most this share of the smaller label's area. The
+# shortest path between a chain's ends moved 12-14 % of a wing on Birds 243/244, 31 % on
+# 242 and 71 % of the small lens rims of Glasses 43/44, whose cut discrepancy rose by 0.04-0.05
+# (the whole benchmark's CD 0.307 -> 0.308).
+MAX_CHAIN_MOVE = 0.25
 
 
 def edge_cut_costs(graph, vertices, centroid, normal):
@@ -252,7 +257,8 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     return True
 
 
-def clean_open_borders(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH):
+def clean_open_borders(labels, graph, vertices, centroid, normal, area,
+                       band_width=DEFAULT_BAND_WIDTH):
     """Return new labels where every open border (a chain of edges between two labels that
     ends where a third label begins: a part touching another part, a leg touching the tail)
     is a shortest path between its two ends.
@@ -264,7 +270,8 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, band_width=DEF
     width band_width * chain length / 2 pi, lopsided towards the body as for loops), the
     shortest path along mesh edges inside it between the chain's two ends (concave
     creases cheaper, as for loops) is the new border, and the band's faces go to the side
-    of it they fall on. Where the path does not split the band in two, the chain is kept.
+    of it they fall on. Where the path does not split the band in two, or moves more than
+    MAX_CHAIN_MOVE of the smaller label's area, the chain is kept.
     """
     labels = labels.copy()
     cost, length = edge_cut_costs(graph, vertices, centroid, normal)
@@ -299,11 +306,11 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, band_width=DEF
             continue
         end_nodes = np.flatnonzero((chain == c) & (degree == 1))
         end_vertices = node_key[end_nodes] // (k * k)
-        _redraw_chain(labels, edges, end_vertices, graph, cost, length, band_width)
+        _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width)
     return labels
 
 
-def _redraw_chain(labels, edges, end_vertices, graph, cost, length, band_width):
+def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width):
     """Replace one open border (dual edges `edges`) by the shortest path between its end
     vertices inside a band of its two labels' faces, in place."""
     fa, fb = graph.face_a, graph.face_b
@@ -355,6 +362,12 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, band_width):
     high_comp = np.bincount(comp[fixed & (labels == high)], minlength=n_comp) > 0
     if np.any(low_comp & high_comp):
         return False  # the path does not split the band: keep the chain
-    labels[band & low_comp[comp]] = low
-    labels[band & high_comp[comp]] = high
+    new = labels.copy()
+    new[band & low_comp[comp]] = low
+    new[band & high_comp[comp]] = high
+    moved = area[new != labels].sum()
+    smaller = min(area[labels == low].sum(), area[labels == high].sum())
+    if moved > MAX_CHAIN_MOVE * smaller:
+        return False  # a different part, not a smoother border: keep the chain
+    labels[:] = new
     return True

@@ -323,7 +323,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
                                  centroid_orig, normal_orig, params["band_width"], share=share,
                                  progress=lambda f: tracker.report("boundary", f * share))
             labels = boundary.clean_open_borders(labels, graph, vertices, centroid_orig,
-                                                 normal_orig, params["band_width"])
+                                                 normal_orig, area_orig, params["band_width"])
         if params["max_border_ratio"] > 0 and labels.max() > 0:
             labels = drop_unattached_parts(labels, graph, vertices, area_orig,
                                            params["max_border_ratio"])

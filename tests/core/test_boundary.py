@@ -63,7 +63,8 @@ def test_an_open_border_becomes_a_shortest_path_between_its_ends():
     mesh, _ = prepare_mesh(vertices, faces)
     _, centroid, normal = face_geometry(mesh)
     graph = build_dual_graph(mesh, mesh.vertices, centroid)
-    clean = clean_open_borders(labels, graph, mesh.vertices, centroid, normal)
+    area, centroid, normal = face_geometry(mesh)
+    clean = clean_open_borders(labels, graph, mesh.vertices, centroid, normal, area)
     evaluator = SegmentationEvaluator(vertices, faces)
     before, after = evaluator.border_jaggedness(labels), evaluator.border_jaggedness(clean)
     assert before.max() > 1.15 and after.max() < 1.02
