@@ -7,9 +7,13 @@ from bench.evaluate import columns, leaves_column, load_manifest, run, summarise
 
 # Measured with `python -m bench.evaluate` (Rand index error, lower is better): 0.184 all,
 # 0.118 limbs at f9f3991; 0.182 and 0.117 with the body test and the symmetry step
-# (issue 11), which fix bodies given away and sides cut unlike on the hard creatures.
-MAX_RI_ALL = 0.184
-MAX_RI_LIMBS = 0.118
+# (issue 11), which fix bodies given away and sides cut unlike on the hard creatures;
+# 0.181 and 0.116 with the clean-up's filled bands and open borders (issue 11, second round).
+MAX_RI_ALL = 0.182
+MAX_RI_LIMBS = 0.117
+# Cut discrepancy over the models where it is defined: 0.307 before the second round,
+# 0.3065 after; issue 11 asks for no worse.
+MAX_CD = 0.3072
 # Issue 11: no category more than 0.01 worse than before the body test and the symmetry
 # step. Level 1 and leaves (depth 2) measured then, per category:
 BEFORE_ISSUE_11 = {  # category: (level 1 RI, leaves RI)
@@ -23,16 +27,19 @@ BEFORE_ISSUE_11 = {  # category: (level 1 RI, leaves RI)
 }
 MAX_WORSE_THAN_BEFORE = 0.01
 # Border jaggedness (length over smoothed length, every border of every model), measured
-# median 1.050 and 95th percentile 1.363; issue 11 asks for 1.05 and 1.15.
-MAX_JAGGED_MEDIAN = 1.052
-MAX_JAGGED_P95 = 1.37
-# The part tree's leaves at the default depth 2 (the same runs): 0.169 all, 0.111 limbs;
+# median 1.050 and 95th percentile 1.363 (1.053 and 1.364 with closed loops measured
+# against a regular polygon of as many edges, bench/metrics.py); 1.047 and 1.152 with the
+# clean-up's filled bands and open borders. Issue 11 asks for 1.05 and 1.15.
+MAX_JAGGED_MEDIAN = 1.050
+MAX_JAGGED_P95 = 1.16
+# The part tree's leaves at the default depth 2 (the same runs): 0.169 all, 0.111 limbs
+# (0.168 and 0.110 after the second round of issue 11);
 # Human 0.080, Fourleg 0.252, Armadillo 0.139, Teddy 0.093, each below level 1 (0.093,
 # 0.260, 0.151, 0.105); no category more than 0.01 worse than level 1 (the most: Vase
 # +0.009, Ant +0.003).
 TREE_DEPTH = 2
-MAX_LEAF_RI_ALL = 0.171
-MAX_LEAF_RI_LIMBS = 0.113
+MAX_LEAF_RI_ALL = 0.169
+MAX_LEAF_RI_LIMBS = 0.111
 LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy")
 MAX_LEAVES_WORSE = 0.01
 
@@ -50,6 +57,7 @@ def test_default_preset_on_the_benchmark(shared_data):
     assert rows["limbs"][0]["RI"] <= MAX_RI_LIMBS, rows["limbs"]
     assert rows["all"][0]["jag_median"] <= MAX_JAGGED_MEDIAN, rows["all"]
     assert rows["all"][0]["jag_p95"] <= MAX_JAGGED_P95, rows["all"]
+    assert rows["all"][0]["CD"] <= MAX_CD, rows["all"]
     worse = {name: (round(s["RI"], 3), round(b, 3)) for name, (s, b, _) in rows.items() if s["RI"] >= b}
     assert not worse, f"categories worse than one segment: {worse}"
     slid = {c: (round(rows[c][0]["RI"], 3), round(rows[c][2]["RI"], 3), before)
