@@ -22,6 +22,11 @@ from scipy.spatial import cKDTree
 MIRROR_TOLERANCE = 1.5
 
 
+# The planes are ranked on about this many faces before any is tested on all of them, and
+# a plane is looked up in full only within this factor of the best (see find_mirror_plane).
+SAMPLE_FACES = 2000
+SAMPLE_MARGIN = 2.0
+
 # Pairs that agree to within this share of their area are left as they are.
 ALIKE = 0.15
 
@@ -44,19 +49,37 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE):
     _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
     tree = cKDTree(centroid)
     spacing = np.maximum(tree.query(centroid, k=2)[0][:, 1], 1e-300)
-    best = (np.inf, None, None)
-    for normal in axes.T:
-        plane = np.r_[normal, normal @ centre]
-        gap, mirror = tree.query(reflect(centroid, plane))
-        if w @ gap < best[0]:
-            best = (w @ gap, plane, mirror, gap)
-    _, plane, mirror, gap = best
-    relative = gap / spacing
-    order = np.argsort(relative)
-    p95 = relative[order][min(np.searchsorted(np.cumsum(w[order]), 0.95), len(order) - 1)]
+    planes = [np.r_[normal, normal @ centre] for normal in axes.T]
+
+    # Looking up mirror images that lie far from the surface is slow (0.7-1.1 s a plane on
+    # the 99k-face feline, two thirds of the whole run), so a sample of the faces ranks the
+    # planes first. Only planes within SAMPLE_MARGIN of the best sampled mean gap are looked
+    # up in full (a mirror plane's gap is about the spacing, the others' many times it),
+    # and none is when each of those fails the test on the sample by SAMPLE_MARGIN.
+    sample = np.arange(0, len(centroid), max(1, len(centroid) // SAMPLE_FACES))
+    sampled = [_mirror_gap(tree, centroid[sample], w[sample], spacing[sample], plane)
+               for plane in planes]
+    best_mean = min(mean for mean, _, _, _ in sampled)
+    near = [i for i, (mean, _, _, _) in enumerate(sampled) if mean <= SAMPLE_MARGIN * best_mean]
+    if all(sampled[i][1] > SAMPLE_MARGIN * tolerance for i in near):
+        return None, None
+    full = {i: _mirror_gap(tree, centroid, w, spacing, planes[i]) for i in near}
+    best = min(near, key=lambda i: full[i][0])
+    _, p95, mirror, _ = full[best]
     if not p95 <= tolerance:
         return None, None
-    return plane, mirror
+    return planes[best], mirror
+
+
+def _mirror_gap(tree, points, weight, spacing, plane):
+    """(weighted mean gap, area-weighted 95th percentile of gap / spacing, nearest face,
+    gap) of the points' mirror images in plane."""
+    gap, nearest = tree.query(reflect(points, plane))
+    weight = weight / weight.sum()
+    relative = gap / spacing
+    order = np.argsort(relative)
+    p95 = relative[order][min(np.searchsorted(np.cumsum(weight[order]), 0.95), len(order) - 1)]
+    return weight @ gap, p95, nearest, gap
 
 
 def symmetrise_parts(labels, area, mirror):

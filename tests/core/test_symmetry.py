@@ -27,6 +27,21 @@ def test_the_plane_is_found_on_symmetric_creatures_only(index):
         assert mirror_consistency(c.labels, geometry(c.vertices, c.faces)[0], mirror) > 0.97
 
 
+@pytest.mark.parametrize("index", [0, 2, 3, 7, 12])
+def test_ranking_the_planes_on_a_sample_gives_what_looking_all_up_gives(index, monkeypatch):
+    from pcaseg_addon.core import symmetry
+
+    c = hard_creature(index)
+    area, centroid = geometry(c.vertices, c.faces)
+    plane, mirror = find_mirror_plane(centroid, area)
+    monkeypatch.setattr(symmetry, "SAMPLE_FACES", len(centroid))  # every face, no shortcut
+    monkeypatch.setattr(symmetry, "SAMPLE_MARGIN", np.inf)
+    full_plane, full_mirror = find_mirror_plane(centroid, area)
+    assert (plane is None) == (full_plane is None)
+    if plane is not None:
+        assert np.array_equal(plane, full_plane) and np.array_equal(mirror, full_mirror)
+
+
 def strip(n=40):
     """A flat strip of 2n triangles, mirror-symmetric about x = n / 2, and its mirror map."""
     x = np.arange(n + 1, dtype=float)
