@@ -6,7 +6,8 @@
 MESH defaults to ../shared/data/paper/feline.off ($PCASEG_SHARED_DATA) (99,732 faces). For each iteration count,
 Decompose runs in a Blender window under Xvfb, pressed the way the button does
 (INVOKE_DEFAULT: worker thread, modal timer, status bar), then headless (`blender -b`, the
-same Blender, execute without a thread); that --repeat times, alternating. Printed per iteration count:
+same Blender, execute without a thread); that --repeat times, alternating. Each press
+waits for a settled viewport (no redraw for SETTLED seconds), as an artist's would. Printed per iteration count:
 the median seconds in the window and headless and their ratio, the number of status-bar
 changes, and the longest stretch without a visible change (from the press to the
 finished summary). --without-status adds window runs whose status bar is never set, to
@@ -30,6 +31,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = Path(os.environ.get("PCASEG_SHARED_DATA") or ROOT.parent / "shared" / "data")
 FELINE = SHARED_DATA / "paper" / "feline.off"
+# Seconds without a viewport redraw before a press (an artist presses on a settled view).
+SETTLED = 1.0
 
 
 def _arguments(argv):
@@ -106,12 +109,23 @@ def _window_session(bpy, args):
 
     PCASEG_OT_decompose._finish = timed_finish
 
+    # The press waits for a settled viewport: after a Clear, the 3D view redraws the mesh
+    # a few times (about 0.45 s each with software OpenGL), which would otherwise be
+    # counted against the next run.
+    def drawn():
+        state["drawn"] = time.perf_counter()
+
+    bpy.types.SpaceView3D.draw_handler_add(drawn, (), "WINDOW", "POST_PIXEL")
+    state["drawn"] = time.perf_counter()
+
     def override():
         win = bpy.context.window_manager.windows[0]
         area = max((a for a in win.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width)
         return bpy.context.temp_override(window=win, screen=win.screen, area=area)
 
     def press():
+        if time.perf_counter() - state["drawn"] < SETTLED:
+            return 0.1
         obj = bpy.context.view_layer.objects.active
         obj.pcaseg.iterations = todo[len(runs)]
         state.update(sets=[], done=None)
@@ -119,6 +133,7 @@ def _window_session(bpy, args):
             state["t0"] = time.perf_counter()
             bpy.ops.pcaseg.decompose("INVOKE_DEFAULT")
         bpy.app.timers.register(wait, first_interval=0.05)
+        return None
 
     def wait():
         if state["done"] is None:

@@ -6,7 +6,13 @@ from ..blender import run
 
 # Each status-bar change redraws the window (all of it with software OpenGL), which costs
 # the worker thread CPU time: change it only when its text changes, at most this often.
-STATUS_INTERVAL = 0.25
+# Measured on the 99k-face feline under Xvfb (bench/ui_progress.py --repeat 3, same load):
+# window/headless 1.35 at 0.25 s against 1.17 at 1.0 s (100 iterations), 1.37 against 1.22
+# at 4,000 iterations.
+STATUS_INTERVAL = 1.0
+# How often the modal handler looks at the worker: the end of the job is seen at most
+# this late, twice (once to say "writing", once to write).
+TICK = 0.05
 # How long the finished summary or the cancel message stays in the status bar.
 MESSAGE_SECONDS = 10.0
 
@@ -49,7 +55,7 @@ class PCASEG_OT_decompose(bpy.types.Operator):
             self.report({"ERROR"}, f"Could not read the mesh: {exc}")
             return {"CANCELLED"}
         wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
+        self._timer = wm.event_timer_add(TICK, window=context.window)
         self._shown, self._shown_at, self._writing = None, 0.0, False
         wm.progress_begin(0, 100)
         wm.modal_handler_add(self)
