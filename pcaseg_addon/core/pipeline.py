@@ -259,7 +259,7 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
         sub = _subgraph(graph, idx, m)
         out = _decompose_piece(sub, area[idx], centroid[idx], area_orig[idx],
                                centroid_orig[idx], normal_orig[idx], vertices, sub_params,
-                               inner, 0.0, [])
+                               inner, 0.0, [], whole=False)
         return out[0]
 
     mid = 0.5 * (vertices[graph.vertex_a] + vertices[graph.vertex_b])
@@ -269,8 +269,10 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,
-                     vertices, params, tracker, share, messages):
-    """Stages 3-7 on one connected piece; returns its labels (0..K) and features."""
+                     vertices, params, tracker, share, messages, whole=True):
+    """Stages 3-7 on one connected piece; returns its labels (0..K) and features.
+    `whole` is False for a node of the part tree, whose sub-parts keep the node's own
+    body whatever their size (keep_the_body is for a whole piece of the mesh)."""
     m = len(area)
     mu = tracker.run("protrusion", protrusion.protrusion_mu, graph.matrix, area, centroid,
                      params["n_base"], share=share,
@@ -346,7 +348,8 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         # the labels as cut are kept.
         as_cut, symmetric = finish(labels), finish(symmetric)
         labels = symmetric if n_parts(symmetric) >= n_parts(as_cut) else as_cut
-    if params["body_test"] > 0 and labels.max() > 0:
+    if whole and params["body_test"] > 0 and labels.max() > 0:
+        # (In the tree it cost articulated creature 16 a leaf.)
         labels = keep_the_body(labels, area_orig, p)
     return _compact(labels), p, proj, ratio, axes
 
