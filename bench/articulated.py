@@ -8,6 +8,9 @@ other one, mirror-symmetric on every other one. Per creature: the Rand index err
 the true leaves of level 1 (what depth 1 gives) and of the tree's leaves, the number of leaves found and true, and for every joint inside a
 limb (segment to segment, palm to finger) the distance from the nearest joint the tree
 found in the same level-1 part, over that limb's length (1.0 when the part has none).
+The summary also gives how many joints were found at all, the median error of those, and
+the figures of the 20 creatures without hands (on the 10 with hands level 1 already fails:
+their fingers come out as parts of their own and the arm stays in the body).
 """
 
 import argparse
@@ -112,6 +115,20 @@ def main(argv=None):
           f"{np.median(errors) if len(errors) else float('nan'):.3f} of the limb's length over "
           f"{len(errors)} joints (target <= {MAX_MEDIAN_JOINT_ERROR}); "
           f"{np.mean([r['seconds'] for r in rows]):.2f} s per creature")
+    # The same split by what fails: missed joints (no joint found in the part: error 1.0)
+    # against the placement of those found, and the creatures without hands alone.
+    found = errors[errors < 1.0]
+    print(f"joints found {len(found)} of {len(errors)}, median error of those found "
+          f"{np.median(found) if len(found) else float('nan'):.3f}")
+    plain = [r for r in rows if r["creature"] % 3 != 0]
+    if plain and len(plain) < len(rows):
+        plain_errors = np.concatenate([r["joint_errors"] for r in plain])
+        print(f"without hands ({len(plain)}): mean leaf RI "
+              f"{np.mean([r['leaf_RI'] for r in plain]):.3f} (level 1 "
+              f"{np.mean([r['level1_RI'] for r in plain]):.3f}), leaf count right on "
+              f"{sum(r['leaves'] == r['true_leaves'] for r in plain)}, median joint-centre error "
+              f"{np.median(plain_errors) if len(plain_errors) else float('nan'):.3f}, joints found "
+              f"{int((plain_errors < 1.0).sum())} of {len(plain_errors)}")
     if args.csv:
         with open(args.csv, "w", newline="") as fh:
             w = csv.writer(fh)

@@ -760,10 +760,16 @@ def _tree_clear(prims, leaves, placed, body, first_leaf):
         if len(pts) and np.any(_body_sdf(pts, body, False) < rad + p.blend):
             return False
     parent_of = {first_leaf + i: leaf.parent for i, leaf in enumerate(leaves)}
+    palms = {p.leaf for p in prims if isinstance(p, _Blob)}
     for i, a in enumerate(prims):
         for b in prims[i + 1:]:
+            # A finger starts inside its palm, less than a wrist radius beyond the last
+            # segment's end: it meets that segment only inside the palm (without this,
+            # every hand failed the check and its limb fell back to straight segments).
+            via_palm = {parent_of.get(parent_of.get(x.leaf)) for x in (a, b)
+                        if parent_of.get(x.leaf) in palms}
             related = (parent_of.get(a.leaf) == b.leaf or parent_of.get(b.leaf) == a.leaf
-                       or a.leaf == b.leaf)
+                       or a.leaf == b.leaf or a.leaf in via_palm or b.leaf in via_palm)
             siblings = parent_of.get(a.leaf) == parent_of.get(b.leaf)
             if related or isinstance(a, _Blob) or isinstance(b, _Blob):
                 continue  # blobs (heads, palms) are checked whole against the other limbs

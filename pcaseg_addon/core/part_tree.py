@@ -7,11 +7,13 @@ depth is then refined once, and its children in turn:
   geodesic distance t from the node's border (the ring where it meets its parent); each
   bin is a ring around the limb. A ring's perimeter is dA/dt (the bin's area over its
   width: exact for a geodesic distance) and its centre the bin's area-weighted centroid.
-  A *narrowing* (wrist, ankle, neck) is a perimeter minimum with the limb at least
-  NARROWING wider on both sides; a *bend* (elbow, knee) is a kink of the centre line by at
-  least BEND_DEGREES (a steady curl, a tentacle's, is none). Only rings that are one loop
-  count (not the fingers of a palm, not
-  the two arms of a mug's handle). The first joint from the border splits the node: the
+  A *narrowing* (wrist, ankle) is a perimeter minimum with the limb at least NARROWING
+  wider on both sides; a *widening* (a neck's end under a head) is where a limb as thin as
+  it has been since the border starts to widen by WIDENING; a *bend* (elbow, knee) is a
+  corner of the centre line (of its Douglas-Peucker simplification, so that short upper
+  arms and forearms are measured only along themselves) that turns by at least
+  BEND_DEGREES (a steady curl, a tentacle's, is none). Only rings that are one loop count
+  (not the fingers of a palm, not the two arms of a mug's handle). The first joint from the border splits the node: the
   node keeps the part before it, a child takes the rest (so a limb is a chain, as bones
   are: upper arm -> forearm -> hand).
 - **Into salient parts** (a hand's fingers, a head's ears), when it has no joint: the same
@@ -37,6 +39,14 @@ import scipy.sparse.csgraph as csgraph
 # exceeds the ring's by this share (wrists and ankles: 25-60%, PSB elbows and knees
 # 10-20%, the noise of a 10k-face limb's profile about 5%).
 NARROWING = 0.15
+# A neck ends where the perimeter, after staying within WIDENING_START of its thinnest
+# ring since the border, rises to WIDENING more within JOINT_REACH radii (a head is
+# 1.5-3 times as wide as its neck; a forearm widens to an elbow by 10-20%).
+WIDENING = 0.5
+WIDENING_START = 0.1
+# ... and stays that wide for WIDE_RADII neck radii (a head does; the bulge of the rings on
+# the outside of a sharp bend, up to 60% on a tube bent round 1.2 radii, is shorter).
+WIDE_RADII = 1.0
 # A kink of the centre line by at least this angle is a joint (the generator's joints
 # 30-60 degrees, measured 25-55 after the centre line's smoothing; bent elbows and knees
 # of the PSB humans 40-80; a straight arm's elbow under 10).
@@ -47,10 +57,18 @@ BEND_DEGREES = 25.0
 NARROWING_WINDOW = 1.0
 JOINT_REACH = 4.0
 BEND_REACH = 2.5
+# The centre line's corners are those of its simplification to within CORNER_TOLERANCE
+# radii; the turn at one is measured up to its neighbours, at least MIN_BEND_REACH radii.
+CORNER_TOLERANCE = 0.25
+MIN_BEND_REACH = 1.0
 # A bend is a joint when it is local: over half the reach the centre line turns at least
-# this share of its turn over the whole reach (a kink between straight pieces: 0.8-1,
-# the smoothing of the centre line taking a little; a steady curl, a tentacle: about 0.5).
-BEND_LOCALITY = 0.7
+# this share of its turn over the whole reach. On a kink between straight pieces of 3-4
+# radii the iso-distance rings spread the turn over a radius or two: 0.45-0.65 measured on
+# the articulated creatures (with the fixed reach and 0.7, 59 of the 94 joints of those
+# without hands were found; with the corners and 0.4, 77); a perfectly
+# steady curl gives 0.5, so it is the corners' BEND_DEGREES that keeps a tentacle whole
+# (the PSB Octopus leaves 0.051, level 1 0.050).
+BEND_LOCALITY = 0.4
 # Both pieces of a split limb are at least this many ring radii long (a hand beyond its
 # wrist is ~3, a finger's last phalanx ~2; a shorter piece is the limb's rounded tip).
 MIN_SEGMENT_RADII = 1.5
@@ -88,7 +106,8 @@ class Joint:
     centre: np.ndarray
     normal: np.ndarray
     radius: float
-    # How the node was found: "part" (level 1), "sub-part", "narrowing" or "bend".
+    # How the node was found: "part" (level 1), "sub-part", "narrowing", "widening" or
+    # "bend".
     kind: str = "part"
 
     def __getitem__(self, key):
@@ -288,10 +307,8 @@ def joint_candidates(profile, first=False):
     bend_reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
     t = (np.arange(n) + 0.5) * w
     length = n * w
-    turn = np.array([_turn(c, i, int(bend_reach[i])) for i in range(n)])
-    bending = turn >= BEND_DEGREES
-    run_id = np.cumsum(np.r_[True, bending[1:] != bending[:-1]])
-    run_of = [np.flatnonzero(run_id == run_id[i]) for i in range(n)]
+    corners = _corners(c, r, w, t, length, bend_reach)
+    start = int(np.searchsorted(t, r[0]))
     found = []
     for i in range(1, n - 1):
         if t[i] < MIN_SEGMENT_RADII * r[i] or length - t[i] < MIN_SEGMENT_RADII * r[i]:
@@ -302,22 +319,81 @@ def joint_candidates(profile, first=False):
             lo, hi = max(0, i - reach[i]), min(n, i + reach[i] + 1)
             if min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= NARROWING:
                 kind = "narrowing"
-        if kind is None and turn[i] >= BEND_DEGREES and turn[i] == turn[run_of[i]].max():
-            # The sharpest turn of its stretch, and a kink rather than a steady curl.
-            a = int(bend_reach[i])
-            if _turn(c, i, max(1, a // 2)) >= BEND_LOCALITY * turn[i]:
+        if kind is None and i in corners:
+            # A corner of the centre line that turns enough, as a kink rather than a
+            # steady curl.
+            a = corners[i]
+            turn = _turn(c, i, a)
+            if turn >= BEND_DEGREES and _turn(c, i, max(1, a // 2)) >= BEND_LOCALITY * turn:
                 kind = "bend"
+        if kind is None and i >= start:
+            # The end of a neck: the limb is as thin as it ever was since the border up to
+            # here and widens beyond by WIDENING within JOINT_REACH radii (a head on its
+            # neck has no wider ring before it to make a narrowing).
+            thinnest = p[start:i + 1].min()
+            wide = p[i + 1:min(n, i + reach[i] + 1)] >= (1.0 + WIDENING) * thinnest
+            if p[i] <= (1.0 + WIDENING_START) * thinnest < p[i + 1] \
+                    and _longest_run(wide) * w >= WIDE_RADII * r[i]:
+                kind = "widening"
         if kind is None:
             continue
         # The centre line only means something where the rings are one loop.
         # (Within a radius of the border, the faces before a ring are a ragged strip.)
-        a = int(bend_reach[i]) if kind == "bend" else 0
+        a = corners[i] if kind == "bend" else 0
         first_ring = int(np.searchsorted(t, r[i]))
         if all(profile.one_loop(j) for j in {max(first_ring, i - a), i, min(n - 1, i + a)}):
             found.append((i, kind))
             if first:
                 break
     return found
+
+
+def _longest_run(flags):
+    """Length of the longest run of True in a 1-D boolean array."""
+    if not flags.any():
+        return 0
+    edges = np.diff(np.r_[0, flags.astype(np.int8), 0])
+    return int((np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)).max())
+
+
+def _corners(centre, radius, width, t, length, reach):
+    """{bin: reach} of the corners of the centre line between a radius from the border
+    and a radius from the tip: the vertices of its Douglas-Peucker simplification with a
+    tolerance of CORNER_TOLERANCE radii. A corner's reach is the distance to its
+    neighbouring corners (at most `reach`), so the turn at an elbow is measured along
+    the upper arm and the forearm only, however short they are."""
+    n = len(centre)
+    lo = int(np.searchsorted(t, radius[0]))
+    hi = int(np.searchsorted(t, length - radius[-1])) - 1
+    if hi - lo < 2:
+        return {}
+    tolerance = CORNER_TOLERANCE * float(np.median(radius))
+    kept = {lo, hi}
+    stack = [(lo, hi)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        chord = centre[b] - centre[a]
+        norm = np.linalg.norm(chord)
+        rel = centre[a + 1:b] - centre[a]
+        if norm > 0:
+            off = rel - np.outer(rel @ chord / norm ** 2, chord)
+        else:
+            off = rel
+        dev = np.linalg.norm(off, axis=1)
+        k = int(np.argmax(dev))
+        if dev[k] > tolerance:
+            m = a + 1 + k
+            kept.add(m)
+            stack += [(a, m), (m, b)]
+    order = sorted(kept)
+    corners = {}
+    for before, i, after in zip(order, order[1:], order[2:]):
+        a = min(i - before, after - i, int(reach[i]))
+        if a >= max(1, round(MIN_BEND_REACH * radius[i] / width)):
+            corners[i] = a
+    return corners
 
 
 def _turn(centre, i, a):

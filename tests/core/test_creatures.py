@@ -311,3 +311,21 @@ def test_legacy_creatures_get_a_one_level_tree():
     c = creature(3)
     assert len(c.leaf_names) == c.n_parts + 1 and np.array_equal(c.leaf_labels, c.labels)
     assert np.all(c.leaf_parent[1:] == 0) and c.mirror_plane is None
+
+
+def test_limbs_with_hands_bend_at_their_joints():
+    """A limb with a hand bends at its joints like one without (the fingers start inside
+    the palm and once failed the clearance check against their own limb every time, so
+    every limb with a hand fell back to straight segments)."""
+    for seed in range(3):
+        c = with_hands(seed)
+        names = np.array(c.leaf_names)
+        for palm in np.flatnonzero(names == "palm"):
+            chain = [palm]
+            while c.leaf_parent[chain[-1]] > 0:
+                chain.append(c.leaf_parent[chain[-1]])
+            points = c.joints[chain[::-1]]  # exit from the body, elbows, wrist
+            pieces = np.diff(points, axis=0)
+            pieces /= np.linalg.norm(pieces, axis=1)[:, None]
+            turns = np.degrees(np.arccos(np.clip((pieces[1:] * pieces[:-1]).sum(1), -1, 1)))
+            assert len(turns) and turns.max() > 15, (seed, turns)

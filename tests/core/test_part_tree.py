@@ -154,6 +154,38 @@ def test_narrowing_splits_a_straight_tube():
     assert abs(tree.joints[1].centre[2] - 1.2) < 0.06
 
 
+def test_short_segments_split_at_both_bends():
+    """Three pieces of 3-4 radii each (the reach of a bend is only what lies between
+    its neighbouring corners of the centre line): both bends are found, in order."""
+    n = 150
+    first = bent_axis(0.45, 0.75, 50, n)  # a bend at z = 0.45 ...
+    s = np.linalg.norm(np.diff(first, axis=0), axis=1).cumsum()
+    k = int(np.searchsorted(s, 0.8))  # ... and another 0.35 further on, the other way
+    direction = (first[-1] - first[k]) / np.linalg.norm(first[-1] - first[k])
+    turn = np.radians(-50)
+    rotated = np.array([[np.cos(turn), 0, np.sin(turn)], [0, 1, 0], [-np.sin(turn), 0, np.cos(turn)]])
+    axis = first.copy()
+    axis[k:] = first[k] + (first[k:] - first[k]) @ rotated.T
+    tree, _ = tree_of_tube(np.full(n, 0.1), axis, depth=3)
+    assert len(tree.parent) == 4 and tree.parent.tolist() == [-1, 0, 1, 2]
+    assert [j.kind for j in tree.joints[1:]] == ["bend", "bend"]
+    assert np.linalg.norm(tree.joints[1].centre - axis[np.argmin(np.abs(axis[:, 2] - 0.45))]) < 0.08
+    assert np.linalg.norm(tree.joints[2].centre - axis[k]) < 0.08
+
+
+def test_neck_splits_where_the_head_widens():
+    """A neck of constant width and a head 2.5 times as wide: no narrowing (nothing wider
+    before the neck), a widening where the head begins."""
+    n = 120
+    z = np.linspace(0, 1.6, n)
+    radius = np.where(z < 0.6, 0.1, 0.1 + 0.15 * np.sin(np.clip((z - 0.6) / 1.0, 0, 1) * np.pi) ** 0.5)
+    # (64 around: with 24 the head's faces are thin slivers, and geodesics over them
+    # are too long for the perimeter dA/dt to show the head's width.)
+    tree, _ = tree_of_tube(radius, straight_axis(1.6, n), depth=2, around=64)
+    assert len(tree.parent) == 3 and tree.joints[1].kind == "widening"
+    assert abs(tree.joints[1].centre[2] - 0.6) < 0.1
+
+
 def test_chain_of_joints_follows_depth():
     n = 140
     axis = bent_axis(1.0, 1.4, 60, n)
@@ -169,10 +201,12 @@ def test_node_names():
         "Body", "Part 1", "Part 2", "Part 1.1", "Part 1.1.1", "Part 1.2", "Part 2.1"]
 
 
-# Measured (python -m bench.articulated): creatures 16 and 17 get every leaf, leaf RI 0.009
-# and 0.023 (level 1 against the same leaves 0.019 and 0.051), median joint-centre error
-# 0.068 and 0.038 of the limb's length.
-@pytest.mark.parametrize("index, max_ri, max_joint", [(16, 0.02, 0.10), (17, 0.035, 0.06)])
+# Measured (python -m bench.articulated): creatures 4, 16, 23 and 25 get every leaf, leaf RI
+# 0.018, 0.010, 0.022 and 0.023 (level 1 against the same leaves 0.038, 0.019, 0.038 and
+# 0.059), median joint-centre error 0.037, 0.031, 0.035 and 0.056 of the limb's length
+# (25: three limbs of three segments 3-4 radii long each).
+@pytest.mark.parametrize("index, max_ri, max_joint", [(4, 0.025, 0.05), (16, 0.015, 0.045),
+                                                      (23, 0.03, 0.05), (25, 0.03, 0.07)])
 def test_articulated_creatures(index, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
