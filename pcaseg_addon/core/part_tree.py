@@ -60,6 +60,9 @@ BEND_REACH = 2.5
 # The centre line's corners are those of its simplification to within CORNER_TOLERANCE
 # radii; the turn at one is measured up to its neighbours, at least MIN_BEND_REACH radii.
 CORNER_TOLERANCE = 0.25
+# A bend's straight pieces are fitted to the centre line from KINK_CLEARANCE radii away
+# from its corner (where the rings round it off).
+KINK_CLEARANCE = 1.0
 MIN_BEND_REACH = 1.0
 # A bend is a joint when it is local: over half the reach the centre line turns at least
 # this share of its turn over the whole reach. On a kink between straight pieces of 3-4
@@ -421,17 +424,57 @@ def _split_at_joint(surface, sub, idx, border, profile):
     if norm <= 0:
         return None
     direction /= norm
+    point = c[i]
+    if kind == "bend":
+        point, direction, i = _kink(profile, i, point, direction)
     level = (i + 0.5) * w
     d = profile.distance
     # Across the joint the cut is the plane through the ring's centre, perpendicular to
     # the centre line (an iso-distance ring would copy the slant of the node's border).
     band = np.abs(d - level) <= r[i]
-    side = (surface.centroid[idx] - c[i]) @ direction > 0
+    side = (surface.centroid[idx] - point) @ direction > 0
     child = np.where(band, side, d > level)
     child = _tidy(sub, child, border)
     if child is None:
         return None
     return child, kind
+
+
+def _kink(profile, i, point, direction):
+    """Where the straight pieces on each side of the bend at bin i meet: the centre line
+    rounds the corner off and its corner lies a third to half a radius beyond the true
+    one (measured on the articulated creatures), so the cut goes through the point
+    nearest both pieces' axes (lines fitted to the centre line between the neighbouring
+    corners, a radius clear of the bend), across their bisector. (point, direction, bin)."""
+    c, r, w = profile.centre, profile.radius, profile.width
+    n = len(c)
+    t = (np.arange(n) + 0.5) * w
+    reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
+    a = _corners(c, r, w, t, n * w, reach).get(i, int(reach[i]))
+    clear = max(1, int(round(KINK_CLEARANCE * r[i] / w)))
+    pieces = [c[max(0, i - a):max(0, i - clear + 1)], c[min(n, i + clear):min(n, i + a + 1)]]
+    if min(len(q) for q in pieces) < 2:
+        return point, direction, i
+    axes = []
+    for q in pieces:
+        mean = q.mean(axis=0)
+        _, _, vt = np.linalg.svd(q - mean, full_matrices=False)
+        axis = vt[0] if vt[0] @ (q[-1] - q[0]) >= 0 else -vt[0]
+        axes.append((mean, axis))
+    (p1, u), (p2, v) = axes
+    cross = 1.0 - (u @ v) ** 2
+    if cross < 1e-6:
+        return point, direction, i
+    w0 = p1 - p2
+    s1 = ((u @ v) * (v @ w0) - (u @ w0)) / cross
+    s2 = ((v @ w0) - (u @ v) * (u @ w0)) / cross
+    kink = 0.5 * ((p1 + s1 * u) + (p2 + s2 * v))
+    if np.linalg.norm(kink - point) > 2 * r[i]:
+        return point, direction, i
+    bisector = u + v
+    bisector /= np.linalg.norm(bisector)
+    j = int(np.argmin(np.linalg.norm(c - kink, axis=1)))
+    return kink, bisector, j
 
 
 def _tidy(sub, child, border):
