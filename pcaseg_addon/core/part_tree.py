@@ -72,6 +72,9 @@ MIN_BEND_REACH = 1.0
 # steady curl gives 0.5, so it is the corners' BEND_DEGREES that keeps a tentacle whole
 # (the PSB Octopus leaves 0.051, level 1 0.050).
 BEND_LOCALITY = 0.4
+# A tube at least this many radii long from its border to its first narrowing is cut
+# halfway first (straight elbows and knees).
+LENGTH_RADII = 8.0
 # Both pieces of a split limb are at least this many ring radii long (a hand beyond its
 # wrist is ~3, a finger's last phalanx ~2; a shorter piece is the limb's rounded tip).
 MIN_SEGMENT_RADII = 1.5
@@ -418,6 +421,16 @@ def _split_at_joint(surface, sub, idx, border, profile):
     i, kind = found[0]
     c, r, w = profile.centre, profile.radius, profile.width
     n = len(c)
+    bend_reach = max(1, int(round(BEND_REACH * r[i] / w)))
+    if kind == "narrowing" and _turn(c, i, min(bend_reach, i, n - 1 - i)) < BEND_DEGREES:
+        # A straight arm up to its wrist (a leg up to its ankle) is two bones: a long
+        # tube before the first narrowing is cut halfway along first (unless the
+        # narrowing is a bent elbow's inner side).
+        mid = i // 2
+        thick = float(np.median(r[:i + 1]))
+        if (i + 0.5) * w >= LENGTH_RADII * thick and mid * w >= MIN_SEGMENT_RADII * r[mid] \
+                and profile.one_loop(mid):
+            i, kind = mid, "length"
     a = max(1, int(round(BEND_REACH * r[i] / w)))
     direction = c[min(n - 1, i + a)] - c[max(0, i - a)]
     norm = np.linalg.norm(direction)

@@ -146,12 +146,26 @@ def test_bent_tube_splits_at_the_bend():
 
 
 def test_narrowing_splits_a_straight_tube():
+    # (The wrist under LENGTH_RADII radii from the border along the dual graph, whose
+    # paths over this tube's thin faces are about 1.5 times the length.)
+    n = 60
+    z = np.linspace(0, 1.1, n)
+    radius = 0.12 - 0.05 * np.exp(-0.5 * ((z - 0.55) / 0.08) ** 2)  # a wrist at z = 0.55
+    tree, _ = tree_of_tube(radius, straight_axis(1.1, n), depth=2)
+    assert len(tree.parent) == 3 and tree.joints[1].kind == "narrowing"
+    assert abs(tree.joints[1].centre[2] - 0.55) < 0.06
+
+
+def test_long_straight_tube_is_cut_halfway_to_its_narrowing():
+    """A straight arm ten radii long up to its wrist: the elbow halfway, then the wrist."""
     n = 100
     z = np.linspace(0, 2.0, n)
     radius = 0.12 - 0.05 * np.exp(-0.5 * ((z - 1.2) / 0.08) ** 2)  # a wrist at z = 1.2
-    tree, _ = tree_of_tube(radius, straight_axis(2.0, n), depth=2)
-    assert len(tree.parent) == 3
-    assert abs(tree.joints[1].centre[2] - 1.2) < 0.06
+    tree, _ = tree_of_tube(radius, straight_axis(2.0, n), depth=3)
+    assert tree.parent.tolist() == [-1, 0, 1, 2]
+    assert [j.kind for j in tree.joints[1:]] == ["length", "narrowing"]
+    assert abs(tree.joints[1].centre[2] - 0.6) < 0.1
+    assert abs(tree.joints[2].centre[2] - 1.2) < 0.06
 
 
 def test_short_segments_split_at_both_bends():
