@@ -89,11 +89,11 @@ PARAMETERS = (
               tooltip="Weight of the face positions against the protrusion degree in the PCA "
                       "features; lower lets protrusion alone decide what sticks out",
               flag="--lambda", metavar="L", advanced=False),
-    # The part tree (core/part_tree.py). On the PSB development models the leaves score
-    # best at depth 2 (Rand index error 0.170 all, 0.112 limbs, against 0.184 and 0.118 at
-    # depth 1, 0.169 and 0.114 at depth 3, where the humans' hands split into fingers,
-    # which no human segmentation does), at half the cost of depth 3
-    # (python -m bench.evaluate --depth N).
+    # The part tree (core/part_tree.py). On the PSB development models the leaves at
+    # depth 2 score 0.168 all, 0.112 limbs (Rand index error, against 0.182 and 0.117 at
+    # depth 1; 0.166 and 0.112 at depth 3, worse there on Ant and Octopus, whose legs and
+    # tentacles it cuts into pieces no human segmentation has), at half the tree's cost
+    # of depth 3 (python -m bench.evaluate --depth N).
     Parameter("depth", int, default=2, low=1, high=8, soft_max=4, label="Depth",
               tooltip="Levels of the part tree: 1 finds the parts; 2 also splits each part at "
                       "its joints and into its own parts (a hand into fingers); more goes deeper",

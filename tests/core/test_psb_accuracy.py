@@ -27,10 +27,10 @@ MAX_WORSE_THAN_BEFORE = 0.01
 MAX_JAGGED_MEDIAN = 1.052
 MAX_JAGGED_P95 = 1.37
 # The part tree's leaves at the default depth 2 (the same runs): 0.168 all, 0.112 limbs;
-# Human 0.082, Fourleg 0.246, Armadillo 0.135, Teddy 0.093, each below level 1 (0.093,
+# Human 0.083, Fourleg 0.247, Armadillo 0.136, Teddy 0.093, each below level 1 (0.093,
 # 0.257, 0.151, 0.105); no category more than 0.01 worse than level 1 (the most: Ant
-# +0.004, Chair +0.002). (Issue 12b: the centre line's corners and the widening at a
-# neck's end; before them 0.169 all, 0.111 limbs.)
+# +0.003). (Issue 12b: the centre line's corners, the widening at a neck's end, the
+# halfway cut of long straight tubes; before them 0.169 all, 0.111 limbs.)
 TREE_DEPTH = 2
 MAX_LEAF_RI_ALL = 0.170
 MAX_LEAF_RI_LIMBS = 0.113
