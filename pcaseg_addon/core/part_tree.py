@@ -13,9 +13,11 @@ depth is then refined once, and its children in turn:
   corner of the centre line (of its Douglas-Peucker simplification, so that short upper
   arms and forearms are measured only along themselves) that turns by at least
   BEND_DEGREES (a steady curl, a tentacle's, is none). Only rings that are one loop count
-  (not the fingers of a palm, not the two arms of a mug's handle). The first joint from the border splits the node: the
-  node keeps the part before it, a child takes the rest (so a limb is a chain, as bones
-  are: upper arm -> forearm -> hand).
+  (not the fingers of a palm, not the two arms of a mug's handle). A straight tube
+  LENGTH_RADII long up to its first narrowing is cut halfway first (a straight elbow or
+  knee). The first joint from the border splits the node: the node keeps the part before
+  it, a child takes the rest (so a limb is a chain, as bones are: upper arm -> forearm ->
+  hand).
 - **Into salient parts** (a hand's fingers, a head's ears), when it has no joint: the same
   pipeline runs on the node's faces with the node in the role of the body. A part found
   there is kept only if it is salient at this scale: it does not touch the node's border

@@ -177,7 +177,8 @@ def test_short_segments_split_at_both_bends():
     k = int(np.searchsorted(s, 0.8))  # ... and another 0.35 further on, the other way
     direction = (first[-1] - first[k]) / np.linalg.norm(first[-1] - first[k])
     turn = np.radians(-50)
-    rotated = np.array([[np.cos(turn), 0, np.sin(turn)], [0, 1, 0], [-np.sin(turn), 0, np.cos(turn)]])
+    rotated = np.array([[np.cos(turn), 0, np.sin(turn)], [0, 1, 0],
+                        [-np.sin(turn), 0, np.cos(turn)]])
     axis = first.copy()
     axis[k:] = first[k] + (first[k:] - first[k]) @ rotated.T
     tree, _ = tree_of_tube(np.full(n, 0.1), axis, depth=3)
@@ -192,7 +193,8 @@ def test_neck_splits_where_the_head_widens():
     before the neck), a widening where the head begins."""
     n = 120
     z = np.linspace(0, 1.6, n)
-    radius = np.where(z < 0.6, 0.1, 0.1 + 0.15 * np.sin(np.clip((z - 0.6) / 1.0, 0, 1) * np.pi) ** 0.5)
+    head = np.sin(np.clip(z - 0.6, 0, 1) * np.pi) ** 0.5
+    radius = np.where(z < 0.6, 0.1, 0.1 + 0.15 * head)
     # (64 around: with 24 the head's faces are thin slivers, and geodesics over them
     # are too long for the perimeter dA/dt to show the head's width.)
     tree, _ = tree_of_tube(radius, straight_axis(1.6, n), depth=2, around=64)
