@@ -42,10 +42,11 @@ MAX_JAGGED_P95 = 1.16
 # 0.257, 0.151, 0.105); no category more than 0.01 worse than level 1 (the most: Ant
 # +0.003). (Issue 12b: the centre line's corners, the widening at a neck's end, the
 # halfway cut of long straight tubes; before them 0.169 all, 0.111 limbs.) The second
-# round of issue 11 (borders) measured 0.168 and 0.110 on the tree before issue 12b.
+# round of issue 11 (borders) measured 0.168 and 0.110 on the tree before issue 12b, 0.166
+# and 0.110 with it (Human 0.082, Fourleg 0.245, Armadillo 0.129, Teddy 0.089).
 TREE_DEPTH = 2
-MAX_LEAF_RI_ALL = 0.170
-MAX_LEAF_RI_LIMBS = 0.113
+MAX_LEAF_RI_ALL = 0.167
+MAX_LEAF_RI_LIMBS = 0.111
 LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy")
 MAX_LEAVES_WORSE = 0.01
 
