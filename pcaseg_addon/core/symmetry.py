@@ -32,10 +32,10 @@ def reflect(points, plane):
     return points - 2.0 * (points @ normal - offset)[:, None] * normal
 
 
-def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE):
+def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1):
     """(plane, mirror) or (None, None): the principal plane whose mirror image of the
     centroids lies nearest to them, if it passes, and for every face the index of the face
-    nearest to its mirror image."""
+    nearest to its mirror image. `workers`: threads for the nearest-neighbour queries."""
     if len(centroid) < 8 or area.sum() <= 0:
         return None, None
     w = area / area.sum()
@@ -43,20 +43,67 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE):
     rel = centroid - centre
     _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
     tree = cKDTree(centroid)
-    spacing = np.maximum(tree.query(centroid, k=2)[0][:, 1], 1e-300)
-    best = (np.inf, None, None)
-    for normal in axes.T:
-        plane = np.r_[normal, normal @ centre]
-        gap, mirror = tree.query(reflect(centroid, plane))
-        if w @ gap < best[0]:
-            best = (w @ gap, plane, mirror, gap)
-    _, plane, mirror, gap = best
-    relative = gap / spacing
+    spacing = np.maximum(tree.query(centroid, k=2, workers=workers)[0][:, 1], 1e-300)
+    planes = [np.r_[normal, normal @ centre] for normal in axes.T]
+    images = [reflect(centroid, plane) for plane in planes]
+    gaps, nearest, far = map(list, zip(*(_mirror_gaps(tree, image, tolerance * spacing, workers)
+                                         for image in images)))
+    passes = [_passes(gap / spacing, w, tolerance) for gap in gaps]
+    if not any(passes):
+        return None, None
+    # The plane is the one of the least mean gap (exact), kept if it passes. A face beyond
+    # its bound is exact on the planes that pass (few such faces there); on the others an
+    # approximate gap (at most twice the true one) shows whether the plane could still have
+    # the least mean, and only then is made exact.
+    for i in np.flatnonzero(passes).tolist():
+        _exact(tree, images[i], gaps[i], nearest[i], far[i], workers)
+    least = min(w @ gaps[i] for i in np.flatnonzero(passes).tolist())
+    mean = []
+    for i in range(len(planes)):
+        if far[i].any():
+            approx, _ = tree.query(images[i][far[i]], eps=1.0, workers=workers)
+            lower = w[~far[i]] @ gaps[i][~far[i]] + 0.5 * (w[far[i]] @ approx)
+            if lower > least * (1 + 1e-9):
+                mean.append(np.inf)
+                continue
+            _exact(tree, images[i], gaps[i], nearest[i], far[i], workers)
+        mean.append(w @ gaps[i])
+    best = int(np.argmin(mean))
+    if not passes[best]:
+        return None, None
+    return planes[best], nearest[best]
+
+
+def _passes(relative, w, tolerance):
+    """Whether 95 % of the area lies within `tolerance` of its mirror image (relative gaps;
+    inf where only known to be beyond)."""
     order = np.argsort(relative)
     p95 = relative[order][min(np.searchsorted(np.cumsum(w[order]), 0.95), len(order) - 1)]
-    if not p95 <= tolerance:
-        return None, None
-    return plane, mirror
+    return bool(p95 <= tolerance)
+
+
+def _exact(tree, points, gap, index, far, workers):
+    """Fill in the exact nearest neighbours of the `far` points (in place)."""
+    if far.any():
+        gap[far], index[far] = tree.query(points[far], workers=workers)
+        far[:] = False
+
+
+def _mirror_gaps(tree, points, within, workers):
+    """(gap, index, far): each point's distance to its nearest tree point and that point's
+    index where the distance is at most `within` (per point); elsewhere (`far`) inf.
+    A mirror image inside a body is about as far from much of the surface, so its exact
+    query visits most of the tree (at 300k faces 24 s for three planes, at 1M minutes);
+    the tolerance only needs the near ones."""
+    gap = np.full(len(points), np.inf)
+    index = np.zeros(len(points), np.int64)
+    # One bounded query per doubling of the spacing (scipy takes one bound per query).
+    group = np.floor(np.log2(within / within.min())).astype(np.int64)
+    for g in np.unique(group).tolist():
+        rows = np.flatnonzero(group == g)
+        gap[rows], index[rows] = tree.query(points[rows], distance_upper_bound=within[rows].max(),
+                                            workers=workers)
+    return gap, index, ~np.isfinite(gap)
 
 
 def symmetrise_parts(labels, area, mirror):
