@@ -1,6 +1,7 @@
-"""Seconds per core stage, peak memory and Blender-side overhead, at 10k to 1M faces.
+"""Seconds on one core and on all cores, per stage, peak memory, the longest gap between
+progress reports, the part tree, the armature and Blender-side overhead, at 100k to 2M faces.
 
-    python -m bench.benchmark [--sizes 10k,100k,300k,1M] [--exact] [--repeat 3]
+    python -m bench.benchmark [--sizes 100k,300k,1M,2M] [--exact] [--repeat 3]
                               [--depth 2] [--no-blender] [--json OUT.json]
 
 Every size runs in fresh subprocesses (one for the core, one with bpy for the Blender
@@ -9,11 +10,13 @@ side), so that peak memory is the peak of that size alone. Meshes are real meshe
 of real meshes (done here in numpy). The core is timed ``--repeat`` times and the fastest
 run is shown (the machine is shared: take the best). Printed:
 
-- per size: seconds of input preparation (``prepare``: checking, welding, face geometry
+- per size, with one core and with all of them in the same run (their ratio is the figure
+  that counts on a shared machine), the labels compared between the two: seconds of input preparation (``prepare``: checking, welding, face geometry
   and the other work decompose() does outside its named stages, i.e. wall time minus the
   stages) and of every stage of ``DecomposeResult.stage_seconds``, the total (wall time of
   decompose()), the peak resident memory of decompose() (VmHWM, reset just before it),
-  the number of parts found;
+  the number of parts found, the longest time between two progress reports (the
+  longest the Blender UI waits for a sign of life and a chance to cancel);
 - the growth exponent log(t2/t1) / log(m2/m1) between successive sizes and from the size
   nearest 100k to the one nearest 1M;
 - with ``--exact``: the exact all-pairs protrusion sum (Eq. 4 over every face pair) next
@@ -21,8 +24,9 @@ run is shown (the machine is shared: take the best). Printed:
   its seconds and the approximation's max relative error. Up to ``--exact-limit`` faces
   the full sum is computed; above, the exact sum at a sample of faces (random ones plus
   the approximation's minimum and maximum), with the full sum's seconds extrapolated;
-- with ``--depth N`` (default 2): decompose(depth=N) on the same mesh, its seconds, the
-  part tree's own, the nodes it made and the ratio to depth 1;
+- with ``--depth N`` (default 2): decompose(depth=N) on the same mesh (one run per number
+  of cores), its seconds, the part tree's own, the nodes it made, the ratio to depth 1, and
+  the armature core.rig.build_rig makes from that tree;
 - Blender-side overhead (bpy from this interpreter, the add-on's own functions): reading
   the mesh out of Blender (``mesh_data.read_object`` and the faces array) and writing every
   output back (``run.write_result`` with all outputs), in Object Mode.
@@ -50,8 +54,9 @@ SIZES = {
     "200k": ("extra/dragon.ply", 0),  # Stanford dragon, 200,000 faces
     "300k": ("extra/stanford-bunny.obj", 1),  # 69,451 x 4 = 277,804 faces
     "1M": ("extra/stanford-bunny.obj", 2),  # 69,451 x 16 = 1,111,216 faces
+    "2M": ("extra/ogre.obj", 2),  # 124,008 x 16 = 1,984,128 faces
 }
-DEFAULT_SIZES = "10k,100k,200k,300k,1M"
+DEFAULT_SIZES = "100k,300k,1M,2M"
 STAGES = ("prepare", "smoothing", "dual_graph", "protrusion", "pca", "labelling", "boolean",
           "boundary", "tree")
 ALL_OUTPUTS = {"vertex_groups", "materials", "face_sets", "face_masks", "analysis", "plots"}
@@ -124,46 +129,63 @@ def peak_mb():
 
 # --- workers (run in a subprocess each) ----------------------------------------------------
 
-def core_worker(name, repeat, exact, exact_limit, samples, depth=1):
+def _timed(vertices, faces, **kwargs):
+    """(seconds, result, longest gap between progress reports, peak MB) of one decompose()."""
     from pcaseg_addon.core import decompose
 
+    resettable = reset_peak()
+    last = [0.0, 0.0]  # the last report's time, the longest gap so far
+
+    def progress(fraction, stage):
+        now = time.perf_counter()
+        last[1] = max(last[1], now - last[0])
+        last[0] = now
+
+    t0 = last[0] = time.perf_counter()
+    result = decompose(vertices, faces, progress=progress, **kwargs)
+    wall = time.perf_counter() - t0
+    gap = max(last[1], time.perf_counter() - last[0])
+    return wall, result, gap, peak_mb() if resettable else None
+
+
+def core_worker(name, repeat, exact, exact_limit, samples, depth=1, cores=(1, 0)):
+    """Per number of cores (0: all): the best of `repeat` decompose(depth=1) runs, the
+    longest gap between progress reports over all of them, the peak, then the part tree
+    (decompose(depth)) and the armature on it."""
+    from pcaseg_addon.core.cores import available
+    from pcaseg_addon.core.rig import build_rig
+
     vertices, faces, label = load_size(name)
-    out = dict(size=name, mesh=label, faces=len(faces))
-    runs = []
-    for i in range(repeat):
-        resettable = reset_peak()
-        base = _status_kb("VmRSS") or 0
-        first = []  # seconds to the first progress report (what the UI shows first)
-
-        def progress(fraction, stage):
-            if not first:
-                first.append(time.perf_counter() - t0)
-
-        t0 = time.perf_counter()
-        result = decompose(vertices, faces, progress=progress)
-        wall = time.perf_counter() - t0
-        stages = dict(result.stage_seconds)
-        stages["prepare"] = max(wall - sum(stages.values()), 0.0)
-        runs.append(dict(total=wall, stages=stages, parts=result.n_parts, first_progress=first[0],
-                         peak_mb=peak_mb() if resettable or i == 0 else None,
-                         base_mb=base / 1024))
-        del result
-    best = min(runs, key=lambda r: r["total"])
-    out.update(best)
-    out["peak_mb"] = max(r["peak_mb"] or 0 for r in runs)
-    out["all_totals"] = [r["total"] for r in runs]
-    if depth > 1:
-        # The part tree on top: the same mesh decomposed to `depth` levels, best of the repeats.
-        tree_runs = []
+    out = dict(size=name, mesh=label, faces=len(faces), runs={})
+    labels = {}
+    for n in cores:
+        n = n or available()
+        runs = []
         for _ in range(repeat):
-            t0 = time.perf_counter()
-            result = decompose(vertices, faces, depth=depth)
-            tree_runs.append((time.perf_counter() - t0, result.stage_seconds["tree"],
-                              len(result.parent)))
+            wall, result, gap, peak = _timed(vertices, faces, depth=1, cores=n)
+            stages = dict(result.stage_seconds)
+            stages["prepare"] = max(wall - sum(stages.values()), 0.0)
+            runs.append(dict(total=wall, stages=stages, parts=result.n_parts, gap=gap,
+                             peak_mb=peak))
+            labels.setdefault(n, []).append(result.labels)
             del result
-        total, tree, nodes = min(tree_runs)
-        out["tree"] = dict(depth=depth, total=total, tree=tree, nodes=nodes,
-                           ratio=total / best["total"])
+        best = dict(min(runs, key=lambda r: r["total"]))
+        best["gap"] = max(r["gap"] for r in runs)
+        best["peak_mb"] = max(r["peak_mb"] or 0 for r in runs)
+        best["all_totals"] = [r["total"] for r in runs]
+        if depth > 1:
+            wall, result, gap, peak = _timed(vertices, faces, depth=depth, cores=n)
+            labels[n].append(result.leaves)
+            t0 = time.perf_counter()
+            rig = build_rig(vertices, faces, result.leaves, result.parent, result.joints)
+            best["tree"] = dict(depth=depth, total=wall, tree=result.stage_seconds["tree"],
+                                nodes=len(result.parent), gap=gap, peak_mb=peak,
+                                armature=time.perf_counter() - t0, bones=len(rig.names))
+            del result, rig
+        out["runs"][n] = best
+    first = labels[min(labels)]
+    out["same_labels"] = all(len(v) == len(first) and all(np.array_equal(a, b) for a, b in zip(v, first))
+                             for v in labels.values())
     if exact:
         out["exact"] = exact_check(vertices, faces, exact_limit, samples)
     return out
@@ -280,27 +302,45 @@ def _fmt(x, width=7, digits=2):
     return f"{x:{width}.{digits}f}" if isinstance(x, (int, float)) else f"{'-':>{width}}"
 
 
+def _modes(row):
+    """(one-core run, all-cores run, all-cores count) of a core row."""
+    runs = {int(k): v for k, v in row["runs"].items()}
+    return runs[min(runs)], runs[max(runs)], max(runs)
+
+
 def print_core(rows):
-    head = ["size", "mesh", "faces"] + list(STAGES) + ["total", "peak MB", "parts"]
     short = dict(dual_graph="dual", protrusion="protr", labelling="label", boundary="bound",
                  smoothing="smooth", boolean="bool", prepare="prep")
-    print("Core, seconds per stage (best of the repeats)")
-    print(f"{'size':>5} {'mesh':<24} {'faces':>9} " + " ".join(f"{short.get(s, s):>6}" for s in STAGES)
-          + f" {'total':>7} {'peak MB':>8} {'parts':>5} {'1st progress':>12}")
-    del head
+    ok = [r for r in rows if "error" not in r]
+    n_all = _modes(ok[0])[2] if ok else 0
+    print(f"Core, depth 1, best of the repeats: one core and all {n_all} side by side "
+          "(ratio = one core / all cores)")
+    print(f"{'size':>5} {'mesh':<24} {'faces':>9} {'1 core s':>8} {'all s':>7} {'ratio':>5} "
+          f"{'peak MB 1/all':>13} {'longest gap s 1/all':>19} {'parts':>5} {'same labels':>11}")
     for r in rows:
         if "error" in r:
             print(f"{r['size']:>5} error: {r['error']}")
             continue
-        st = r["stages"]
-        print(f"{r['size']:>5} {r['mesh']:<24} {r['faces']:>9,} "
-              + " ".join(_fmt(st.get(s), 6) for s in STAGES)
-              + f" {_fmt(r['total'])} {r['peak_mb']:>8.0f} {r['parts']:>5} {_fmt(r['first_progress'], 12)}")
+        one, every, _ = _modes(r)
+        print(f"{r['size']:>5} {r['mesh']:<24} {r['faces']:>9,} {_fmt(one['total'], 8)} "
+              f"{_fmt(every['total'])} {one['total'] / every['total']:>5.2f} "
+              f"{one['peak_mb']:>6.0f}/{every['peak_mb']:<6.0f} "
+              f"{one['gap']:>9.2f}/{every['gap']:<9.2f} {every['parts']:>5} "
+              f"{'yes' if r['same_labels'] else 'NO':>11}")
+    print()
+    print("Seconds per stage (all cores; prep: wall time outside the named stages)")
+    print(f"{'size':>5} {'faces':>9} " + " ".join(f"{short.get(s, s):>6}" for s in STAGES[:-1])
+          + f" {'total':>7}")
+    for r in ok:
+        st = _modes(r)[1]["stages"]
+        print(f"{r['size']:>5} {r['faces']:>9,} " + " ".join(_fmt(st.get(s), 6) for s in STAGES[:-1])
+              + f" {_fmt(_modes(r)[1]['total'])}")
 
 
-def growth(rows):
-    """(from, to, exponent) between successive sizes, and from ~100k to ~1M faces."""
-    ok = [r for r in rows if "error" not in r]
+def growth(rows, mode=1):
+    """(from, to, exponent) between successive sizes, and from ~100k to ~1M faces, of the
+    one-core (mode 0) or all-cores (mode 1) totals."""
+    ok = [dict(r, total=_modes(r)[mode]["total"]) for r in rows if "error" not in r]
     out = [(a["size"], b["size"], _exponent(a, b)) for a, b in zip(ok, ok[1:])]
     near = [min(ok, key=lambda r: abs(math.log(r["faces"] / t)), default=None) for t in (1e5, 1e6)]
     a, b = near
@@ -318,11 +358,11 @@ def _exponent(a, b):
 def print_report(core, blender, exact):
     print_core(core)
     print()
-    ex = growth(core)
-    if ex:
-        print("Growth exponent of the core total, log(t2/t1) / log(m2/m1):")
-        for a, b, e in ex:
-            print(f"  {a:>5} -> {b:<5} {e:5.2f}")
+    one, every = growth(core, 0), growth(core, 1)
+    if one:
+        print("Growth exponent of the core total, log(t2/t1) / log(m2/m1), one core / all cores:")
+        for (a, b, e1), (_, _, e2) in zip(one, every):
+            print(f"  {a:>5} -> {b:<5} {e1:5.2f} / {e2:5.2f}")
         print()
     if exact:
         print("Protrusion: the approximation (default base patches) vs the exact all-pairs sum "
@@ -342,16 +382,22 @@ def print_report(core, blender, exact):
         if any(r.get("exact", {}).get("extrapolated") for r in core):
             print("  * extrapolated from the sampled rows")
         print()
-    trees = [r for r in core if r.get("tree")]
+    trees = [r for r in core if "error" not in r and _modes(r)[1].get("tree")]
     if trees:
-        print("The part tree: decompose(depth=N) against depth 1 (best of the repeats)")
-        print(f"{'size':>5} {'faces':>9} {'depth':>5} {'depth 1 s':>9} {'depth N s':>9} "
-              f"{'tree s':>7} {'nodes':>5} {'ratio':>6}")
+        t0 = _modes(trees[0])[1]["tree"]
+        print(f"The part tree (decompose(depth={t0['depth']}), one run) and the armature on it "
+              "(core.rig.build_rig), one core / all cores")
+        print(f"{'size':>5} {'faces':>9} {'depth N s':>13} {'tree s':>11} {'nodes':>5} "
+              f"{'x depth 1':>9} {'armature s':>11} {'bones':>5} {'peak MB':>11} "
+              f"{'longest gap s':>13}")
         for r in trees:
-            t = r["tree"]
-            print(f"{r['size']:>5} {r['faces']:>9,} {t['depth']:>5} {_fmt(r['total'], 9)} "
-                  f"{_fmt(t['total'], 9)} {_fmt(t['tree'])} {t['nodes']:>5} {t['ratio']:>6.2f}")
-        print("  target: depth 2 at most 1.5 x depth 1 at 100k faces")
+            (o, a, _) = _modes(r)
+            to, ta = o["tree"], a["tree"]
+            print(f"{r['size']:>5} {r['faces']:>9,} {to['total']:>6.2f}/{ta['total']:<6.2f} "
+                  f"{to['tree']:>5.2f}/{ta['tree']:<5.2f} {ta['nodes']:>5} "
+                  f"{ta['total'] / a['total']:>9.2f} {to['armature']:>5.2f}/{ta['armature']:<5.2f} "
+                  f"{ta['bones']:>5} {to['peak_mb']:>5.0f}/{ta['peak_mb']:<5.0f} "
+                  f"{to['gap']:>6.2f}/{ta['gap']:<6.2f}")
         print()
     if blender:
         print("Blender-side overhead (bpy, Object Mode): read mesh + write all outputs, seconds")
@@ -362,8 +408,9 @@ def print_report(core, blender, exact):
                 continue
             print(f"{r['size']:>5} {r['faces']:>9,} {_fmt(r['read'])} {_fmt(r['write'])} {_fmt(r['overhead'], 9)}")
         print()
-    print("Targets: 100k core <= 1.5 s, Blender overhead <= 0.5 s; 1M core <= 15 s, "
-          "peak <= 3 GB; growth 100k -> 1M <= 1.15")
+    print("Targets: 100k <= 0.9 s; 1M <= 10 s with all cores, <= 14 s with one, all cores >= 1.6x "
+          "faster; longest gap <= 0.25 s; labels the same; Blender read + write at 1M <= 1.0 s")
+    print(f"Load average (1, 5, 15 min) at the end: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 def main(argv=None):
@@ -401,7 +448,9 @@ def main(argv=None):
                       "--depth", str(args.depth), *extra])
         row.setdefault("size", s)
         core.append(row)
-        print(f"[{s}] core {row.get('total', float('nan')):.2f} s", file=sys.stderr, flush=True)
+        totals = " / ".join(f"{r['total']:.2f}" for r in row.get("runs", {}).values())
+        print(f"[{s}] core {totals or row.get('error')} s, load {os.getloadavg()[0]:.2f}",
+              file=sys.stderr, flush=True)
         if not args.no_blender:
             brow = _spawn(["--worker", "blender", "--sizes", s, "--repeat", str(args.repeat)])
             brow.setdefault("size", s)

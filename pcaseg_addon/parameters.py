@@ -126,6 +126,14 @@ PARAMETERS = (
               tooltip="Half-width of the skin weights' smooth blend on each side of a joint, "
                       "in joint radii (for Create Armature and Smooth Skin Weights)",
               flag="--blend-width", metavar="W"),
+    # How many of the machine's cores the core may use (core/cores.py: the patch graph's
+    # Dijkstras in worker processes, the mirror test's queries on threads); the labels do
+    # not depend on it. Unset: all of them. A folder batch shares them out between its
+    # workers (one each when there are as many workers as cores).
+    Parameter("cores", int, low=1, high=1024, label="Cores",
+              tooltip="How many processor cores the analysis may use",
+              flag="--cores", metavar="N", panel_default=1,
+              auto_toggle=("use_all_cores", "All Cores", "Use every core of this computer")),
     # Options only code sets (decompose(..., cut="zero")): the presets' differences.
     Parameter("cut", str, presets=dict(default="neck", paper="zero"),
               choices=(("neck", "", ""), ("merge", "", ""), ("zero", "", ""))),

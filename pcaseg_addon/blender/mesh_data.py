@@ -39,8 +39,17 @@ def _arrays(mesh, positions=None):
         positions = np.empty(n * 3, np.float32)
         mesh.vertices.foreach_get("co", positions)
     loop_start = np.empty(m, np.int32)
-    loop_total = np.empty(m, np.int32)
     mesh.polygons.foreach_get("loop_start", loop_start)
+    corner_vert = mesh.attributes.get(".corner_vert") if bpy.app.version >= (4, 0, 0) else None
+    if corner_vert is not None:
+        # From 4.0 each face's corners follow the previous face's, and the corners' vertices
+        # are an attribute (read at twice the speed of the loops' vertex_index).
+        loop_vertex = np.empty(c, np.int32)
+        corner_vert.data.foreach_get("value", loop_vertex)
+        face_start = np.append(loop_start, c).astype(np.int64)
+        return MeshArrays(positions.reshape(-1, 3).astype(np.float64),
+                          loop_vertex.astype(np.int64), face_start)
+    loop_total = np.empty(m, np.int32)
     mesh.polygons.foreach_get("loop_total", loop_total)
     loop_vertex = np.empty(c, np.int32)
     mesh.loops.foreach_get("vertex_index", loop_vertex)

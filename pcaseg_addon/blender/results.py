@@ -321,13 +321,33 @@ def _material(name, label):
 def _write_materials(obj, state, labels):
     mesh = obj.data
     state.had_material_index = "material_index" in mesh.attributes
-    previous = np.empty(len(mesh.polygons), np.int32)
-    mesh.polygons.foreach_get("material_index", previous)
+    previous = _material_indices(mesh)
     _write(mesh, PREV_MATERIAL, "INT", previous)
     state.n_user_slots = len(mesh.materials)
     for part in state.parts:
         mesh.materials.append(_material(part.name, part.label))
-    mesh.polygons.foreach_set("material_index", labels + state.n_user_slots)
+    _set_material_indices(mesh, (labels + state.n_user_slots).astype(np.int32))
+
+
+def _material_indices(mesh):
+    """Every face's material index (0 where the mesh has none)."""
+    if bpy.app.version >= (4, 0, 0):  # an attribute: read at a fraction of the polygons' cost
+        attr = mesh.attributes.get("material_index")
+        if attr is None:
+            return np.zeros(len(mesh.polygons), np.int32)
+        return face_values(mesh, "material_index")
+    previous = np.empty(len(mesh.polygons), np.int32)
+    mesh.polygons.foreach_get("material_index", previous)
+    return previous
+
+
+def _set_material_indices(mesh, values):
+    if bpy.app.version >= (4, 0, 0):
+        attr = mesh.attributes.get("material_index") or mesh.attributes.new(
+            "material_index", "INT", "FACE")
+        attr.data.foreach_set("value", values)
+    else:
+        mesh.polygons.foreach_set("material_index", values)
 
 
 # --- rename ------------------------------------------------------------------------------
@@ -440,7 +460,7 @@ def _clear_materials(obj, state):
     for index in reversed(range(state.n_user_slots, len(mesh.materials))):
         if _is_own(mesh.materials[index]):
             removed.append(mesh.materials.pop(index=index))
-    mesh.polygons.foreach_set("material_index", previous)
+    _set_material_indices(mesh, previous)
     if not state.had_material_index:
         _remove(mesh, "material_index")
     _remove(mesh, PREV_MATERIAL)

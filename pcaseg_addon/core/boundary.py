@@ -12,6 +12,8 @@ goes once around the part. If anything about a band is not an annulus, that band
 as it was.
 """
 
+import functools
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
@@ -43,18 +45,20 @@ def edge_cut_costs(graph, vertices, centroid, normal):
 def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH,
                      progress=None):
     """Return new labels where every part's border to the body is a shortest separating loop.
-    `progress(fraction)` is called after each part."""
+    `progress(fraction)` is called after each part and between the steps of one."""
     labels = labels.copy()
     cost, length = edge_cut_costs(graph, vertices, centroid, normal)
     n_parts = int(labels.max())
     for part in range(1, n_parts + 1):
-        clean_part_border(labels, part, graph, cost, length, band_width)
+        tick = None if progress is None else functools.partial(progress, (part - 1) / n_parts)
+        clean_part_border(labels, part, graph, cost, length, band_width, tick)
         if progress is not None:
             progress(part / n_parts)
     return labels
 
 
-def clean_part_border(labels, part, graph, cost, length, band_width):
+def clean_part_border(labels, part, graph, cost, length, band_width, tick=None):
+    tick = tick or _no_tick
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     la, lb = labels[fa], labels[fb]
@@ -71,8 +75,10 @@ def clean_part_border(labels, part, graph, cost, length, band_width):
     )
     seeds = np.unique(np.r_[fa[border], fb[border]])
     reach = band_width * radius
+    tick()
     dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
                             limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
+    tick()
     band = movable & np.where(labels == part, dist <= reach * INWARD_SHARE,
                               dist <= reach * OUTWARD_SHARE)
     inside = (labels == part) & ~band
@@ -80,15 +86,21 @@ def clean_part_border(labels, part, graph, cost, length, band_width):
     if not inside.any() or not outside.any():
         return
     n_comp, comp = csgraph.connected_components(_face_subgraph(graph, band, m), directed=False)
+    tick()
     # Every face outside the band is a component of its own: visit only the band's
     # components with at least two faces (one pass, not one mask per component).
     size = np.bincount(comp[band], minlength=n_comp)
     for c in np.flatnonzero(size >= 2).tolist():
         members = band & (comp == c)
-        _cut_band(labels, part, members, inside, outside, graph, cost)
+        _cut_band(labels, part, members, inside, outside, graph, cost, tick)
+        tick()
 
 
-def _shortest_loop(sheets, sources, nv):
+def _no_tick():
+    pass
+
+
+def _shortest_loop(sheets, sources, nv, tick=_no_tick):
     """(i, length, predecessors) of the first source whose loop (the path from it on sheet 0
     to itself on sheet 1) is shortest, as argmin over one Dijkstra per source would give.
 
@@ -105,6 +117,7 @@ def _shortest_loop(sheets, sources, nv):
     while True:
         d, p = csgraph.dijkstra(sheets, directed=True, indices=int(sources[i]),
                                 return_predecessors=True)
+        tick()
         done[i] = True
         loop[i] = d[sources[i] + nv]
         if loop[i] < best_len:
@@ -132,7 +145,7 @@ def _face_subgraph(graph, mask, m, blocked=None):
     return sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(m, m)).tocsr()
 
 
-def _cut_band(labels, part, band, inside, outside, graph, cost):
+def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     region = band | inside | outside
@@ -153,8 +166,10 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
          (np.r_[fa[seam_edges], fb[seam_edges]], np.r_[fb[seam_edges], fa[seam_edges]])),
         shape=(m, m),
     )
+    tick()
     dist, pred = csgraph.dijkstra(seam_graph, directed=True, indices=start,
                                   return_predecessors=True)
+    tick()
     reached_outside = np.flatnonzero(outside & np.isfinite(dist))
     if not len(reached_outside):
         return
@@ -165,6 +180,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     keys = np.minimum(fa, fb).astype(np.int64) * m + np.maximum(fa, fb)
     step_keys = np.minimum(path[:-1], path[1:]).astype(np.int64) * m + np.maximum(path[:-1], path[1:])
     crossed = np.flatnonzero(np.isin(keys, step_keys))
+    tick()
 
     # Two-sheeted edge graph over the vertices of the band's usable edges.
     ue = np.flatnonzero(usable)
@@ -184,7 +200,8 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     sources = np.unique(np.r_[la[flips], lb[flips]])
     if not len(sources):
         return
-    best, best_len, pred = _shortest_loop(sheets, sources, nv)
+    tick()
+    best, best_len, pred = _shortest_loop(sheets, sources, nv, tick)
     if not np.isfinite(best_len):
         return
     node = int(sources[best] + nv)
@@ -199,6 +216,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     cut = np.zeros(len(fa), bool)
     cut[ue[np.isin(edge_keys, loop_keys)]] = True
 
+    tick()
     # Faces still connected to the part's interior without crossing the loop join the part.
     n_comp, comp = csgraph.connected_components(
         _face_subgraph(graph, region, m, blocked=cut), directed=False)

@@ -27,7 +27,7 @@ class DualGraph:
         return csgraph.connected_components(self.matrix, directed=False)
 
 
-def face_edge_pairs(mesh):
+def face_edge_pairs(mesh, tick=None):
     """For every pair of faces sharing a mesh edge: (face_a, face_b, vertex_a, vertex_b,
     consistent), consistent meaning the faces are oriented alike across the edge.
 
@@ -38,6 +38,8 @@ def face_edge_pairs(mesh):
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     key = lo * np.int64(len(mesh.vertices)) + hi
     order = np.argsort(key, kind="stable")
+    if tick is not None:
+        tick()
     key_sorted = key[order]
     sizes = mesh.face_size
     if len(sizes) and np.all(sizes == sizes[0]):
@@ -68,9 +70,12 @@ def face_edge_pairs(mesh):
     return fa, fb, lo[c1], hi[c1], consistent, n_boundary, n_nonmanifold
 
 
-def build_dual_graph(mesh, vertices, centroid):
-    """Dual graph weighted by centroid -> shared-edge midpoint -> centroid lengths."""
-    fa, fb, va, vb, consistent, n_boundary, n_nonmanifold = face_edge_pairs(mesh)
+def build_dual_graph(mesh, vertices, centroid, tick=None):
+    """Dual graph weighted by centroid -> shared-edge midpoint -> centroid lengths;
+    `tick()` is called between the steps."""
+    tick = tick or (lambda: None)
+    fa, fb, va, vb, consistent, n_boundary, n_nonmanifold = face_edge_pairs(mesh, tick)
+    tick()
     mid = 0.5 * (vertices[va] + vertices[vb])
     weight = np.linalg.norm(centroid[fa] - mid, axis=1) + np.linalg.norm(mid - centroid[fb], axis=1)
     # Relative to the mesh's own scale, so that a tiny mesh keeps its geometry.
@@ -81,6 +86,7 @@ def build_dual_graph(mesh, vertices, centroid):
     m = mesh.n_faces
     pair = lo * np.int64(m) + hi
     order = np.argsort(pair, kind="stable")
+    tick()
     pair_key = pair[order]
     if len(order) > 1 and np.any(pair_key[1:] == pair_key[:-1]):
         # Rare (faces sharing two edges): order each pair's copies by weight too.
@@ -89,6 +95,7 @@ def build_dual_graph(mesh, vertices, centroid):
     first = order[np.r_[True, pair_key[1:] != pair_key[:-1]]] if len(order) else order
     fa, fb, va, vb, weight = fa[first], fb[first], va[first], vb[first], weight[first]
     consistent = consistent[first]
+    tick()
     matrix = sp.csr_matrix(
         (np.r_[weight, weight], (np.r_[fa, fb], np.r_[fb, fa])), shape=(m, m)
     )

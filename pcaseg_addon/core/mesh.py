@@ -101,13 +101,15 @@ def flatten_faces(faces, face_sizes=None):
     return flat.astype(np.int64), face_start
 
 
-def prepare_mesh(vertices, faces, face_sizes=None):
+def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     """Check the input and return a welded PolygonMesh for the analysis, and per-face validity.
 
     Faces with fewer than 3 distinct vertices are kept out of the analysis (``valid`` False);
     they get the label of the nearest valid face afterwards. Vertices at identical positions
     are welded for the analysis only, so that triangle soups become connected surfaces.
+    `tick()` is called between the steps.
     """
+    tick = tick or (lambda: None)
     try:
         vertices = np.asarray(vertices, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -140,8 +142,10 @@ def prepare_mesh(vertices, faces, face_sizes=None):
         messages.append(f"{loose} loose vertices (in no face) were ignored.")
 
     # Weld coincident vertices (exact positions), for the analysis only.
+    tick()
     used_idx = np.flatnonzero(used)
     unique_pos, inverse = unique_rows(vertices[used_idx])
+    tick()
     welded_of = np.full(len(vertices), -1, np.int64)
     welded_of[used_idx] = inverse
     n_welded = len(used_idx) - len(unique_pos)
@@ -166,6 +170,7 @@ def prepare_mesh(vertices, faces, face_sizes=None):
     if not valid.any():
         raise MeshError("Every face is degenerate (fewer than 3 distinct vertices).")
     keep_corner &= valid[corner_face]
+    tick()
     new_start = np.concatenate([[0], np.cumsum(kept_sizes[valid])]).astype(np.int64)
     mesh = PolygonMesh(unique_pos, canonical_rotation(corners[keep_corner], new_start),
                        new_start, messages)

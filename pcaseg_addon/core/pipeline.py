@@ -9,6 +9,7 @@ from scipy.spatial import cKDTree
 
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
+from .cores import Cores, available
 from .dual_graph import DualGraph, build_dual_graph, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
@@ -81,6 +82,13 @@ def expected_work(n_vertices, n_faces, iterations, n_base, boundary_cleanup, dep
     return {stage: w / total for stage, w in work.items()}
 
 
+def _preparing(progress):
+    def tick():
+        if progress(0.0, "preparing") is False:
+            raise Cancelled("Cancelled before the smoothing.")
+    return tick
+
+
 class _Progress:
     """Maps per-stage progress to one overall fraction, each stage weighted by its expected
     work so that the bar moves at an even pace; the callback may cancel."""
@@ -90,13 +98,19 @@ class _Progress:
         self.weights = weights
         self.done = 0.0
         self.seconds = dict.fromkeys(STAGES, 0.0)
+        self.last = ("preparing", 0.0)
 
     def report(self, stage, fraction):
         if self.callback is None:
             return
+        self.last = (stage, fraction)
         overall = self.done + self.weights[stage] * min(max(fraction, 0.0), 1.0)
         if self.callback(min(overall, 1.0), stage) is False:
             raise Cancelled(f"Cancelled during {stage}.")
+
+    def beat(self):
+        """The last report again: a sign of life (and a chance to cancel) inside a step."""
+        self.report(*self.last)
 
     def run(self, stage, fn, *args, share=1.0, **kwargs):
         self.report(stage, 0.0)
@@ -116,7 +130,8 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     `faces` is an (m, k) index array, a sequence of polygons, or (with `face_sizes`, the
     corner count of each face) one flat array of every face's vertex indices in turn.
     `depth` is the number of levels of the part tree (1: the parts only; 2: also their
-    joints and sub-parts; ...): result.leaves, .parent, .level, .joints.
+    joints and sub-parts; ...): result.leaves, .parent, .level, .joints. `cores` (default:
+    all) is how many of the machine's cores it may use; the result does not depend on it.
     The parameters, their ranges and defaults (None: the default or the preset's value)
     are in pcaseg_addon/parameters.py; `options` are that table's options only code sets.
     """
@@ -130,18 +145,22 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
 
     if progress is not None and progress(0.0, "preparing") is False:
         raise Cancelled("Cancelled before the smoothing.")
-    mesh, valid = prepare_mesh(vertices, faces, face_sizes)
+    mesh, valid = prepare_mesh(vertices, faces, face_sizes,
+                               tick=None if progress is None else _preparing(progress))
     tracker = _Progress(progress, expected_work(len(mesh.vertices), mesh.n_faces, iterations,
                                                 params["n_base"], params["boundary_cleanup"],
                                                 depth))
     messages = list(mesh.messages)
     m_in = len(valid)
+    cores = Cores(params.get("cores") or available(), heartbeat=tracker.beat)
 
     smoothed = tracker.run("smoothing", smooth_vertices, mesh, delta, iterations,
                            progress=lambda f: tracker.report("smoothing", f))
     area, centroid, _ = face_geometry(mesh.with_vertices(smoothed))
+    tracker.beat()
     area_orig, centroid_orig, normal_orig = face_geometry(mesh)
-    graph = tracker.run("dual_graph", build_dual_graph, mesh, smoothed, centroid)
+    graph = tracker.run("dual_graph", build_dual_graph, mesh, smoothed, centroid,
+                        tick=tracker.beat)
     if graph.n_nonmanifold_edges:
         messages.append(f"{graph.n_nonmanifold_edges} non-manifold edges: every pair of their "
                         "faces was treated as neighbours.")
@@ -167,7 +186,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
         part_share = area_orig[idx].sum() / share
         out = _decompose_piece(sub, area[idx], centroid[idx], area_orig[idx],
                                centroid_orig[idx], normal_orig[idx], mesh.vertices, params,
-                               tracker, part_share, messages)
+                               tracker, part_share, messages, cores)
         sub_labels, p_sub, proj, ratio, axes = out
         part_mask = sub_labels > 0
         labels[idx[part_mask]] = sub_labels[part_mask] + next_label - 1
@@ -194,9 +213,10 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
             p_all[small] = p_all[big_faces[nearest]]
             projection[small] = projection[big_faces[nearest]]
 
+    tracker.beat()
     labels = _number_by_area(labels, area_orig, centroid_orig)
     tree = tracker.run("tree", _part_tree, labels, depth, graph, mesh.vertices, area,
-                       centroid, area_orig, centroid_orig, normal_orig, params, tracker)
+                       centroid, area_orig, centroid_orig, normal_orig, params, tracker, cores)
     # Back to the input's faces: degenerate ones take their nearest valid neighbour's values.
     full_labels = np.zeros(m_in, np.int64)
     full_leaves = np.zeros(m_in, np.int64)
@@ -239,7 +259,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
 
 
 def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centroid_orig,
-               normal_orig, params, tracker):
+               normal_orig, params, tracker, cores):
     """The part tree below `labels`; its sub-parts come from stages 3-7 run on a node's
     faces with fewer base patches (part_tree.TREE_BASE_PATCHES), under one progress
     stage that can still be cancelled."""
@@ -259,7 +279,7 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
         sub = _subgraph(graph, idx, m)
         out = _decompose_piece(sub, area[idx], centroid[idx], area_orig[idx],
                                centroid_orig[idx], normal_orig[idx], vertices, sub_params,
-                               inner, 0.0, [])
+                               inner, 0.0, [], cores)
         return out[0]
 
     mid = 0.5 * (vertices[graph.vertex_a] + vertices[graph.vertex_b])
@@ -269,12 +289,12 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,
-                     vertices, params, tracker, share, messages):
+                     vertices, params, tracker, share, messages, cores):
     """Stages 3-7 on one connected piece; returns its labels (0..K) and features."""
     m = len(area)
     mu = tracker.run("protrusion", protrusion.protrusion_mu, graph.matrix, area, centroid,
                      params["n_base"], share=share,
-                     progress=lambda f: tracker.report("protrusion", f * share))
+                     progress=lambda f: tracker.report("protrusion", f * share), cores=cores)
     contrast = (mu.max() - mu.min()) / mu.max() if mu.max() > 0 else 0.0
     p = protrusion.normalise_protrusion(mu, params["protrusion_normalisation"])
     x = features.feature_vectors(centroid, p, params["lam"], area, params["align_axes"])
@@ -287,6 +307,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         return np.zeros(m, np.int64), p, proj, ratio, axes
 
     def label():
+        tracker.report("labelling", 0.0)
         tree = labelling.merge_tree(graph.face_a, graph.face_b, c1)
         tracker.report("labelling", 0.5 * share)
         kept = labelling.kept_maxima(tree, c1, params["persistence"])
@@ -315,6 +336,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     labels = tracker.run("boolean", boolean.split_body_and_parts, hoods, m, share=share)
     # Both the clean-up's concavity test and the hollow test need outward normals.
     normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig)
+    tracker.beat()
 
     def finish(labels):
         """The clean-up, then the unattached parts and the hollows back to the body."""
@@ -322,6 +344,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
             labels = tracker.run("boundary", boundary.clean_boundaries, labels, graph, vertices,
                                  centroid_orig, normal_orig, params["band_width"], share=share,
                                  progress=lambda f: tracker.report("boundary", f * share))
+        tracker.beat()
         if params["max_border_ratio"] > 0 and labels.max() > 0:
             labels = drop_unattached_parts(labels, graph, vertices, area_orig,
                                            params["max_border_ratio"])
@@ -333,7 +356,8 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     if params["mirror_tolerance"] > 0 and labels.max() > 0:
         # Mirrored parts cut alike, before the clean-up smooths the borders on both sides.
         plane, mirror = symmetry.find_mirror_plane(centroid_orig, area_orig,
-                                                   params["mirror_tolerance"])
+                                                   params["mirror_tolerance"], workers=cores.n,
+                                                   tick=tracker.beat)
         if plane is not None:
             symmetric = symmetry.symmetrise_parts(labels, area_orig, mirror)
     if symmetric is labels or np.array_equal(symmetric, labels):

@@ -22,6 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
+from .cores import Cores
 
 DEFAULT_BASE_PATCHES = PRESETS["default"]["n_base"]
 # Up to this many faces, geodesics run on the dual graph itself (the PSB models, up to
@@ -76,13 +77,15 @@ def _farthest_point_rows(matrix, base, k, progress=None):
 
 
 def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
-                  fine_max_faces=None):
+                  fine_max_faces=None, cores=None):
     """mu(v) = sum_i g(v, b_i) * area(P_i) over k base patches (Eq. 4).
 
     The patches P_i are the geodesic Voronoi regions of the base faces, so their areas add
     up to the whole surface and sample it evenly. Above `fine_max_faces` faces (default
     FINE_MAX_FACES) the geodesics run on a patch graph and mu is interpolated back.
+    `cores` (a core.cores.Cores) runs the patch graph's Dijkstras side by side.
     """
+    cores = cores or Cores()
     m = matrix.shape[0]
     limit = FINE_MAX_FACES if fine_max_faces is None else fine_max_faces
     if m <= limit:
@@ -90,16 +93,20 @@ def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
     build, sample = expected_work(m, k, limit)
     split = build / (build + sample)  # the share of the progress that building takes
     cells = patch_graph(matrix, area, centroid, PATCH_CELLS, GRIDS,
-                        progress=None if progress is None else lambda f: progress(split * f))
+                        progress=None if progress is None else lambda f: progress(split * f),
+                        cores=cores)
     if cells is None:  # not one connected piece (decompose() passes one at a time)
         return _sampled_mu(matrix, area, centroid, k, progress)
+    # Paths through seeds are a few per cent longer than the dual graph's, nearly uniformly:
+    # one Dijkstra on the dual graph from the first base measures the factor (in a worker,
+    # while the base patches' Dijkstras run on the patch graph). (p, the normalised
+    # protrusion, does not depend on it; mu itself then does not either.)
+    first = first_base(cells.area, cells.centroid)
+    exact = cores.start(geodesic_rows, matrix, [cells.seed[first]], size=m)
     mu_cells, base, row = _sampled_mu(
         cells.matrix, cells.area, cells.centroid, k,
         None if progress is None else lambda f: progress(split + (1 - split) * f), first_row=True)
-    # Paths through seeds are a few per cent longer than the dual graph's, nearly uniformly:
-    # one Dijkstra on the dual graph from the first base measures the factor. (p, the
-    # normalised protrusion, does not depend on it; mu itself then does not either.)
-    exact_row = geodesic_rows(matrix, [cells.seed[base]])[0][cells.seed]
+    exact_row = exact.result()[0][cells.seed]
     scale = float(cells.area @ exact_row) / max(float(cells.area @ row), 1e-300)
     return cells.interpolate(mu_cells, centroid) * scale
 
@@ -162,7 +169,43 @@ def _shortest_per_pair(a, b, length, n):
     return a[first], b[first], shortest
 
 
-def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progress=None):
+def _grid_seeds(frame, side, g, area, centroid):
+    """The seed faces of grid `g`: per occupied box, the face nearest its area-weighted
+    centre (the first such face)."""
+    m = len(area)
+    # Boxes symmetric about the centre: the same grid whichever way an axis points.
+    box = np.floor(frame / side + (0.5, 0.0, 0.25, 0.75)[g % 4]).astype(np.int64)
+    box -= box.min(0)
+    span = box.max(0) + 1
+    key = (box[:, 0] * span[1] + box[:, 1]) * span[2] + box[:, 2]
+    _, box_of = np.unique(key, return_inverse=True)
+    box_of = np.asarray(box_of).ravel()
+    n_box = int(box_of.max()) + 1
+    box_area = np.bincount(box_of, area, n_box)
+    box_centre = np.stack([np.bincount(box_of, centroid[:, j] * area, n_box)
+                           for j in range(3)], 1)
+    box_centre /= np.where(box_area > 0, box_area, 1.0)[:, None]
+    gap = centroid - box_centre[box_of]
+    gap = np.einsum("ij,ij->i", gap, gap)
+    # Per box, the first face at the smallest gap (what a lexsort would pick), in O(m).
+    least = np.full(n_box, np.inf)
+    np.minimum.at(least, box_of, gap)
+    at_least = np.flatnonzero(gap == least[box_of])
+    seed = np.full(n_box, m, np.int64)
+    np.minimum.at(seed, box_of[at_least], at_least)
+    return seed
+
+
+def _voronoi(matrix_and_seed):
+    """(distance to the nearest seed, that seed) of every node: one multi-source Dijkstra."""
+    matrix, seed = matrix_and_seed
+    dist, _, source = csgraph.dijkstra(matrix, directed=True, indices=seed, min_only=True,
+                                       return_predecessors=True)
+    return dist, source
+
+
+def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progress=None,
+                cores=None):
     """About n_cells connected cells of roughly equal area, and the graph between them.
 
     Seeds: the face nearest the area-weighted centre of each occupied box of a grid laid in
@@ -189,31 +232,16 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     side = np.sqrt(grids * total / max(n_cells, 1)) if total > 0 else 1.0
     coo = matrix.tocoo()
     u, v = coo.row, coo.col
-    seeds, cells, dists, parts = [], [], [], []
-    offset = 0
+    seeds = []
     for g in range(grids):
-        # Boxes symmetric about the centre: the same grid whichever way an axis points.
-        box = np.floor(frame / side + (0.5, 0.0, 0.25, 0.75)[g % 4]).astype(np.int64)
-        box -= box.min(0)
-        span = box.max(0) + 1
-        key = (box[:, 0] * span[1] + box[:, 1]) * span[2] + box[:, 2]
-        _, box_of = np.unique(key, return_inverse=True)
-        box_of = np.asarray(box_of).ravel()
-        n_box = int(box_of.max()) + 1
-        box_area = np.bincount(box_of, area, n_box)
-        box_centre = np.stack([np.bincount(box_of, centroid[:, j] * area, n_box)
-                               for j in range(3)], 1)
-        box_centre /= np.where(box_area > 0, box_area, 1.0)[:, None]
-        gap = centroid - box_centre[box_of]
-        gap = np.einsum("ij,ij->i", gap, gap)
-        # Per box, the first face at the smallest gap (what a lexsort would pick), in O(m).
-        least = np.full(n_box, np.inf)
-        np.minimum.at(least, box_of, gap)
-        at_least = np.flatnonzero(gap == least[box_of])
-        seed = np.full(n_box, m, np.int64)
-        np.minimum.at(seed, box_of[at_least], at_least)
-        dist, _, source = csgraph.dijkstra(matrix, directed=True, indices=seed,
-                                           min_only=True, return_predecessors=True)
+        if progress is not None:
+            progress(0.0)
+        seeds.append(_grid_seeds(frame, side, g, area, centroid))
+    # The grids' multi-source Dijkstras, side by side on `cores`.
+    voronoi = (cores or Cores()).map(_voronoi, [(matrix, seed) for seed in seeds], size=m)
+    cells, dists, parts = [], [], []
+    offset = 0
+    for g, (seed, (dist, source)) in enumerate(zip(seeds, voronoi)):
         if np.any(source < 0):
             return None  # a face no seed reaches: the graph is not connected
         node_of_seed = np.full(m, -1, np.int64)
@@ -224,7 +252,6 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
         parts.append(_shortest_per_pair(cu[cross], cv[cross],
                                          dist[u[cross]] + coo.data[cross] + dist[v[cross]],
                                          offset + len(seed)))
-        seeds.append(seed)
         cells.append(cell)
         dists.append(dist)
         offset += len(seed)
@@ -235,6 +262,8 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     for g in range(grids):
         for h in range(g + 1, grids):
             parts.append(_shortest_per_pair(cells[g], cells[h], dists[g] + dists[h], c))
+            if progress is not None:
+                progress(grids / (grids + 1))
     a = np.concatenate([p[0] for p in parts])
     b = np.concatenate([p[1] for p in parts])
     w = np.concatenate([p[2] for p in parts])

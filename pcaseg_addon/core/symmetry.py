@@ -8,6 +8,8 @@ centroids land, on average, within ``tolerance`` (a fraction of the RMS radius) 
 centroid; a mesh posed asymmetrically (a human walking) is then left alone.
 """
 
+import functools
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -22,6 +24,10 @@ from scipy.spatial import cKDTree
 MIRROR_TOLERANCE = 1.5
 
 
+# Nearest-neighbour queries run in chunks of this many points (about 0.1 s at 1M faces),
+# with a sign of life between them.
+QUERY_CHUNK = 1 << 16
+
 # Pairs that agree to within this share of their area are left as they are.
 ALIKE = 0.15
 
@@ -32,10 +38,11 @@ def reflect(points, plane):
     return points - 2.0 * (points @ normal - offset)[:, None] * normal
 
 
-def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1):
+def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tick=None):
     """(plane, mirror) or (None, None): the principal plane whose mirror image of the
     centroids lies nearest to them, if it passes, and for every face the index of the face
-    nearest to its mirror image. `workers`: threads for the nearest-neighbour queries."""
+    nearest to its mirror image. `workers`: threads for the nearest-neighbour queries;
+    `tick()` is called between chunks of them."""
     if len(centroid) < 8 or area.sum() <= 0:
         return None, None
     w = area / area.sum()
@@ -43,10 +50,11 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1):
     rel = centroid - centre
     _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
     tree = cKDTree(centroid)
-    spacing = np.maximum(tree.query(centroid, k=2, workers=workers)[0][:, 1], 1e-300)
+    query = functools.partial(_query, tree, workers=workers, tick=tick)
+    spacing = np.maximum(query(centroid, k=2)[0][:, 1], 1e-300)
     planes = [np.r_[normal, normal @ centre] for normal in axes.T]
     images = [reflect(centroid, plane) for plane in planes]
-    gaps, nearest, far = map(list, zip(*(_mirror_gaps(tree, image, tolerance * spacing, workers)
+    gaps, nearest, far = map(list, zip(*(_mirror_gaps(query, image, tolerance * spacing)
                                          for image in images)))
     passes = [_passes(gap / spacing, w, tolerance) for gap in gaps]
     if not any(passes):
@@ -56,17 +64,17 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1):
     # approximate gap (at most twice the true one) shows whether the plane could still have
     # the least mean, and only then is made exact.
     for i in np.flatnonzero(passes).tolist():
-        _exact(tree, images[i], gaps[i], nearest[i], far[i], workers)
+        _exact(query, images[i], gaps[i], nearest[i], far[i])
     least = min(w @ gaps[i] for i in np.flatnonzero(passes).tolist())
     mean = []
     for i in range(len(planes)):
         if far[i].any():
-            approx, _ = tree.query(images[i][far[i]], eps=1.0, workers=workers)
+            approx, _ = query(images[i][far[i]], eps=1.0)
             lower = w[~far[i]] @ gaps[i][~far[i]] + 0.5 * (w[far[i]] @ approx)
             if lower > least * (1 + 1e-9):
                 mean.append(np.inf)
                 continue
-            _exact(tree, images[i], gaps[i], nearest[i], far[i], workers)
+            _exact(query, images[i], gaps[i], nearest[i], far[i])
         mean.append(w @ gaps[i])
     best = int(np.argmin(mean))
     if not passes[best]:
@@ -82,14 +90,28 @@ def _passes(relative, w, tolerance):
     return bool(p95 <= tolerance)
 
 
-def _exact(tree, points, gap, index, far, workers):
+def _exact(query, points, gap, index, far):
     """Fill in the exact nearest neighbours of the `far` points (in place)."""
     if far.any():
-        gap[far], index[far] = tree.query(points[far], workers=workers)
+        gap[far], index[far] = query(points[far])
         far[:] = False
 
 
-def _mirror_gaps(tree, points, within, workers):
+def _query(tree, points, workers=1, tick=None, **options):
+    """tree.query(points, **options) in chunks, tick() after each (the answers do not
+    depend on the chunks)."""
+    if tick is None or len(points) <= QUERY_CHUNK:
+        return tree.query(points, workers=workers, **options)
+    gap, index = [], []
+    for start in range(0, len(points), QUERY_CHUNK):
+        d, j = tree.query(points[start:start + QUERY_CHUNK], workers=workers, **options)
+        gap.append(d)
+        index.append(j)
+        tick()
+    return np.concatenate(gap), np.concatenate(index)
+
+
+def _mirror_gaps(query, points, within):
     """(gap, index, far): each point's distance to its nearest tree point and that point's
     index where the distance is at most `within` (per point); elsewhere (`far`) inf.
     A mirror image inside a body is about as far from much of the surface, so its exact
@@ -101,8 +123,7 @@ def _mirror_gaps(tree, points, within, workers):
     group = np.floor(np.log2(within / within.min())).astype(np.int64)
     for g in np.unique(group).tolist():
         rows = np.flatnonzero(group == g)
-        gap[rows], index[rows] = tree.query(points[rows], distance_upper_bound=within[rows].max(),
-                                            workers=workers)
+        gap[rows], index[rows] = query(points[rows], distance_upper_bound=within[rows].max())
     return gap, index, ~np.isfinite(gap)
 
 

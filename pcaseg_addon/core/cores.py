@@ -1,0 +1,120 @@
+"""The machine's other cores: long scipy calls run in a worker process while the caller
+reports progress (and can be cancelled), or computes something else meanwhile.
+
+scipy's csgraph (Dijkstra, in scipy 1.10, 1.17 and 1.18) and its sparse products hold the
+GIL: two threads of them are no faster than one, and a thread that waits on them cannot
+report progress either. cKDTree queries do release it (their ``workers`` argument), so the
+mirror test uses threads.
+
+Workers are forked from the caller (concurrent.futures' ProcessPoolExecutor with the
+fork start method), so they inherit its arrays as they are: only the call's small
+arguments go to the worker and its result comes back, and no interpreter is started
+(inside Blender ``sys.executable`` is Blender itself). Without fork (Windows, macOS, where
+forking a GUI application is unsafe), with one core, on small inputs or if a worker cannot
+be started, every call runs in the caller: the same results on one core.
+"""
+
+import concurrent.futures
+import itertools
+import multiprocessing
+import os
+import sys
+import warnings
+
+# Seconds between progress reports while the caller waits for a worker.
+HEARTBEAT = 0.05
+# Calls on graphs smaller than this run in the caller: forking a worker (10-50 ms for a
+# process holding 1 GB) would cost more than the call.
+MIN_NODES = 200_000
+
+# The calls a forked worker finds in its copy of this module: id -> (function, args).
+_CALLS = {}
+_ids = itertools.count()
+
+
+def available():
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def can_fork():
+    return sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
+
+
+def _run(call_id):
+    fn, args, kwargs = _CALLS[call_id]
+    return fn(*args, **kwargs)
+
+
+class Cores:
+    """`n` cores for one decomposition; `heartbeat()` is called every HEARTBEAT seconds
+    while waiting for a worker (it raises to cancel; the worker then finishes its call on
+    its own and exits)."""
+
+    def __init__(self, n=1, heartbeat=None):
+        self.n = max(1, int(n))
+        self.heartbeat = heartbeat
+        self.parallel = self.n > 1 and can_fork()
+
+    def start(self, fn, *args, size=0, **kwargs):
+        """fn(*args, **kwargs) in a worker when there are cores to spare and `size` (the
+        graph's nodes) is worth it; `.result()` of what this returns waits for it."""
+        if not (self.parallel and size >= MIN_NODES):
+            return _Later(fn, args, kwargs)
+        call_id = next(_ids)
+        _CALLS[call_id] = (fn, args, kwargs)
+        try:
+            with warnings.catch_warnings():
+                # Python 3.12+ warns when a process with threads forks: the worker only
+                # runs numpy and scipy on what it inherited.
+                warnings.simplefilter("ignore", DeprecationWarning)
+                pool = concurrent.futures.ProcessPoolExecutor(
+                    1, mp_context=multiprocessing.get_context("fork"))
+                future = pool.submit(_run, call_id)  # forks here
+            pool.shutdown(wait=False)
+        except (OSError, RuntimeError, ValueError):
+            self.parallel = False  # no worker: on one core from now on
+            return _Later(fn, args, kwargs)
+        finally:
+            del _CALLS[call_id]
+        return _InWorker(future, fn, args, kwargs, self.heartbeat)
+
+    def map(self, fn, arg_list, size=0):
+        """[fn(a) for a in arg_list], up to `n` at a time in workers."""
+        out, pending = [], []
+        for arg in arg_list:
+            pending.append(self.start(fn, arg, size=size))
+            if len(pending) >= self.n:
+                out.append(pending.pop(0).result())
+        return out + [p.result() for p in pending]
+
+
+class _Later:
+    """A call run in the caller when its result is asked for."""
+
+    def __init__(self, fn, args, kwargs):
+        self.fn, self.args, self.kwargs = fn, args, kwargs
+
+    def result(self):
+        return self.fn(*self.args, **self.kwargs)
+
+
+class _InWorker:
+    def __init__(self, future, fn, args, kwargs, heartbeat):
+        self.future, self.heartbeat = future, heartbeat
+        self.fallback = (fn, args, kwargs)
+
+    def result(self):
+        while True:
+            try:
+                return self.future.result(timeout=HEARTBEAT)
+            except concurrent.futures.TimeoutError:
+                if self.heartbeat is not None:
+                    self.heartbeat()
+            except concurrent.futures.process.BrokenProcessPool:
+                # The worker died (killed, out of memory): the call runs here instead.
+                fn, args, kwargs = self.fallback
+                return fn(*args, **kwargs)
