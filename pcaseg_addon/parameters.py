@@ -10,14 +10,23 @@ Plain Python (no bpy, numpy or scipy): the panel must register, and ``--help`` w
 Blender whose Python has no scipy yet.
 """
 
+import os
 from dataclasses import dataclass, field
+
+
+def machine_cores():
+    """The processor cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 @dataclass(frozen=True)
 class Parameter:
     name: str  # keyword of core.decompose
     type: type  # float, int, bool or str
-    default: object = None  # decompose's default; None: the preset's value
+    default: object = None  # decompose's default (or a function giving it); None: the preset's
     presets: dict = None  # {preset: value} for the options a preset sets
     low: float = None  # range, inclusive; None: unbounded
     high: float = None
@@ -61,6 +70,8 @@ class Parameter:
         text = f"{self.label}: {self.tooltip[0].lower()}{self.tooltip[1:]}"
         if self.type is bool:
             return f"{text} (the preset turns it on; this flag turns it off)"
+        if callable(self.default):
+            return f"{text}; {self.bounds()} (default: all of this computer's, {self.default()})"
         if self.auto_toggle:
             return f"{text}; {self.bounds()} (default: the preset's, {default})"
         return f"{text}; {self.bounds()} (default {default})" if not self.choices else f"{text} (default {default})"
@@ -130,7 +141,7 @@ PARAMETERS = (
     # Dijkstras in worker processes, the mirror test's queries on threads); the labels do
     # not depend on it. Unset: all of them. A folder batch shares them out between its
     # workers (one each when there are as many workers as cores).
-    Parameter("cores", int, low=1, high=1024, label="Cores",
+    Parameter("cores", int, default=machine_cores, low=1, high=1024, label="Cores",
               tooltip="How many processor cores the analysis may use",
               flag="--cores", metavar="N", panel_default=1,
               auto_toggle=("use_all_cores", "All Cores", "Use every core of this computer")),
@@ -210,7 +221,8 @@ def resolve(**values):
     """The full parameter set of one run, checked: the defaults, the preset's values, then
     the given ones (None keeps the preset's). This dict is the report's ``parameters``."""
     checked = check(values)
-    params = {p.name: p.default for p in PARAMETERS if p.default is not None}
+    params = {p.name: p.default() if callable(p.default) else p.default
+              for p in PARAMETERS if p.default is not None}
     params.update({k: v for k, v in checked.items() if v is not None})
     params.update({k: v for k, v in PRESETS[params["preset"]].items() if checked.get(k) is None})
     return params

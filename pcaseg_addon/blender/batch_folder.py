@@ -33,6 +33,7 @@ import threading
 import time
 
 from .. import contact_sheet, parameters
+from ..parameters import machine_cores as available
 from ..child_env import clean_environment
 from . import batch_task, files, images
 
@@ -65,7 +66,7 @@ def add_options(parser):
     g.add_argument("--out-dir", metavar="DIR", help="where each mesh's <name>.json, <name>.seg "
                    "(and <name>.png) go; created if missing (required with --input DIR)")
     g.add_argument("--jobs", "-j", type=int, metavar="N",
-                   help=f"worker processes at a time (default: the number of cores, {_cores()})")
+                   help=f"worker processes at a time (default: the number of cores, {available()})")
     g.add_argument("--csv", metavar="SUMMARY.csv", help="the summary: mesh, faces, parts, seconds, "
                    "explained variance of PC1..PC3, error (default: DIR/summary.csv)")
     g.add_argument("--contact-sheet", metavar="SHEET.png", help="render each mesh's preview "
@@ -87,11 +88,8 @@ def file_mode_error(args):
     return None
 
 
-def _cores():
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
+def _without_cores(overrides):
+    return {k: v for k, v in overrides.items() if k != "cores"}
 
 
 class FolderError(Exception):
@@ -189,7 +187,9 @@ class Plan:
             if not all(os.path.getmtime(p) >= newer for p in self.out.values()):
                 return False
             with open(self.out["json"], encoding="utf-8") as fh:
-                return json.load(fh).get("overrides") == overrides
+                done_with = json.load(fh).get("overrides") or {}
+            # The labels do not depend on the cores a worker was given.
+            return _without_cores(done_with) == _without_cores(overrides)
         except (OSError, ValueError):
             return False
 
@@ -379,7 +379,7 @@ def run(args, meshes, stream=None):
     todo = [p for p in plans if args.force or not p.is_done(overrides)]
     for plan in plans:
         plan.skipped = plan not in todo
-    jobs = max(1, min(args.jobs or _cores(), len(todo) or 1))
+    jobs = max(1, min(args.jobs or available(), len(todo) or 1))
     if args.scheduler and todo:
         from . import batch_dask  # only here: the local batch needs no Dask
 
@@ -389,7 +389,11 @@ def run(args, meshes, stream=None):
     try:
         print(f"pcaseg: {len(plans)} meshes in {args.input}: {len(plans) - len(todo)} already done, "
               f"{len(todo)} to do {backend.describe()}", file=stream, flush=True)
-        code = _run_tasks(backend, worker_command(), parameters.to_argv(overrides), todo,
+        # No oversubscription: the cores are shared out between the workers (one each when
+        # there are as many workers as cores), unless --cores says otherwise.
+        worker_values = dict(overrides)
+        worker_values.setdefault("cores", max(1, available() // jobs))
+        code = _run_tasks(backend, worker_command(), parameters.to_argv(worker_values), todo,
                           Progress(len(plans), len(plans) - len(todo), stream))
     finally:
         backend.close()

@@ -17,9 +17,10 @@ be started, every call runs in the caller: the same results on one core.
 import concurrent.futures
 import itertools
 import multiprocessing
-import os
 import sys
 import warnings
+
+from ..parameters import machine_cores as available
 
 # Seconds between progress reports while the caller waits for a worker.
 HEARTBEAT = 0.05
@@ -30,14 +31,6 @@ MIN_NODES = 200_000
 # The calls a forked worker finds in its copy of this module: id -> (function, args).
 _CALLS = {}
 _ids = itertools.count()
-
-
-def available():
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
 
 
 def can_fork():

@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
-from .cores import Cores, available
+from .cores import Cores
 from .dual_graph import DualGraph, build_dual_graph, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
@@ -152,7 +152,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
                                                 depth))
     messages = list(mesh.messages)
     m_in = len(valid)
-    cores = Cores(params.get("cores") or available(), heartbeat=tracker.beat)
+    cores = Cores(params["cores"], heartbeat=tracker.beat)
 
     smoothed = tracker.run("smoothing", smooth_vertices, mesh, delta, iterations,
                            progress=lambda f: tracker.report("smoothing", f))

@@ -340,3 +340,27 @@ def test_unwelded_triangle_soup_is_decomposed_like_the_welded_mesh(addon):
     w = _weights(soup)
     np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-6)
     assert set(np.unique(w).tolist()) <= {0.0, 1.0}  # a soup vertex lies on one face only
+
+
+def test_two_cores_in_the_operators_thread_give_the_one_core_labels(addon, monkeypatch):
+    """Worker processes forked from this Blender (its Python, whatever sys.executable is),
+    from the thread the modal operator runs the core on: the same labels as one core."""
+    from pcaseg_addon.blender import run
+    from pcaseg_addon.core import cores, protrusion
+
+    if not cores.can_fork():
+        pytest.skip("worker processes need fork (Linux)")
+    # The paths a big mesh takes, on a small one: the patch graph and its workers.
+    monkeypatch.setattr(protrusion, "FINE_MAX_FACES", 1000)
+    monkeypatch.setattr(protrusion, "PATCH_CELLS", 300)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    obj = creature_object(n_limbs=4, seed=1)
+    one = run.decompose_object(obj, cores=1)
+    job = run.Job([obj], dict(cores=2)).start()
+    job.wait()
+    assert not job.errors
+    [(_, two, _)] = job.finish()
+    assert two.parameters["cores"] == 2
+    np.testing.assert_array_equal(two.labels, one.labels)
+    np.testing.assert_array_equal(two.protrusion, one.protrusion)
+    np.testing.assert_array_equal(face_values(obj.data, PART), one.labels)

@@ -1,0 +1,87 @@
+"""decompose(cores=N): the same result on one core and on two (worker processes forked for
+the patch graph's Dijkstras, threads for the mirror test), a clean fall-back to one core,
+and a cancel honoured while a worker runs. No timing here (bench.benchmark)."""
+
+import numpy as np
+import pytest
+
+from bench.creatures import make_creature
+from pcaseg_addon import parameters
+from pcaseg_addon.core import Cancelled, cores, decompose, protrusion
+
+
+@pytest.fixture
+def small_patch_graph(monkeypatch):
+    """A creature small enough for a test, run through the paths big meshes take: the patch
+    graph (above FINE_MAX_FACES) and its Dijkstras in workers (MIN_NODES)."""
+    monkeypatch.setattr(protrusion, "FINE_MAX_FACES", 2000)
+    monkeypatch.setattr(protrusion, "PATCH_CELLS", 400)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    c = make_creature(n_limbs=4, seed=1, resolution=20)
+    assert len(c.faces) > protrusion.FINE_MAX_FACES
+    return c
+
+
+def _same(a, b):
+    assert np.array_equal(a.labels, b.labels)
+    assert np.array_equal(a.leaves, b.leaves)
+    assert np.array_equal(a.parent, b.parent)
+    assert np.array_equal(a.protrusion, b.protrusion)  # bit for bit, not just close
+    assert np.array_equal(a.projection, b.projection)
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_one_and_two_cores_give_the_same_result(small_patch_graph):
+    c = small_patch_graph
+    one = decompose(c.vertices, c.faces, cores=1)
+    two = decompose(c.vertices, c.faces, cores=2)
+    assert one.n_parts >= 3
+    _same(one, two)
+    assert one.parameters["cores"] == 1 and two.parameters["cores"] == 2
+
+
+def test_without_fork_two_cores_run_on_one(small_patch_graph, monkeypatch):
+    c = small_patch_graph
+    one = decompose(c.vertices, c.faces, cores=1)
+    monkeypatch.setattr(cores, "can_fork", lambda: False)
+    _same(one, decompose(c.vertices, c.faces, cores=2))
+
+
+def test_a_worker_that_cannot_start_falls_back_to_the_caller(small_patch_graph, monkeypatch):
+    c = small_patch_graph
+    one = decompose(c.vertices, c.faces, cores=1)
+
+    def refuse(*args, **kwargs):
+        raise OSError("no more processes")
+
+    monkeypatch.setattr(cores.concurrent.futures, "ProcessPoolExecutor", refuse)
+    _same(one, decompose(c.vertices, c.faces, cores=2))
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_cancel_while_a_worker_runs(small_patch_graph, monkeypatch):
+    """The caller keeps reporting while it waits for a worker, and stops when told to."""
+    c = small_patch_graph
+    seen = []
+
+    def slow_voronoi(matrix_and_seed):
+        import time
+
+        time.sleep(0.5)  # in the worker: the caller must keep reporting meanwhile
+        return voronoi(matrix_and_seed)
+
+    voronoi = protrusion._voronoi
+    monkeypatch.setattr(protrusion, "_voronoi", slow_voronoi)
+
+    def progress(fraction, stage):
+        seen.append(stage)
+        return not (stage == "protrusion" and seen.count("protrusion") > 5)
+
+    with pytest.raises(Cancelled):
+        decompose(c.vertices, c.faces, cores=2, progress=progress)
+
+
+def test_cores_defaults_to_the_machine_and_is_checked():
+    assert parameters.resolve()["cores"] == parameters.machine_cores() >= 1
+    with pytest.raises(parameters.ParameterError, match="Cores"):
+        parameters.resolve(cores=0)
