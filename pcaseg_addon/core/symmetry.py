@@ -24,6 +24,11 @@ from scipy.spatial import cKDTree
 MIRROR_TOLERANCE = 1.5
 
 
+# The planes are ranked on about this many faces before any is tested on all of them, and
+# a plane is looked up in full only within this factor of the best (see find_mirror_plane).
+SAMPLE_FACES = 2000
+SAMPLE_MARGIN = 2.0
+
 # Nearest-neighbour queries run in chunks of this many points (about 0.1 s at 1M faces),
 # with a sign of life between them.
 QUERY_CHUNK = 1 << 16
@@ -53,41 +58,72 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     query = functools.partial(_query, tree, workers=workers, tick=tick)
     spacing = np.maximum(query(centroid, k=2)[0][:, 1], 1e-300)
     planes = [np.r_[normal, normal @ centre] for normal in axes.T]
-    images = [reflect(centroid, plane) for plane in planes]
-    gaps, nearest, far = map(list, zip(*(_mirror_gaps(query, image, tolerance * spacing)
-                                         for image in images)))
-    passes = [_passes(gap / spacing, w, tolerance) for gap in gaps]
-    if not any(passes):
+
+    # Looking up mirror images that lie far from the surface is slow (0.7-1.1 s a plane on
+    # the 99k-face feline, two thirds of the whole run), so a sample of the faces ranks the
+    # planes first. Only planes within SAMPLE_MARGIN of the best sampled mean gap are looked
+    # up in full (a mirror plane's gap is about the spacing, the others' many times it),
+    # and none is when each of those fails the test on the sample by SAMPLE_MARGIN.
+    sample = np.arange(0, len(centroid), max(1, len(centroid) // SAMPLE_FACES))
+    sampled = [_mirror_gap(tree, centroid[sample], w[sample], spacing[sample], plane)
+               for plane in planes]
+    best_mean = min(mean for mean, _, _, _ in sampled)
+    near = [i for i, (mean, _, _, _) in enumerate(sampled) if mean <= SAMPLE_MARGIN * best_mean]
+    if all(sampled[i][1] > SAMPLE_MARGIN * tolerance for i in near):
         return None, None
-    # The plane is the one of the least mean gap (exact), kept if it passes. A face beyond
-    # its bound is exact on the planes that pass (few such faces there); on the others an
-    # approximate gap (at most twice the true one) shows whether the plane could still have
-    # the least mean, and only then is made exact.
-    for i in np.flatnonzero(passes).tolist():
-        _exact(query, images[i], gaps[i], nearest[i], far[i])
-    least = min(w @ gaps[i] for i in np.flatnonzero(passes).tolist())
-    mean = []
-    for i in range(len(planes)):
+
+    # In full, each face's mirror image is first looked up only within the tolerance (a
+    # bounded query is fast however far the image lies), which decides the test; the
+    # least mean gap over all faces is then made exact on the planes that pass, and on
+    # another only if an approximate lookup (at most twice the true gap) says it could
+    # still be less: the plane and the mirror map are those of looking every face up.
+    weight = w / w.sum()
+    images = {i: reflect(centroid, planes[i]) for i in near}
+    gaps, nearest, far = {}, {}, {}
+    for i in near:
+        gaps[i], nearest[i], far[i] = _mirror_gaps(query, images[i], tolerance * spacing)
+    passes = {i: _passes(gaps[i] / spacing, weight, tolerance) for i in near}
+    if not any(passes.values()):
+        return None, None
+    for i in near:
+        if passes[i]:
+            _exact(query, images[i], gaps[i], nearest[i], far[i])
+    least = min(weight @ gaps[i] for i in near if passes[i])
+    mean = {}
+    for i in near:
         if far[i].any():
             approx, _ = query(images[i][far[i]], eps=1.0)
-            lower = w[~far[i]] @ gaps[i][~far[i]] + 0.5 * (w[far[i]] @ approx)
+            lower = weight[~far[i]] @ gaps[i][~far[i]] + 0.5 * (weight[far[i]] @ approx)
             if lower > least * (1 + 1e-9):
-                mean.append(np.inf)
+                mean[i] = np.inf
                 continue
             _exact(query, images[i], gaps[i], nearest[i], far[i])
-        mean.append(w @ gaps[i])
-    best = int(np.argmin(mean))
+        mean[i] = weight @ gaps[i]
+    best = min(near, key=lambda i: mean[i])
     if not passes[best]:
         return None, None
     return planes[best], nearest[best]
 
 
-def _passes(relative, w, tolerance):
-    """Whether 95 % of the area lies within `tolerance` of its mirror image (relative gaps;
-    inf where only known to be beyond)."""
+def _mirror_gap(tree, points, weight, spacing, plane):
+    """(weighted mean gap, area-weighted 95th percentile of gap / spacing, nearest face,
+    gap) of the points' mirror images in plane."""
+    gap, nearest = tree.query(reflect(points, plane))
+    weight = weight / weight.sum()
+    relative = gap / spacing
+    return weight @ gap, _p95(relative, weight), nearest, gap
+
+
+def _p95(relative, weight):
+    """The area-weighted 95th percentile of the relative gaps."""
     order = np.argsort(relative)
-    p95 = relative[order][min(np.searchsorted(np.cumsum(w[order]), 0.95), len(order) - 1)]
-    return bool(p95 <= tolerance)
+    return relative[order][min(np.searchsorted(np.cumsum(weight[order]), 0.95), len(order) - 1)]
+
+
+def _passes(relative, weight, tolerance):
+    """Whether 95 % of the area lies within `tolerance` of its mirror image (relative gaps;
+    inf where only known to be beyond the tolerance: the answer is the same)."""
+    return bool(_p95(relative, weight) <= tolerance)
 
 
 def _exact(query, points, gap, index, far):
