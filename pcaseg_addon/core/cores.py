@@ -20,6 +20,8 @@ import multiprocessing
 import sys
 import warnings
 
+import numpy as np
+
 from ..parameters import machine_cores as available
 
 # Seconds between progress reports while the caller waits for a worker.
@@ -28,6 +30,10 @@ HEARTBEAT = 0.05
 # process holding 1 GB) would cost more than the call.
 MIN_NODES = 200_000
 
+# Nearest-neighbour queries run in chunks of this many points (about 0.1 s at 1M faces),
+# with a sign of life between them.
+QUERY_CHUNK = 1 << 16
+
 # The calls a forked worker finds in its copy of this module: id -> (function, args).
 _CALLS = {}
 _ids = itertools.count()
@@ -35,6 +41,21 @@ _ids = itertools.count()
 
 def can_fork():
     return sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
+
+
+def nearest_in_chunks(tree, points, workers=1, tick=None, **options):
+    """cKDTree.query(points, workers=workers, **options) in chunks, tick() after each (the
+    answers do not depend on the chunks). A point far inside a surface (a mirror image, an
+    eye inside a head) is slow to look up, about as far from much of it."""
+    if tick is None or len(points) <= QUERY_CHUNK:
+        return tree.query(points, workers=workers, **options)
+    gap, index = [], []
+    for start in range(0, len(points), QUERY_CHUNK):
+        d, j = tree.query(points[start:start + QUERY_CHUNK], workers=workers, **options)
+        gap.append(d)
+        index.append(j)
+        tick()
+    return np.concatenate(gap), np.concatenate(index)
 
 
 def _run(call_id):

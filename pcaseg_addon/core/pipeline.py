@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
-from .cores import Cores
+from .cores import Cores, nearest_in_chunks
 from .dual_graph import DualGraph, build_dual_graph, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
@@ -207,7 +207,8 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
         small = ~np.isin(piece, significant)
         if small.any():
             tree = cKDTree(centroid_orig[~small])
-            _, nearest = tree.query(centroid_orig[small])
+            tracker.beat()
+            _, nearest = nearest_in_chunks(tree, centroid_orig[small], cores.n, tracker.beat)
             big_faces = np.flatnonzero(~small)
             labels[small] = labels[big_faces[nearest]]
             p_all[small] = p_all[big_faces[nearest]]

@@ -13,6 +13,8 @@ import functools
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .cores import nearest_in_chunks
+
 # Accepted when 95 % of the area lies within this many times its own spacing (the
 # distance from a face centroid to the nearest other centroid) of the nearest centroid
 # once mirrored: the two sides need not be triangulated alike, so a perfect mirror image
@@ -28,10 +30,6 @@ MIRROR_TOLERANCE = 1.5
 # a plane is looked up in full only within this factor of the best (see find_mirror_plane).
 SAMPLE_FACES = 2000
 SAMPLE_MARGIN = 2.0
-
-# Nearest-neighbour queries run in chunks of this many points (about 0.1 s at 1M faces),
-# with a sign of life between them.
-QUERY_CHUNK = 1 << 16
 
 # Pairs that agree to within this share of their area are left as they are.
 ALIKE = 0.15
@@ -55,7 +53,7 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     rel = centroid - centre
     _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
     tree = cKDTree(centroid)
-    query = functools.partial(_query, tree, workers=workers, tick=tick)
+    query = functools.partial(nearest_in_chunks, tree, workers=workers, tick=tick)
     spacing = np.maximum(query(centroid, k=2)[0][:, 1], 1e-300)
     planes = [np.r_[normal, normal @ centre] for normal in axes.T]
 
@@ -131,20 +129,6 @@ def _exact(query, points, gap, index, far):
     if far.any():
         gap[far], index[far] = query(points[far])
         far[:] = False
-
-
-def _query(tree, points, workers=1, tick=None, **options):
-    """tree.query(points, **options) in chunks, tick() after each (the answers do not
-    depend on the chunks)."""
-    if tick is None or len(points) <= QUERY_CHUNK:
-        return tree.query(points, workers=workers, **options)
-    gap, index = [], []
-    for start in range(0, len(points), QUERY_CHUNK):
-        d, j = tree.query(points[start:start + QUERY_CHUNK], workers=workers, **options)
-        gap.append(d)
-        index.append(j)
-        tick()
-    return np.concatenate(gap), np.concatenate(index)
 
 
 def _mirror_gaps(query, points, within):
