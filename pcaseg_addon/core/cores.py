@@ -14,9 +14,8 @@ forking a GUI application is unsafe), with one core, on small inputs or if a wor
 be started, every call runs in the caller: the same results on one core.
 """
 
-import concurrent.futures
 import itertools
-import multiprocessing
+import os
 import sys
 import warnings
 
@@ -40,7 +39,7 @@ _ids = itertools.count()
 
 
 def can_fork():
-    return sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
+    return sys.platform.startswith("linux") and hasattr(os, "fork")
 
 
 def nearest_in_chunks(tree, points, workers=1, tick=None, **options):
@@ -78,6 +77,15 @@ class Cores:
         graph's nodes) is worth it; `.result()` of what this returns waits for it."""
         if not (self.parallel and size >= MIN_NODES):
             return _Later(fn, args, kwargs)
+        import concurrent.futures.process
+        import multiprocessing
+
+        # multiprocessing keeps __main__ as __mp_main__ for spawn's children; fork needs no
+        # such copy, and Blender 3.4 frees a `blender -P script`'s __main__ after the
+        # script: the copy left behind crashed Blender on exit.
+        if sys.modules.get("__mp_main__") is sys.modules.get("__main__"):
+            sys.modules.pop("__mp_main__", None)
+
         call_id = next(_ids)
         _CALLS[call_id] = (fn, args, kwargs)
         try:
@@ -122,13 +130,15 @@ class _InWorker:
         self.fallback = (fn, args, kwargs)
 
     def result(self):
+        from concurrent.futures.process import BrokenProcessPool
+
         while True:
             try:
                 return self.future.result(timeout=HEARTBEAT)
-            except concurrent.futures.TimeoutError:
+            except TimeoutError:  # concurrent.futures.TimeoutError is this from Python 3.11
                 if self.heartbeat is not None:
                     self.heartbeat()
-            except concurrent.futures.process.BrokenProcessPool:
+            except BrokenProcessPool:
                 # The worker died (killed, out of memory): the call runs here instead.
                 fn, args, kwargs = self.fallback
                 return fn(*args, **kwargs)

@@ -12,7 +12,7 @@ import pytest
 
 from conftest import bpy
 
-from pcaseg_addon import report_schema
+from pcaseg_addon import parameters, report_schema
 from shapes import cut_out, mannequin, write_obj
 
 
@@ -82,7 +82,10 @@ def test_folder_run_resume_and_redo(folder, tmp_path, capfd):
         assert 1 >= ev[0] >= ev[1] >= ev[2] > 0 and float(row["seconds"]) > 0
         report = __import__("json").load(open(out / f"{name}.json"))
         assert report_schema.validate(report) == [] and report_schema.consistency(report) == []
+        # The workers share the cores out (2 workers on 2 cores: one each).
+        cores = report["overrides"].pop("cores")
         assert report["overrides"] == {"iterations": 60}
+        assert cores == report["parameters"]["cores"] == max(1, parameters.machine_cores() // 2)
         assert len(np.loadtxt(out / f"{name}.seg", dtype=int)) == faces[name]
         assert (out / f"{name}.png").is_file()
     assert not (out / "broken.json").exists()

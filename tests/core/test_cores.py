@@ -54,7 +54,9 @@ def test_a_worker_that_cannot_start_falls_back_to_the_caller(small_patch_graph, 
     def refuse(*args, **kwargs):
         raise OSError("no more processes")
 
-    monkeypatch.setattr(cores.concurrent.futures, "ProcessPoolExecutor", refuse)
+    import concurrent.futures
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", refuse)
     _same(one, decompose(c.vertices, c.faces, cores=2))
 
 
