@@ -85,7 +85,8 @@ def test_folder_run_resume_and_redo(folder, tmp_path, capfd):
         # The workers share the cores out (2 workers on 2 cores: one each).
         cores = report["overrides"].pop("cores")
         assert report["overrides"] == {"iterations": 60}
-        assert cores == report["objects"][0]["parameters"]["cores"] == max(1, parameters.machine_cores() // 2)
+        assert cores == report["objects"][0]["parameters"]["cores"]
+        assert cores == max(1, parameters.machine_cores() // 2)
         assert len(np.loadtxt(out / f"{name}.seg", dtype=int)) == faces[name]
         assert (out / f"{name}.png").is_file()
     assert not (out / "broken.json").exists()
