@@ -48,7 +48,8 @@ def test_no_smoothing_returns_a_copy_and_the_input_is_never_modified():
 
 
 def test_progress_is_reported_after_every_iteration():
-    """Every iteration: with thousands of them the bar still moves (issue 18)."""
+    """Every iteration: with thousands of them the bar still moves (issue 18); and once
+    before the first, when the operator is built (a sign of life on a big mesh)."""
     seen = []
     smooth_vertices(_mesh(), 0.5, 45, progress=seen.append)
-    assert seen == [(i + 1) / 45 for i in range(45)]
+    assert seen == [0.0] + [(i + 1) / 45 for i in range(45)]
