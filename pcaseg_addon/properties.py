@@ -120,6 +120,9 @@ class PCASegSettings(bpy.types.PropertyGroup):
     explained_variance: FloatVectorProperty(size=4, options={"HIDDEN"})
     seconds: FloatProperty(options={"HIDDEN"})
     report: StringProperty(options={"HIDDEN"})
+    # How many hand edits (Merge Parts, Split Part Here, ...) the result has had since
+    # Decompose: Decompose asks before it throws them away.
+    hand_edits: IntProperty(options={"HIDDEN"})
     pca_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
     protrusion_image: PointerProperty(type=bpy.types.Image, options={"HIDDEN"})
     # PCASeg's armature (Create Armature), its modifier on this mesh and its vertex groups.

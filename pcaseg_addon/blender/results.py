@@ -49,7 +49,7 @@ def subtree_group_name(part_name):
 
 def tree_of(result):
     """(leaves, parent, level, names, joints) of a result; a result without a tree (made
-    by hand) is the one-level tree of its labels."""
+    by a script from labels alone) is the one-level tree of its labels."""
     labels = np.asarray(result.labels, np.int32)
     if getattr(result, "leaves", None) is None:
         k = int(result.n_parts)
@@ -59,8 +59,10 @@ def tree_of(result):
     from ..core import part_tree
 
     parent = np.asarray(result.parent, np.int64)
+    # A hand-edited tree (blender/edits.py) brings the parts' own names.
+    names = list(getattr(result, "names", None) or part_tree.node_names(parent))
     return (np.asarray(result.leaves, np.int32), parent, np.asarray(result.level, np.int64),
-            part_tree.node_names(parent), list(result.joints))
+            names, list(result.joints))
 
 
 def in_subtree(parent, node):
@@ -150,18 +152,19 @@ class ActiveIndices:
 
 # --- write -------------------------------------------------------------------------------
 
-def write(obj, result, arrays, outputs):
+def write(obj, result, arrays, outputs, keep=()):
     """Write `result` (a core DecomposeResult for `arrays`, read from obj) onto obj.
 
     Replaces any earlier PCASeg result first, so running twice equals running once.
-    `outputs` is a set from PCASegSettings.outputs().
+    `outputs` is a set from PCASegSettings.outputs(); `keep` names outputs of the earlier
+    result that stay as they are ("analysis", "plots": what a hand edit does not change).
     """
     mesh = obj.data
     labels = np.asarray(result.labels, np.int32)
     if len(labels) != len(mesh.polygons):
         raise RuntimeError(f"{obj.name} changed while it was being decomposed; run Decompose again.")
     state = obj.pcaseg
-    clear(obj)
+    clear(obj, keep)
     active = ActiveIndices(obj)
     n_parts = int(result.n_parts)
 
@@ -196,10 +199,10 @@ def write(obj, result, arrays, outputs):
 
     _write(mesh, PART_ATTRIBUTE, "INT", labels)
     _write(mesh, LEAF_ATTRIBUTE, "INT", leaves)
-    if "analysis" in outputs:
+    if "analysis" in outputs and "analysis" not in keep:
         _write(mesh, PROTRUSION_ATTRIBUTE, "FLOAT", np.asarray(result.protrusion, np.float32))
         _write(mesh, C1_ATTRIBUTE, "FLOAT", np.asarray(result.c1, np.float32))
-    if "plots" in outputs:
+    if "plots" in outputs and "plots" not in keep:
         images.write_plots(obj, result)
     if "face_masks" in outputs:
         for part in state.parts:
@@ -344,6 +347,9 @@ def rename_part(obj, part):
     if group is not None:
         group.name = new
         part.vertex_group = group.name
+    from . import rigging
+
+    rigging.rename_node(obj, part.label, new)  # the bone and its skin weights
     group = obj.vertex_groups.get(part.subtree_group) if part.subtree_group else None
     if group is not None:
         group.name = subtree_group_name(new)
@@ -373,9 +379,9 @@ def _is_own(mat):
 
 # --- clear -------------------------------------------------------------------------------
 
-def clear(obj):
-    """Remove everything PCASeg wrote on obj and restore what it overwrote. Returns True
-    when there was something to clear."""
+def clear(obj, keep=()):
+    """Remove everything PCASeg wrote on obj and restore what it overwrote (but the
+    outputs named in `keep`, see write). Returns True when there was something to clear."""
     mesh = obj.data
     state = obj.pcaseg
     from . import rigging
@@ -400,11 +406,14 @@ def clear(obj):
             _write(mesh, FACE_SET, "INT", face_values(mesh, PREV_FACE_SET))
             _remove(mesh, PREV_FACE_SET)
     _clear_materials(obj, state)
-    images.remove_plots(obj)
+    if "plots" not in keep:
+        images.remove_plots(obj)
     for name in OWN_ATTRIBUTES:
-        _remove(mesh, name)
+        if "analysis" not in keep or name not in (PROTRUSION_ATTRIBUTE, C1_ATTRIBUTE):
+            _remove(mesh, name)
     state.parts.clear()
     state.has_result = False
+    state.hand_edits = 0
     state.wrote_face_sets = False
     state.report = ""
     state.explained_variance = (0.0, 0.0, 0.0, 0.0)

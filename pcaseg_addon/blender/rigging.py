@@ -28,7 +28,9 @@ def tree_of(obj):
         else results.PART_ATTRIBUTE
     leaves = results.face_values(mesh, name).astype(np.int64)
     parent = np.array([-1] + [max(p.parent, 0) for p in nodes[1:]], np.int64)
-    joints = [dict(centre=np.array(p.joint_centre), radius=p.joint_radius) for p in nodes[1:]]
+    # A node whose joint is not stored (radius 0: a hand edit moved it) has it measured.
+    joints = [dict(centre=np.array(p.joint_centre) if p.joint_radius > 0 else np.full(3, np.nan),
+                   radius=p.joint_radius) for p in nodes[1:]]
     if not any(j["radius"] > 0 for j in joints):
         joints = None  # not stored: measure the rings
     return leaves, parent, joints, [p.name for p in nodes]
@@ -101,6 +103,32 @@ def write_weights(obj, rig):
         used.append(group.name)
     obj.pcaseg.rig_groups = "\n".join(used)
     return used
+
+
+def rename_node(obj, label, new):
+    """Rename node `label`'s bone and skin-weight group (made by write_weights) after its
+    part's new name, keeping a mirrored pair's .L/.R; returns the name used or None."""
+    state = obj.pcaseg
+    names = state.rig_groups.split("\n") if state.rig_groups else []
+    if not 0 <= label < len(names):
+        return None
+    old = names[label]
+    suffix = old[-2:] if old.endswith((".L", ".R")) and not new.endswith((".L", ".R")) else ""
+    name, k = new + suffix, 1
+    while name != old and (name in obj.vertex_groups or name in names):
+        k += 1
+        name = f"{new} {k}{suffix}"
+    arm = state.armature
+    bone = arm.data.bones.get(old) if arm is not None and arm.data is not None else None
+    if bone is not None:
+        bone.name = name  # Blender renames the groups of meshes the armature deforms, too
+        name = bone.name
+    group = obj.vertex_groups.get(old)
+    if group is not None:
+        group.name = name
+    names[label] = name
+    state.rig_groups = "\n".join(names)
+    return name
 
 
 def remove(obj):

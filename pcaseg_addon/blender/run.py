@@ -147,13 +147,14 @@ def decompose_object(obj, progress=None, outputs=None, **overrides):
     return job.write()
 
 
-def write_result(obj, result, arrays, outputs):
+def write_result(obj, result, arrays, outputs, keep=()):
     """Write a finished result onto obj, from Object or Edit Mode (the mode is kept); a
-    failure clears what was half written. What the viewport showed is shown again."""
+    failure clears what was half written. What the viewport showed is shown again.
+    `keep`: outputs of the earlier result to leave as they are (results.write)."""
     with mesh_data.object_mode(obj):
         shown = display.switch_off(obj, bpy.context)
         try:
-            results.write(obj, result, arrays, outputs)
+            results.write(obj, result, arrays, outputs, keep)
             if "armature" in outputs:
                 from . import rigging
 

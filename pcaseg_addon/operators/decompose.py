@@ -43,6 +43,15 @@ class PCASEG_OT_decompose(bpy.types.Operator):
         if bpy.app.background or context.window is None:  # no event loop to drive a modal
             return self.execute(context)
         objects, self._skipped = run.targets(context)
+        edited = [o.name for o in objects if o.pcaseg.has_result and o.pcaseg.hand_edits]
+        if edited:
+            # Ask first; confirmed, it runs to the end without the worker thread.
+            wm = context.window_manager
+            if bpy.app.version < (4, 1, 0):  # no title or message before 4.1
+                return wm.invoke_confirm(self, event)
+            return wm.invoke_confirm(self, event, title="Decompose Again?", icon="WARNING",
+                                     confirm_text="Decompose",
+                                     message=f"The hand edits of {', '.join(edited)} will be lost")
         try:
             self._job = run.Job(objects).start()
         except Exception as exc:

@@ -152,6 +152,7 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
         row.operator("pcaseg.split_parts", icon="MOD_EDGESPLIT").node = node
         # Its blend width is with the other settings, under Advanced.
         layout.operator("pcaseg.create_armature", icon="ARMATURE_DATA")
+        draw_edit_tools(layout, context)
         ev = settings.explained_variance
         box = layout.box()
         box.label(text="PCA explained variance")
@@ -170,6 +171,21 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
         for note in settings.report.splitlines():
             for i, line in enumerate(wrap(note, width)):
                 layout.label(text=line, icon="INFO" if i == 0 else "BLANK1")
+
+
+def draw_edit_tools(layout, context):
+    """The hand-edit operators (also in the Edit Mode Face menu): fix a result in place."""
+    col = layout.column(align=True)
+    row = col.row(align=True)
+    row.operator("pcaseg.merge_parts", icon="AUTOMERGE_OFF")
+    row.operator("pcaseg.split_part", text="Split Here", icon="SCULPTMODE_HLT")
+    row = col.row(align=True)
+    row.operator("pcaseg.move_cut", icon="ARROW_LEFTRIGHT")
+    row.operator("pcaseg.redecompose_part", text="Re-decompose", icon="FILE_REFRESH")
+    if context.mode == "EDIT_MESH":
+        row = col.row(align=True)
+        row.operator("pcaseg.assign_to_part", icon="FACESEL")
+        row.operator("pcaseg.assign_to_part", text="New Part", icon="ADD").new_part = True
 
 
 def wrap(text, width):

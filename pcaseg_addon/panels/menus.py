@@ -1,5 +1,6 @@
 """Decompose and Clear in the 3D Viewport's Object menu (Object Mode) and Face menu
-(Edit Mode), so that the menus and F3 search find them, not only the sidebar."""
+(Edit Mode), with the hand-edit tools in the Face menu, so that the menus and F3 search
+find them, not only the sidebar."""
 
 import bpy
 
@@ -11,6 +12,13 @@ def draw(self, context):
     layout.separator()
     layout.operator("pcaseg.decompose", icon="MOD_EXPLODE")
     layout.operator("pcaseg.clear", text="Clear Decomposition")
+    if context.mode == "EDIT_MESH":
+        layout.operator("pcaseg.assign_to_part")
+        layout.operator("pcaseg.assign_to_part", text="Assign to New Part").new_part = True
+        layout.operator("pcaseg.merge_parts")
+        layout.operator("pcaseg.split_part")
+        layout.operator("pcaseg.move_cut")
+        layout.operator("pcaseg.redecompose_part")
 
 
 def register():

@@ -1,0 +1,389 @@
+"""Fixing a decomposition by hand: merge, assign, split, move a cut, re-decompose a part.
+
+Every edit takes a part tree -- the finest node of every face (`leaves`), each node's
+parent (-1 for the body, parents before their children) and the nodes' names -- and
+returns a new one, renumbered by ``tidy``: the body 0, the level-1 parts 1..K (so that the
+level-1 label of a face is what pcaseg_part holds), then the deeper nodes, parents before
+children, empty nodes gone, each surviving node with its name. The Blender layer writes
+the result through the same code as Decompose.
+
+Cuts move along rings of equal geodesic distance from a part's border (``Rings``), the
+same construction the part tree uses for its joints; a split made at a point is snapped
+to the shortest closed loop nearby by the automatic clean-up (boundary.py).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+
+from . import boundary
+from .dual_graph import build_dual_graph, orient_normals
+from .mesh import MeshError, PolygonMesh, face_geometry, flatten_faces
+
+
+@dataclass
+class Tree:
+    leaves: np.ndarray  # (m,) finest node of every face
+    parent: np.ndarray  # (n,) -1 for the body
+    names: list  # (n,) str
+    # (n,) the node each node was before the edit (-1: new); its joint and user data follow.
+    origin: np.ndarray = field(default=None)
+
+    @property
+    def level(self):
+        return levels(self.parent)
+
+    @property
+    def labels(self):
+        """(m,) the level-1 part of every face (0: the body), as pcaseg_part holds it."""
+        return level_one(self.parent)[self.leaves]
+
+    @property
+    def n_parts(self):
+        return int(np.count_nonzero(self.parent == 0))
+
+
+def levels(parent):
+    level = np.zeros(len(parent), np.int64)
+    for n in range(1, len(parent)):
+        level[n] = level[parent[n]] + 1
+    return level
+
+
+def level_one(parent):
+    """(n,) the level-1 ancestor of every node (0 for the body)."""
+    top = np.zeros(len(parent), np.int64)
+    for n in range(1, len(parent)):
+        top[n] = n if parent[n] == 0 else top[parent[n]]
+    return top
+
+
+def in_subtree(parent, node):
+    inside = np.zeros(len(parent), bool)
+    inside[node] = True
+    for n in range(node + 1, len(parent)):
+        if parent[n] >= 0 and inside[parent[n]]:
+            inside[n] = True
+    return inside
+
+
+def subtree_faces(tree, node):
+    """(m,) True for the faces of `node` and its descendants (the body: its own faces)."""
+    if node == 0:
+        return tree.leaves == 0
+    return in_subtree(tree.parent, node)[tree.leaves]
+
+
+def tidy(leaves, parent, names, origin=None):
+    """The tree renumbered as the module docstring says. `origin` (n,) says which node
+    each was before the edit (default: itself); nodes with no face in their subtree go."""
+    leaves = np.asarray(leaves, np.int64)
+    parent = np.asarray(parent, np.int64)
+    n = len(parent)
+    origin = np.arange(n) if origin is None else np.asarray(origin, np.int64)
+    # Parents may have moved after their children (a re-parented node): order by depth.
+    depth = np.zeros(n, np.int64)
+    for _ in range(n):
+        new = np.where(parent >= 0, depth[np.maximum(parent, 0)] + 1, 0)
+        if np.array_equal(new, depth):
+            break
+        depth = new
+    used = np.bincount(leaves, minlength=n) > 0
+    for node in np.argsort(-depth, kind="stable"):  # children before parents
+        if parent[node] >= 0 and used[node]:
+            used[parent[node]] = True
+    used[0] = True
+    # By level, keeping the old order within a level (as part_tree numbers its nodes):
+    # parents come before their children, the level-1 parts are 1..K.
+    keep = np.flatnonzero(used)
+    order = keep[np.lexsort((keep, depth[keep]))]
+    new_of = np.full(n, -1, np.int64)
+    new_of[order] = np.arange(len(order))
+    new_parent = np.where(parent[order] >= 0, new_of[np.maximum(parent[order], 0)], -1)
+    new_parent[0] = -1
+    return Tree(new_of[leaves], new_parent, [names[i] for i in order], origin[order])
+
+
+def _fresh_name(names, parent):
+    """'Part N' (or '<parent>.N') not yet taken."""
+    stem = "Part " if parent == 0 else f"{names[parent]}."
+    k = 1
+    while f"{stem}{k}" in names:
+        k += 1
+    return f"{stem}{k}"
+
+
+def _with_node(tree, parent_node):
+    """The tree's arrays with one more node under parent_node (its index is the last)."""
+    parent = np.r_[tree.parent, parent_node]
+    names = list(tree.names) + [_fresh_name(tree.names, parent_node)]
+    origin = np.r_[tree.origin if tree.origin is not None else np.arange(len(tree.parent)), -1]
+    return parent, names, origin
+
+
+# --- merge and assign ---------------------------------------------------------------------
+
+def merge(tree, nodes):
+    """The nodes become one: the one nearest the root (the lowest number) keeps its name
+    and takes the others' faces and children. One node alone merges into its parent."""
+    nodes = sorted({int(n) for n in nodes})
+    if not nodes or min(nodes) < 0 or max(nodes) >= len(tree.parent):
+        raise MeshError("Choose parts of this result to merge.")
+    if len(nodes) == 1:
+        if nodes[0] == 0:
+            raise MeshError("The body has no parent to merge into; choose a part.")
+        nodes = [int(tree.parent[nodes[0]]), nodes[0]]
+    target, others = nodes[0], nodes[1:]
+    leaves, parent = tree.leaves.copy(), tree.parent.copy()
+    gone = np.zeros(len(parent), bool)
+    gone[others] = True
+    leaves[gone[leaves]] = target
+    moved = gone[np.maximum(parent, 0)] & (parent >= 0)
+    parent[moved] = target
+    parent[gone] = 0  # empty now: tidy drops them
+    return tidy(leaves, parent, tree.names, tree.origin)
+
+
+def assign(tree, faces, node=None):
+    """The faces (bool (m,) or indices) go to `node`'s own faces; node None: to a new part
+    under the body. Nodes left without faces go."""
+    faces = np.asarray(faces)
+    faces = faces if faces.dtype == bool else np.isin(np.arange(len(tree.leaves)), faces)
+    if not faces.any():
+        raise MeshError("Select the faces to assign first.")
+    leaves, parent, names, origin = tree.leaves.copy(), tree.parent, tree.names, tree.origin
+    if node is None or node < 0:
+        parent, names, origin = _with_node(tree, 0)
+        node = len(parent) - 1
+    elif node >= len(parent):
+        raise MeshError("That part is not in this result.")
+    leaves[faces] = node
+    return tidy(leaves, parent, names, origin)
+
+
+# --- the surface, and rings of equal geodesic distance ------------------------------------
+
+class Surface:
+    """What the cutting edits need of a mesh: its dual graph (every face, as Blender has
+    them), edge cut costs and face geometry."""
+
+    def __init__(self, vertices, faces, face_sizes=None):
+        vertices = np.asarray(vertices, np.float64)
+        corner_vertex, face_start = flatten_faces(faces, face_sizes)
+        mesh = PolygonMesh(vertices, corner_vertex, face_start)
+        self.mesh = mesh
+        self.area, self.centroid, normal = face_geometry(mesh)
+        self.graph = build_dual_graph(mesh, vertices, self.centroid)
+        self.normal = orient_normals(self.graph, normal, self.centroid, self.area)
+        self.cost, self.length = boundary.edge_cut_costs(self.graph, vertices, self.centroid,
+                                                          self.normal)
+        self.n_faces = len(self.area)
+
+    def restricted(self, mask):
+        """Symmetric weighted face adjacency with only edges inside mask."""
+        g = self.graph
+        keep = mask[g.face_a] & mask[g.face_b]
+        a, b, w = g.face_a[keep], g.face_b[keep], g.weight[keep]
+        m = self.n_faces
+        return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(m, m))
+
+    def touching(self, a, b):
+        """(m,) faces in mask a that share an edge with a face in mask b."""
+        g = self.graph
+        out = np.zeros(self.n_faces, bool)
+        hit = a[g.face_a] & b[g.face_b]
+        out[g.face_a[hit]] = True
+        hit = a[g.face_b] & b[g.face_a]
+        out[g.face_b[hit]] = True
+        return out
+
+
+@dataclass
+class Rings:
+    """Signed geodesic position of faces along a node: + inside the node's subtree (the
+    distance from its border with its parent), - in the parent's own faces (minus the
+    distance from that border), nan elsewhere; `radius` is the border's as a ring."""
+
+    node: int
+    position: np.ndarray
+    radius: float
+    inside: np.ndarray  # (m,) bool: the node's subtree
+    outside: np.ndarray  # (m,) bool: the parent's own faces
+
+
+def rings(surface, tree, node):
+    """Rings of node `node` (not the body)."""
+    if node <= 0 or node >= len(tree.parent):
+        raise MeshError("Choose a part in the list: the body has no border of its own.")
+    inside = subtree_faces(tree, node)
+    outside = tree.leaves == tree.parent[node]
+    g = surface.graph
+    crossing = (inside[g.face_a] & outside[g.face_b]) | (outside[g.face_a] & inside[g.face_b])
+    if not crossing.any():
+        raise MeshError(f"{tree.names[node]} does not touch {tree.names[tree.parent[node]]}.")
+    radius = surface.length[crossing].sum() / (2 * np.pi)
+    position = np.full(surface.n_faces, np.nan)
+    for mask, sign in ((inside, 1.0), (outside, -1.0)):
+        seeds = np.flatnonzero(surface.touching(mask, ~mask & (inside | outside)))
+        d = csgraph.dijkstra(surface.restricted(mask), directed=True, indices=seeds,
+                             min_only=True)
+        # Each seed face lies half a step from the border.
+        half = 0.5 * np.median(g.weight[crossing])
+        position[mask] = sign * (d[mask] + half)
+    position[~np.isfinite(position)] = np.nan
+    return Rings(node, position, float(radius), inside, outside)
+
+
+def move_cut(tree, ring, offset):
+    """The tree with node ring.node's border moved by `offset` ring radii along the node:
+    + towards its tip (its faces nearer the border go to the parent), - into the parent
+    (the parent's faces that near go to the node)."""
+    shift = float(offset) * ring.radius
+    leaves = tree.leaves.copy()
+    node, up = ring.node, int(tree.parent[ring.node])
+    pos = ring.position
+    with np.errstate(invalid="ignore"):
+        if shift >= 0:
+            leaves[ring.inside & (pos < shift)] = up
+        else:
+            leaves[ring.outside & (pos > shift)] = node
+    return tidy(leaves, tree.parent, tree.names, tree.origin)
+
+
+def cut_leaves(tree, ring, offset):
+    """move_cut's leaves without renumbering: the cheap step of a live slider. The
+    numbering can change only when a node loses all its faces; callers tidy at the end."""
+    shift = float(offset) * ring.radius
+    leaves = tree.leaves.copy()
+    with np.errstate(invalid="ignore"):
+        if shift >= 0:
+            leaves[ring.inside & (ring.position < shift)] = tree.parent[ring.node]
+        else:
+            leaves[ring.outside & (ring.position > shift)] = ring.node
+    return leaves
+
+
+# --- split ----------------------------------------------------------------------------
+
+def split_at_point(surface, tree, node, point, band_width=boundary.DEFAULT_BAND_WIDTH):
+    """Node `node` split across itself at the ring through the face nearest `point`: the
+    tip side becomes a new child of the node; the cut is snapped to the shortest closed
+    loop nearby by the clean-up of the automatic borders."""
+    ring = rings(surface, tree, node)
+    own = tree.leaves == node
+    idx = np.flatnonzero(own)
+    if not len(idx):
+        raise MeshError(f"{tree.names[node]} has no faces of its own to split.")
+    nearest = idx[np.argmin(np.linalg.norm(surface.centroid[idx] - np.asarray(point), axis=1))]
+    t = ring.position[nearest]
+    if not np.isfinite(t):
+        raise MeshError("The 3D cursor is not over that part.")
+    tip = own & (ring.position >= t)
+    if tip.all() or not tip.any() or tip.sum() == own.sum():
+        raise MeshError("Put the 3D cursor inside the part, away from its border.")
+    # The clean-up's own setting: the child is 'the part', the node's rest 'the body'.
+    local = np.full(surface.n_faces, -1, np.int64)
+    local[own] = 0
+    local[tip] = 1
+    boundary.clean_part_border(local, 1, surface.graph, surface.cost, surface.length,
+                               band_width)
+    return _split(surface, tree, node, local == 1)
+
+
+def split_along_edges(surface, tree, node, edge_vertices):
+    """Node `node` split along selected mesh edges ((k, 2) vertex pairs): the side away
+    from the node's border (for the body: the smaller side) becomes a new child."""
+    own = tree.leaves == node
+    g = surface.graph
+    n = len(surface.mesh.vertices)
+    e = np.sort(np.asarray(edge_vertices, np.int64).reshape(-1, 2), axis=1)
+    keys = e[:, 0] * n + e[:, 1]
+    dual = np.minimum(g.vertex_a, g.vertex_b) * n + np.maximum(g.vertex_a, g.vertex_b)
+    blocked = np.isin(dual, keys)
+    keep = own[g.face_a] & own[g.face_b] & ~blocked
+    m = surface.n_faces
+    adj = sp.coo_matrix((np.ones(int(keep.sum())), (g.face_a[keep], g.face_b[keep])),
+                        shape=(m, m))
+    n_comp, comp = csgraph.connected_components(adj, directed=False)
+    pieces = np.unique(comp[own])
+    if len(pieces) < 2:
+        raise MeshError("The selected edges do not cut the part in two; select a closed loop "
+                        "around it.")
+    if node == 0:
+        area = np.bincount(comp[own], weights=surface.area[own], minlength=n_comp)[pieces]
+        keep_piece = pieces[np.argmax(area)]
+    else:
+        border = surface.touching(own, ~own & (tree.leaves == tree.parent[node]))
+        at_border = np.unique(comp[border]) if border.any() else pieces[:1]
+        area = np.bincount(comp[own], weights=surface.area[own], minlength=n_comp)
+        keep_piece = at_border[np.argmax(area[at_border])]
+    tip = own & (comp != keep_piece)
+    return _split(surface, tree, node, tip)
+
+
+def _split(surface, tree, node, tip):
+    """A new child of node over the faces tip; node's children that hang off the tip
+    side move under the new child."""
+    parent, names, origin = _with_node(tree, node)
+    child = len(parent) - 1
+    leaves = tree.leaves.copy()
+    rest = leaves == node
+    rest &= ~tip
+    for c in np.flatnonzero(tree.parent == node):
+        below = subtree_faces(tree, int(c))
+        to_tip = surface.touching(below, tip).sum()
+        to_rest = surface.touching(below, rest).sum()
+        if to_tip > to_rest:
+            parent[c] = child
+    leaves[tip] = child
+    return tidy(leaves, parent, names, origin)
+
+
+# --- re-decompose ---------------------------------------------------------------------
+
+def sub_mesh(vertices, corner_vertex, face_start, faces):
+    """(vertices, corner_vertex, face_sizes) of the faces `faces` (bool mask) alone."""
+    sizes = np.diff(face_start)
+    corner_face = np.repeat(np.arange(len(sizes)), sizes)
+    corners = corner_vertex[faces[corner_face]]
+    used, local = np.unique(corners, return_inverse=True)
+    return np.asarray(vertices)[used], np.asarray(local).ravel(), sizes[faces]
+
+
+def graft(tree, node, faces, sub_leaves, sub_parent):
+    """The tree with node's subtree replaced by a decomposition of its faces: the sub-result's
+    body is the node, its parts become the node's descendants."""
+    sub_leaves = np.asarray(sub_leaves, np.int64)
+    sub_parent = np.asarray(sub_parent, np.int64)
+    leaves, parent = tree.leaves.copy(), tree.parent.copy()
+    names = list(tree.names)
+    origin = np.asarray(tree.origin if tree.origin is not None else np.arange(len(parent)))
+    if node:  # (the body's descendants are every part: those stay)
+        inside = in_subtree(parent, node)
+        inside[node] = False
+        parent[inside] = 0  # the old descendants: emptied below, dropped by tidy
+    k = len(sub_parent)
+    new_of = np.r_[node, len(parent) + np.arange(k - 1)]
+    parent = np.r_[parent, new_of[sub_parent[1:]]]
+    origin = np.r_[origin, np.full(k - 1, -1)]
+    for j in range(1, k):
+        names.append(_fresh_name(names, int(new_of[sub_parent[j]])))
+    leaves[faces] = new_of[sub_leaves]
+    return tidy(leaves, parent, names, origin)
+
+
+def redecompose(vertices, faces, face_sizes, tree, node, progress=None, **params):
+    """(tree, result): node `node`'s faces (with its sub-parts; the body: its own faces)
+    decomposed again on their own with `params` (core.decompose's), the node in the role of
+    the body; the parts found replace its sub-parts."""
+    from .pipeline import decompose
+
+    corner_vertex, face_start = flatten_faces(faces, face_sizes)
+    mask = subtree_faces(tree, node)
+    if not mask.any():
+        raise MeshError(f"{tree.names[node]} has no faces.")
+    v, cv, sizes = sub_mesh(vertices, corner_vertex, face_start, mask)
+    result = decompose(v, cv, face_sizes=sizes, progress=progress, **params)
+    return graft(tree, node, mask, result.leaves, result.parent), result

@@ -1,0 +1,410 @@
+"""Fixing a result by hand (issue 17) in real Blender: Merge Parts, Assign to Part, Split
+Part Here, Move Cut and Re-decompose Part each leave every output in agreement (each
+face's part attribute, leaf attribute, Boolean attributes, face set, dominant vertex group
+and material name the same part), undo restores the state before exactly, and Clear still
+gives the mesh back bit for bit."""
+
+import numpy as np
+import pytest
+
+from conftest import bpy, creature_object, decorate, face_values, limbs_object, snapshot
+
+
+# --- the outputs agree --------------------------------------------------------------------
+
+def vertex_weights(obj, names):
+    """(n_vertices, len(names)) weights of the named vertex groups (0 where absent)."""
+    index = {obj.vertex_groups[n].index: i for i, n in enumerate(names) if n in obj.vertex_groups}
+    w = np.zeros((len(obj.data.vertices), len(names)))
+    for v in obj.data.vertices:
+        for g in v.groups:
+            if g.group in index:
+                w[v.index, index[g.group]] = g.weight
+    return w
+
+
+def part_groups(obj):
+    """Each node's vertex group name (the face-area one, or the skin weights' by node)."""
+    state = obj.pcaseg
+    if state.rig_groups:
+        return state.rig_groups.split("\n")
+    return [p.vertex_group for p in state.parts]
+
+
+def check_consistent(obj):
+    """Every output PCASeg wrote names the same part for every face."""
+    from pcaseg_addon.core.editing import level_one  # (scipy: imported when the tests run)
+
+    mesh, state = obj.data, obj.pcaseg
+    parts = list(state.parts)
+    assert [p.label for p in parts] == list(range(len(parts)))
+    parent = np.array([p.parent for p in parts])
+    assert parent[0] == -1 and all(0 <= parent[n] < n for n in range(1, len(parent)))
+    leaves = face_values(mesh, "pcaseg_leaf")
+    labels = face_values(mesh, "pcaseg_part")
+    assert leaves.min() >= 0 and leaves.max() < len(parts)
+    assert np.array_equal(labels, level_one(parent)[leaves])
+    # Parents before children, every node with faces in its subtree, levels right.
+    for p in parts[1:]:
+        assert p.level == parts[p.parent].level + 1
+    below = np.zeros((len(parts), len(leaves)), bool)
+    for n in reversed(range(len(parts))):
+        below[n] |= leaves == n
+        if n:
+            below[parent[n]] |= below[n]
+    for p in parts:
+        faces = (leaves == 0) if p.label == 0 else below[p.label]
+        assert faces.any(), p.name
+        assert p.n_faces == faces.sum(), p.name
+        if p.attribute:  # the Boolean attribute of the part (with its sub-parts)
+            assert np.array_equal(face_values(mesh, p.attribute, bool), faces), p.name
+    if state.wrote_face_sets:
+        assert np.array_equal(face_values(mesh, ".sculpt_face_set"), leaves + 1)
+    if ".pcaseg_prev_material_index" in mesh.attributes:
+        index = np.empty(len(mesh.polygons), np.int32)
+        mesh.polygons.foreach_get("material_index", index)
+        slot_part = {i: m.name for i, m in enumerate(mesh.materials) if m is not None}
+        wanted = np.array(["PCASeg " + p.name for p in parts])
+        got = np.array([slot_part.get(i, "") for i in range(len(mesh.materials))])
+        assert np.array_equal(got[index], wanted[leaves])
+    groups = part_groups(obj)
+    if any(groups):
+        w = vertex_weights(obj, groups)
+        corner_vertex = np.empty(len(mesh.loops), np.int32)
+        mesh.loops.foreach_get("vertex_index", corner_vertex)
+        from pcaseg_addon.blender.mesh_data import loop_faces
+
+        corner_face = loop_faces(mesh)
+        score = np.zeros((len(leaves), len(groups)))
+        np.add.at(score, corner_face, w[corner_vertex])
+        dominant = np.argmax(score, axis=1)
+        if state.rig_groups:
+            # Skin weights blend across each joint over a ring radius on both sides: there
+            # the part's parent or child may weigh more, never another part.
+            near = (dominant == leaves) | (dominant == parent[leaves]) | (parent[dominant] == leaves)
+            assert near.all()
+            assert np.mean(dominant == leaves) > 0.75
+        else:
+            # Face-area weights: exactly on every face off the borders, nearly all on them.
+            low = np.full(len(mesh.vertices), len(parts))
+            high = np.full(len(mesh.vertices), -1)
+            np.minimum.at(low, corner_vertex, leaves[corner_face])
+            np.maximum.at(high, corner_vertex, leaves[corner_face])
+            inner = np.ones(len(leaves), bool)  # no corner on a border
+            np.logical_and.at(inner, corner_face, (low == high)[corner_vertex])
+            assert np.array_equal(dominant[inner], leaves[inner])
+            assert np.mean(dominant == leaves) > 0.95
+    if state.armature is not None:
+        assert sorted(b.name for b in state.armature.data.bones) == sorted(groups)
+    # The list is the tree the attributes hold, and the report says what was done.
+    assert state.hand_edits == 0 or "By hand: " in state.report
+
+
+def node_of(obj, name):
+    return next(p.label for p in obj.pcaseg.parts if p.name == name)
+
+
+# --- the operations ---------------------------------------------------------------------
+
+def select_faces(obj, faces):
+    from pcaseg_addon.operators.select_part import set_face_selection
+
+    set_face_selection(obj.data, faces)
+
+
+def limb_loop(obj, x=2.0):
+    """Select the ring of edges around the +X limb of limbs_object at x (Edit Mode after)."""
+    mesh = obj.data
+    co = np.array([v.co[:] for v in mesh.vertices])
+    ring = np.isclose(co[:, 0], x) & (np.abs(co[:, 1]) < 1.01) & (np.abs(co[:, 2]) < 1.01)
+    pairs = np.array([e.vertices[:] for e in mesh.edges])
+    mesh.vertices.foreach_set("select", ring)
+    mesh.edges.foreach_set("select", ring[pairs].all(axis=1))
+    mesh.polygons.foreach_set("select", np.zeros(len(mesh.polygons), bool))
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.context.tool_settings.mesh_select_mode = (False, True, False)
+
+
+def limb_node(obj, axis=0, sign=1):
+    """The level-1 node of limbs_object's limb along axis."""
+    leaves = face_values(obj.data, "pcaseg_leaf")
+    labels = face_values(obj.data, "pcaseg_part")
+    centres = np.array([p.center[:] for p in obj.data.polygons])
+    far = sign * centres[:, axis] > 3.0
+    return int(np.bincount(labels[far]).argmax()), leaves
+
+
+def op_merge_into_parent(obj):
+    obj.pcaseg.active_part = 1
+    assert bpy.ops.pcaseg.merge_parts() == {"FINISHED"}
+
+
+def op_merge_two(obj):
+    assert bpy.ops.pcaseg.merge_parts(parts="1, 2") == {"FINISHED"}
+
+
+def op_assign(obj):
+    node, leaves = limb_node(obj, 0, 1)
+    other, _ = limb_node(obj, 1, 1)
+    labels = face_values(obj.data, "pcaseg_part")
+    select_faces(obj, labels == other)
+    bpy.ops.object.mode_set(mode="EDIT")
+    obj.pcaseg.active_part = node
+    assert bpy.ops.pcaseg.assign_to_part() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+
+
+def op_assign_new(obj):
+    centres = np.array([p.center[:] for p in obj.data.polygons])
+    select_faces(obj, (centres[:, 2] > 0.9) & (np.abs(centres[:, 0]) < 0.6) & (centres[:, 2] < 1.1))
+    bpy.ops.object.mode_set(mode="EDIT")
+    assert bpy.ops.pcaseg.assign_to_part(new_part=True) == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+
+
+def op_split_cursor(obj):
+    node, _ = limb_node(obj, 0, 1)
+    obj.pcaseg.active_part = node
+    bpy.context.scene.cursor.location = (2.6, 0.0, 0.0)
+    assert bpy.ops.pcaseg.split_part(at="CURSOR") == {"FINISHED"}
+
+
+def op_split_edges(obj):
+    node, _ = limb_node(obj, 0, 1)
+    obj.pcaseg.active_part = node
+    limb_loop(obj, 2.5)
+    assert bpy.ops.pcaseg.split_part() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+
+
+def op_move_out(obj):
+    node, _ = limb_node(obj, 0, 1)
+    assert bpy.ops.pcaseg.move_cut(part=node, offset=1.2) == {"FINISHED"}
+
+
+def op_move_in(obj):
+    node, _ = limb_node(obj, 0, 1)
+    assert bpy.ops.pcaseg.move_cut(part=node, offset=-1.0) == {"FINISHED"}
+
+
+def op_redecompose(obj):
+    assert bpy.ops.pcaseg.redecompose_part(part=0, depth=1) == {"FINISHED"}
+
+
+OPERATIONS = [op_merge_into_parent, op_merge_two, op_assign, op_assign_new, op_split_cursor,
+              op_split_edges, op_move_out, op_move_in, op_redecompose]
+IDS = [f.__name__[3:] for f in OPERATIONS]
+
+
+def decomposed(**outputs):
+    obj = limbs_object()
+    obj.pcaseg.depth = 1
+    for name, value in outputs.items():
+        setattr(obj.pcaseg, "write_" + name, value)
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    assert len(obj.pcaseg.parts) == 5  # the body and four limbs
+    check_consistent(obj)
+    return obj
+
+
+@pytest.mark.parametrize("operation", OPERATIONS, ids=IDS)
+def test_outputs_agree_after_each_edit(addon, operation):
+    obj = decomposed()
+    before = [(p.name, p.n_faces) for p in obj.pcaseg.parts]
+    operation(obj)
+    check_consistent(obj)
+    assert [(p.name, p.n_faces) for p in obj.pcaseg.parts] != before
+    assert obj.pcaseg.hand_edits == 1
+
+
+def creature_split(obj):
+    """Split Part 1 of a creature at the 3D cursor, put halfway along it."""
+    centres = np.array([p.center[:] for p in obj.data.polygons])
+    labels = face_values(obj.data, "pcaseg_part")
+    part = centres[labels == 1]
+    far = np.linalg.norm(part - centres[labels == 0].mean(0), axis=1)
+    bpy.context.scene.cursor.location = part[np.argsort(far)[len(far) // 2]]
+    assert bpy.ops.pcaseg.split_part(part=1, at="CURSOR") == {"FINISHED"}
+
+
+@pytest.mark.parametrize("operation", [
+    lambda obj: bpy.ops.pcaseg.merge_parts(parts="1 2"), creature_split,
+    lambda obj: bpy.ops.pcaseg.move_cut(part=2, offset=-0.5),
+    lambda obj: bpy.ops.pcaseg.move_cut(part=2, offset=0.5)],
+    ids=["merge_two", "split_cursor", "move_in", "move_out"])
+def test_outputs_agree_with_the_armature_and_part_groups(addon, operation):
+    obj = creature_object()
+    obj.pcaseg.depth = 1
+    obj.pcaseg.write_part_groups = True
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    assert bpy.ops.pcaseg.create_armature() == {"FINISHED"}
+    operation(obj)
+    check_consistent(obj)
+    arm = obj.pcaseg.armature
+    assert arm is not None and len(arm.data.bones) == len(obj.pcaseg.parts)
+    assert obj.modifiers[obj.pcaseg.rig_modifier].object == arm
+
+
+def test_a_chain_of_edits_keeps_the_names_and_the_report(addon):
+    obj = decomposed()
+    obj.pcaseg.parts[2].name = "Tail"
+    for operation in (op_move_in, op_split_cursor, op_merge_into_parent, op_redecompose):
+        operation(obj)
+        check_consistent(obj)
+    assert "Tail" in [p.name for p in obj.pcaseg.parts]
+    assert "Tail" in obj.vertex_groups and "PCASeg Tail" in bpy.data.materials
+    assert obj.pcaseg.report.count("By hand: ") == 4 == obj.pcaseg.hand_edits
+
+
+@pytest.mark.parametrize("operation", OPERATIONS, ids=IDS)
+def test_undo_restores_the_state_before(addon, operation):
+    obj = decomposed()
+    name = obj.name
+    bpy.ops.ed.undo_push(message="Decompose")
+    before = snapshot(obj), [(p.name, p.label, p.parent, p.n_faces) for p in obj.pcaseg.parts]
+    operation(obj)
+    bpy.ops.ed.undo_push(message=operation.__name__)  # background mode pushes none itself
+    bpy.ops.ed.undo()
+    obj = bpy.data.objects[name]
+    after = snapshot(obj), [(p.name, p.label, p.parent, p.n_faces) for p in obj.pcaseg.parts]
+    assert after == before
+    assert obj.pcaseg.hand_edits == 0
+
+
+@pytest.mark.parametrize("operation", OPERATIONS, ids=IDS)
+def test_clear_after_edits_restores_the_mesh_bit_for_bit(addon, operation):
+    obj = limbs_object()
+    obj.pcaseg.depth = 1
+    decorate(obj)
+    bpy.ops.object.mode_set(mode="EDIT")  # (a round trip drops unused UV selection layers)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    before = snapshot(obj)
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    operation(obj)
+    check_consistent(obj)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert bpy.ops.pcaseg.clear() == {"FINISHED"}
+    assert snapshot(obj) == before
+
+
+def test_edits_from_edit_mode_keep_edit_mode(addon):
+    obj = decomposed()
+    bpy.ops.object.mode_set(mode="EDIT")
+    assert bpy.ops.pcaseg.merge_parts(parts="3 4") == {"FINISHED"}
+    assert obj.mode == "EDIT"
+    bpy.ops.object.mode_set(mode="OBJECT")
+    check_consistent(obj)
+
+
+def test_merge_in_edit_mode_takes_the_parts_of_the_selected_faces(addon):
+    obj = decomposed()
+    labels = face_values(obj.data, "pcaseg_part")
+    one = np.zeros(len(labels), bool)
+    for part in (2, 3):
+        one[np.flatnonzero(labels == part)[:3]] = True
+    select_faces(obj, one)
+    bpy.ops.object.mode_set(mode="EDIT")
+    assert bpy.ops.pcaseg.merge_parts() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    check_consistent(obj)
+    assert len(obj.pcaseg.parts) == 4
+    assert np.array_equal(face_values(obj.data, "pcaseg_part") == 2, np.isin(labels, (2, 3)))
+
+
+def test_move_cut_moves_the_faces_nearest_the_border(addon):
+    obj = decomposed()
+    node, leaves = limb_node(obj, 0, 1)
+    x = np.array([p.center[0] for p in obj.data.polygons])
+    limb = leaves == node
+    assert bpy.ops.pcaseg.move_cut(part=node, offset=1.2) == {"FINISHED"}
+    node, shorter = limb_node(obj, 0, 1)
+    lost = limb & (shorter != node)
+    assert lost.any() and not (shorter == node)[~limb].any()
+    assert x[lost].max() <= x[shorter == node].min() + 1e-6  # the ring nearest the body
+    assert bpy.ops.pcaseg.move_cut(part=node, offset=-1.2) == {"FINISHED"}
+    node, longer = limb_node(obj, 0, 1)
+    won = (longer == node) & (shorter != node)
+    assert won.any() and x[won].max() <= x[shorter == node].min() + 1e-6
+    check_consistent(obj)
+
+
+def test_split_along_edges_cuts_exactly_there(addon):
+    obj = decomposed()
+    op_split_edges(obj)
+    centres = np.array([p.center[:] for p in obj.data.polygons])
+    child = obj.pcaseg.parts[obj.pcaseg.active_part]
+    assert child.level == 2
+    leaves = face_values(obj.data, "pcaseg_leaf")
+    assert np.array_equal(leaves == child.label, (centres[:, 0] > 2.5) & (np.abs(centres[:, 1]) < 1)
+                          & (np.abs(centres[:, 2]) < 1))
+
+
+def test_bad_requests_say_why(addon):
+    obj = decomposed()
+    # An operator's error message is a RuntimeError when a script calls it.
+    for parts, message in (("0", "no parent"), ("9", "nodes 0 to 4"), ("two", "node numbers")):
+        with pytest.raises(RuntimeError, match=message):
+            bpy.ops.pcaseg.merge_parts(parts=parts)
+    bpy.context.scene.cursor.location = (0, 0, 0)
+    with pytest.raises(RuntimeError, match="edge loop"):
+        bpy.ops.pcaseg.split_part(part=0, at="CURSOR")
+    with pytest.raises(RuntimeError, match="no border"):
+        bpy.ops.pcaseg.move_cut(part=0, offset=1.0)
+    # Assigning needs Edit Mode (poll says so) and a selection.
+    with pytest.raises(RuntimeError, match="Edit Mode"):
+        bpy.ops.pcaseg.assign_to_part()
+    select_faces(obj, np.zeros(len(obj.data.polygons), bool))
+    bpy.ops.object.mode_set(mode="EDIT")
+    with pytest.raises(RuntimeError, match="Select the faces"):
+        bpy.ops.pcaseg.assign_to_part()
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert obj.pcaseg.hand_edits == 0
+    check_consistent(obj)
+
+
+def test_outputs_that_edits_do_not_touch_stay(addon):
+    obj = decomposed()
+    protrusion = face_values(obj.data, "pcaseg_protrusion", np.float32)
+    image = obj.pcaseg.pca_image.name
+    op_merge_two(obj)
+    assert np.array_equal(face_values(obj.data, "pcaseg_protrusion", np.float32), protrusion)
+    assert obj.pcaseg.pca_image.name == image and image in bpy.data.images
+    # The tools that read the result read the edited one.
+    assert bpy.ops.pcaseg.create_armature() == {"FINISHED"}
+    assert len(obj.pcaseg.armature.data.bones) == len(obj.pcaseg.parts) == 4
+    obj.pcaseg.display = "PARTS"
+    check_consistent(obj)
+
+
+def test_decompose_again_resets_the_hand_edits(addon):
+    obj = decomposed()
+    op_merge_two(obj)
+    assert obj.pcaseg.hand_edits == 1
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}  # scripts: no question
+    assert obj.pcaseg.hand_edits == 0 and len(obj.pcaseg.parts) == 5
+    assert "By hand" not in obj.pcaseg.report
+
+
+def test_renaming_a_part_renames_its_bone_and_group(addon):
+    obj = decomposed()
+    assert bpy.ops.pcaseg.create_armature() == {"FINISHED"}
+    arm = obj.pcaseg.armature
+    node = 3
+    old = obj.pcaseg.rig_groups.split("\n")[node]
+    obj.pcaseg.parts[node].name = "Tail"
+    new = obj.pcaseg.rig_groups.split("\n")[node]
+    assert new.startswith("Tail") and old not in arm.data.bones
+    assert new in arm.data.bones and new in obj.vertex_groups and old not in obj.vertex_groups
+    if old.endswith((".L", ".R")):
+        assert new == "Tail" + old[-2:]
+    check_consistent(obj)
+
+
+def test_creature_edits_agree(addon):
+    obj = creature_object()
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    obj.pcaseg.active_part = 1
+    assert bpy.ops.pcaseg.redecompose_part(depth=2) == {"FINISHED"}
+    check_consistent(obj)
+    assert bpy.ops.pcaseg.merge_parts(parts="1 2") == {"FINISHED"}
+    check_consistent(obj)
