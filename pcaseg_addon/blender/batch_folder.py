@@ -2,12 +2,13 @@
 
     blender -b -P pcaseg_addon/batch.py -- --input MESHES/ --out-dir RESULTS/ \\
         [--jobs N] [--contact-sheet SHEET.png] [--csv SUMMARY.csv] [--plots DIR] [--force]
-        [--scheduler tcp://HOST:8786 | local]
+        [--armature] [--scheduler tcp://HOST:8786 | local]
 
 Each mesh is decomposed by its own worker, a separate ``blender -b`` (or, under the
 bpy module, a separate Python) running the one-file batch, so a crash or a bad mesh
 stops only that mesh. Per mesh, RESULTS/ gets ``<name>.json`` (the report) and
-``<name>.seg``, plus ``<name>.png`` (the preview) when a contact sheet is asked;
+``<name>.seg``, plus ``<name>.png`` (the preview) when a contact sheet is asked and
+``<name>.blend`` (the mesh with its results and PCASeg's armature) with --armature;
 ``<name>`` is the file's stem, or stem-extension when two files share a stem. A mesh
 whose outputs all exist, are newer than the mesh and were made with the same
 parameter options is skipped (``--force`` redoes it), so a stopped run resumes
@@ -168,10 +169,12 @@ def make_folder(folder, what, error=FolderError):
 class Plan:
     """The outputs of one mesh and how to put them in place."""
 
-    def __init__(self, name, path, out_dir, sheet, plots):
+    def __init__(self, name, path, out_dir, sheet, plots, armature=False):
         self.name, self.path = name, path
         self.out = {"json": os.path.join(out_dir, name + ".json"),
                     "seg": os.path.join(out_dir, name + ".seg")}
+        if armature:  # the armature lives in a .blend: the worker saves one
+            self.out["blend"] = os.path.join(out_dir, name + ".blend")
         if sheet:
             self.out["preview"] = os.path.join(out_dir, name + ".png")
         if plots:
@@ -374,7 +377,8 @@ def run(args, meshes, stream=None):
     out_dir = os.path.abspath(args.out_dir)
     os.makedirs(out_dir, exist_ok=True)
     sheet_path = args.contact_sheet or args.preview
-    plans = [Plan(name, path, out_dir, bool(sheet_path), args.plots) for name, path in meshes.items()]
+    plans = [Plan(name, path, out_dir, bool(sheet_path), args.plots, args.armature)
+             for name, path in meshes.items()]
     overrides = parameters.given(args)
     todo = [p for p in plans if args.force or not p.is_done(overrides)]
     for plan in plans:

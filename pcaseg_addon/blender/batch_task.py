@@ -27,7 +27,8 @@ import time
 # On a worker: the command that starts the one-file batch there, up to the batch options,
 # e.g. "/opt/blender-4.2/blender -b -c pcaseg"; default: the submitting machine's command.
 WORKER_COMMAND_ENV = "PCASEG_WORKER_COMMAND"
-RESULT_NAMES = {"json": "result.json", "seg": "result.seg", "preview": "result.png"}
+RESULT_NAMES = {"json": "result.json", "seg": "result.seg", "preview": "result.png",
+                "blend": "result.blend"}
 PLOTS = ("pca", "protrusion")
 
 
@@ -55,7 +56,7 @@ def run_mesh(command, file_name, mesh, options, wanted, stop=None, poll=1.0, env
     (its extension picks the reader, its stem names the object); mesh: the file's bytes,
     or the path of a file this machine can read; options: the parameter options
     (["--iterations", "60", ...]); wanted: the outputs besides "json" and "seg" ("preview",
-    "pca", "protrusion"); stop: an object with is_set() (threading.Event, distributed.Event)
+    "pca", "protrusion", "blend": the .blend with PCASeg's armature); stop: an object with is_set() (threading.Event, distributed.Event)
     that ends the process early, looked at every poll seconds; env: the process's
     environment (default: this one's).
 
@@ -76,6 +77,8 @@ def run_mesh(command, file_name, mesh, options, wanted, stop=None, poll=1.0, env
                 "--seg", os.path.join(work, RESULT_NAMES["seg"])]
         if "preview" in wanted:
             argv += ["--preview", os.path.join(work, RESULT_NAMES["preview"])]
+        if "blend" in wanted:  # the mesh with its armature
+            argv += ["--armature", "--output", os.path.join(work, RESULT_NAMES["blend"])]
         plots = os.path.join(work, "plots")
         if any(k in wanted for k in PLOTS):
             os.mkdir(plots)
@@ -116,7 +119,7 @@ def run_mesh(command, file_name, mesh, options, wanted, stop=None, poll=1.0, env
         elif proc.returncode != 0:
             result["error"] = error_of(log_text, proc.returncode)
         else:
-            found = {k: os.path.join(work, RESULT_NAMES[k]) for k in ("json", "seg", "preview")
+            found = {k: os.path.join(work, RESULT_NAMES[k]) for k in ("json", "seg", "preview", "blend")
                      if k in ("json", "seg") or k in wanted}
             for kind in (k for k in PLOTS if k in wanted):
                 made = [f for f in os.listdir(plots) if f.endswith(f"_{kind}.png")]

@@ -179,6 +179,28 @@ def test_folder_outputs_go_to_new_folders_and_workers_get_a_clean_environment(
     assert "file ends early" in log and "OpenColorIO" not in log, log
 
 
+def test_folder_armature_reaches_the_workers(addon, tmp_path, capfd):
+    """--armature goes to every worker: each mesh also gets <name>.blend holding the mesh
+    with its results and PCASeg's armature; a mesh done before without it is redone."""
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    write_off(meshes / "figure.off", *mannequin())
+    out = tmp_path / "out"
+    assert _main("--input", meshes, "--out-dir", out, "--iterations", 30, "--jobs", 1) == 0
+    assert not (out / "figure.blend").exists()
+    assert _main("--input", meshes, "--out-dir", out, "--iterations", 30, "--jobs", 1,
+                 "--armature") == 0
+    assert "0 already done, 1 to do" in capfd.readouterr().err
+    path = out / "figure.blend"
+    assert path.is_file()
+    with bpy.data.libraries.load(str(path)) as (src, dst):
+        dst.objects = list(src.objects)
+    arms = [o for o in dst.objects if o.type == "ARMATURE"]
+    mesh = next(o for o in dst.objects if o.type == "MESH")
+    assert len(arms) == 1 and len(arms[0].data.bones) == len(mesh.pcaseg.parts) > 1
+    assert mesh.modifiers[mesh.pcaseg.rig_modifier].object == arms[0]
+
+
 def test_empty_folder_and_folder_options_on_a_file(addon, tmp_path, capsys):
     assert _main("--input", tmp_path, "--out-dir", tmp_path / "o") == 2
     assert "no mesh files" in capsys.readouterr().err
