@@ -12,7 +12,7 @@ class PCASEG_OT_move_cut(bpy.types.Operator):
 
     bl_idname = "pcaseg.move_cut"
     bl_label = "Move Cut"
-    bl_options = {"REGISTER", "UNDO", "GRAB_CURSOR", "BLOCKING"}
+    bl_options = {"REGISTER", "UNDO", "BLOCKING"}
 
     part: bpy.props.IntProperty(name="Part", default=-1, min=-1,
                                 description="Node whose border moves (-1: the active part)")

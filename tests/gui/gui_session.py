@@ -17,7 +17,10 @@ to the PCASeg tab (the mouse wheel over the sidebar's tabs, simulated events, un
 PCASeg panel is drawn), run Decompose by F3 search (F3, type "decompose", Enter: it is
 only found if a menu holds it), wait for its results, take a screenshot of the window
 and crops of the panel and of the viewport with each Show choice and its legend, save
-the PCA plot, then Tab into Edit Mode and F3 "clear decomposition" (the Face menu),
+the PCA plot, use each hand edit as its button does (Merge Parts, Split Part Here at the
+3D cursor, Move Cut dragged with the mouse, Assign to Part in Edit Mode, Re-decompose
+Part through its dialog; a screenshot after each: edit-*.png), then Tab into Edit Mode
+and F3 "clear decomposition" (the Face menu),
 write DIR/status.json and quit.
 
 Any Python error is printed with its traceback (the test fails on it) and
@@ -67,6 +70,8 @@ status = {
     "panel_bottom_screenshot": None,
     "plot": None,
     "decompose_result": None,
+    "edits": {},
+    "edit_screenshots": {},
     "decompose_seconds": None,
     "n_parts": None,
     "part_attribute": False,
@@ -673,11 +678,184 @@ def do_plot():
     image.save()
     status["plot"] = path
     note("PCA plot saved: %s" % path)
-    win, area, region, ui = view3d()
-    with override(win, area, region):
-        bpy.ops.object.mode_set(mode="EDIT")
+    obj = bpy.data.objects[state["obj"]]
+    obj.pcaseg.display = "PARTS"
+    state["edits"] = list(EDITS)
     state["settle"] = state["ticks"]
-    state["step"] = "clear_in_edit_mode"
+    state["step"] = "edit"
+
+
+# --- the hand edits, each pressed as its button does (INVOKE_DEFAULT in the viewport) ---
+
+def _edit_check(name):
+    """Record the edit: every face's part is its leaf's level-1 node, one more hand edit."""
+    obj = bpy.data.objects[state["obj"]]
+    mesh, parts = obj.data, obj.pcaseg.parts
+    leaves = [0] * len(mesh.polygons)
+    labels = [0] * len(mesh.polygons)
+    mesh.attributes["pcaseg_leaf"].data.foreach_get("value", leaves)
+    mesh.attributes["pcaseg_part"].data.foreach_get("value", labels)
+    top = []
+    for p in parts:
+        top.append(p.label if p.parent <= 0 else top[p.parent])
+    agree = all(top[leaf] == label for leaf, label in zip(leaves, labels))
+    done = obj.pcaseg.hand_edits
+    status["edits"][name] = dict(ok=agree and done == state["edits_done"] + 1,
+                                 parts=[p.name for p in parts], hand_edits=done)
+    state["edits_done"] = done
+    note("%s: %d nodes, outputs agree: %s, hand edits %d" % (name, len(parts), agree, done))
+
+
+def _edit_shot(name):
+    win, area, region, ui = view3d()
+    path = os.path.join(OUT, "edit_full.png")
+    capture(path)
+    shot = crop(path, "edit-%s.png" % name, area)
+    os.remove(path)
+    status["edit_screenshots"][name] = shot
+
+
+def _row(obj, node):
+    return next(i for i, p in enumerate(obj.pcaseg.parts) if p.label == node)
+
+
+def _centres(obj, node):
+    """Centres (world) of node's faces, nearest the body first."""
+    import numpy as np
+
+    mesh = obj.data
+    leaves = np.empty(len(mesh.polygons), np.int32)
+    mesh.attributes["pcaseg_leaf"].data.foreach_get("value", leaves)
+    centres = np.empty(len(mesh.polygons) * 3, np.float32)
+    mesh.polygons.foreach_get("center", centres)
+    centres = centres.reshape(-1, 3)
+    body = centres[leaves == 0].mean(0)
+    own = centres[leaves == node]
+    return own[np.argsort(np.linalg.norm(own - body, axis=1))], centres, leaves
+
+
+def edit_merge(obj, win, area, region):
+    obj.pcaseg.active_part = len(obj.pcaseg.parts) - 1  # the last node: into its parent
+    bpy.ops.pcaseg.merge_parts("INVOKE_DEFAULT")
+    return True
+
+
+def edit_split(obj, win, area, region):
+    own, _, _ = _centres(obj, 1)
+    bpy.context.scene.cursor.location = obj.matrix_world @ __import__("mathutils").Vector(
+        own[len(own) // 2].tolist())
+    obj.pcaseg.active_part = _row(obj, 1)
+    bpy.ops.pcaseg.split_part("INVOKE_DEFAULT", at="CURSOR")
+    return True
+
+
+def edit_move_cut(obj, win, area, region):
+    """Press Move Cut, drag the mouse to the right over four ticks (a live re-cut each),
+    screenshot while dragging, click to confirm."""
+    phase = state.setdefault("drag", 0)
+    x, y = region.x + region.width // 3, region.y + region.height // 2
+    if phase == 0:
+        obj.pcaseg.active_part = _row(obj, 2)
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+    elif phase == 1:
+        bpy.ops.pcaseg.move_cut("INVOKE_DEFAULT")
+    elif phase <= 5:
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x + 30 * (phase - 1), y=y)
+    elif phase == 6:
+        _edit_shot("move-cut-live")
+    else:
+        win.event_simulate(type="LEFTMOUSE", value="PRESS", x=x + 120, y=y)
+        win.event_simulate(type="LEFTMOUSE", value="RELEASE", x=x + 120, y=y)
+        return True
+    state["drag"] = phase + 1
+    return False
+
+
+def edit_assign(obj, win, area, region):
+    """In Edit Mode: select the body's faces around Part 3's border, screenshot, Assign to
+    Part (Part 3 active)."""
+    import importlib
+
+    import numpy as np
+
+    phase = state.setdefault("assign", 0)
+    if phase == 0:
+        own, centres, leaves = _centres(obj, 3)
+        reach = 0.6 * np.linalg.norm(own[0] - own[len(own) // 2])  # a third of the limb
+        near = np.linalg.norm(centres - own[0], axis=1) < reach
+        select = importlib.import_module(MODULE + ".operators.select_part")
+        select.set_face_selection(obj.data, near & (leaves == 0))
+        obj.pcaseg.active_part = _row(obj, 3)
+        bpy.ops.object.mode_set(mode="EDIT")
+        bpy.context.tool_settings.mesh_select_mode = (False, False, True)
+        scroll_sidebar(view3d()[3], "WHEELDOWNMOUSE")  # the edit tools into view
+    elif phase == 1:
+        _edit_shot("assign-selected")
+    elif phase == 2:
+        bpy.ops.pcaseg.assign_to_part("INVOKE_DEFAULT")
+    else:
+        _edit_shot("assign-edit-mode")
+        bpy.ops.object.mode_set(mode="OBJECT")  # (the check reads the mesh's attributes)
+        return True
+    state["assign"] = phase + 1
+    return False
+
+
+def edit_redecompose(obj, win, area, region):
+    """Re-decompose Part 1 with depth 3: its dialog (a screenshot), then OK (Enter)."""
+    phase = state.setdefault("redecompose", 0)
+    x, y = region.x + region.width // 2, region.y + region.height // 2
+    if phase == 0:
+        bpy.ops.object.mode_set(mode="OBJECT")
+        obj.pcaseg.active_part = _row(obj, 1)
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+        bpy.ops.pcaseg.redecompose_part("INVOKE_DEFAULT")
+    elif phase == 1:
+        _edit_shot("redecompose-dialog")
+        win.event_simulate(type="RET", value="PRESS", x=x, y=y)
+        win.event_simulate(type="RET", value="RELEASE", x=x, y=y)
+    elif obj.pcaseg.hand_edits > state["edits_done"]:
+        return True
+    elif phase > 40:  # the dialog did not take Enter: press OK by script
+        note("re-decompose dialog: no OK from Enter; run with the dialog's settings")
+        bpy.ops.pcaseg.redecompose_part("EXEC_DEFAULT")
+        return True
+    state["redecompose"] = phase + 1
+    return False
+
+
+EDITS = [("merge", edit_merge), ("split", edit_split), ("move-cut", edit_move_cut),
+         ("assign", edit_assign), ("redecompose", edit_redecompose)]
+
+
+def do_edit():
+    """One edit after another: act (a few ticks for the interactive ones), let the
+    viewport redraw, check the outputs, screenshot."""
+    if state["ticks"] - state["settle"] < 2:
+        return
+    win, area, region, ui = view3d()
+    obj = bpy.data.objects[state["obj"]]
+    status.setdefault("edits", {})
+    status.setdefault("edit_screenshots", {})
+    state.setdefault("edits_done", obj.pcaseg.hand_edits)
+    if state.get("acted"):
+        name = state.pop("acted")
+        _edit_check(name)
+        _edit_shot(name)
+    if not state["edits"]:
+        with override(win, area, region):
+            bpy.ops.object.mode_set(mode="EDIT")
+        state["step"] = "clear_in_edit_mode"
+        return
+    name, act = state["edits"][0]
+    with override(win, area, region):
+        finished = act(obj, win, area, region)
+    if finished:
+        state["edits"].pop(0)
+        state["acted"] = name
+        for a in win.screen.areas:
+            a.tag_redraw()
+    state["settle"] = state["ticks"] - (0 if finished else 1)
 
 
 def do_clear_in_edit_mode():

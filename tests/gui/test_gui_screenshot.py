@@ -9,7 +9,9 @@ The test fails on any Python error in Blender's log.
 Output (kept for a person to look at): $PCASEG_GUI_OUT, or pytest's tmp dir:
 gui_screenshot.png, panel.png (the sidebar at its default width), show-*.png (each Show
 choice with its legend), pca-plot.png, f3_search*.png (the search menus), status-finished.png
-and status-cancelled.png (the status bar after Decompose and after Esc), blender.log,
+and status-cancelled.png (the status bar after Decompose and after Esc), edit-*.png (the
+viewport after each hand edit, during Move Cut's drag, Assign's selection, Re-decompose
+Part's dialog), blender.log,
 status.json (gui_failure.png when it fails).
 """
 
@@ -28,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SESSION = Path(__file__).with_name("gui_session.py")
 ADDON_SRC = Path(os.environ.get("PCASEG_GUI_ADDON_SRC") or ROOT / "pcaseg_addon")
 WIDTH, HEIGHT = 1600, 900
-TIMEOUT = 600  # a loaded 2-core machine needs 4 minutes for the whole session
+TIMEOUT = 900  # a loaded 2-core machine needs 5 minutes for the whole session
 
 pytestmark = [pytest.mark.gui, pytest.mark.blender_binary]
 
@@ -125,6 +127,12 @@ def test_sidebar_decompose_screenshot(gui_out, blender_binary):
     assert status["n_parts"] >= 1, "Decompose found no salient part on a 5-limb creature"
     assert status["f3_decompose"], "F3 search for 'decompose' did not find and run Decompose"
     assert status["f3_clear_in_edit_mode"], "F3 in Edit Mode did not find Clear Decomposition"
+    # Each hand edit, pressed as its button does, left the outputs agreeing.
+    assert sorted(status["edits"]) == sorted(["merge", "split", "move-cut", "assign",
+                                              "redecompose"]), status["edits"]
+    assert all(e["ok"] for e in status["edits"].values()), status["edits"]
+    for path in status["edit_screenshots"].values():
+        assert Path(path).exists(), path
     assert sorted(status["show_screenshots"]) == ["C1", "OFF", "PARTS", "PROTRUSION"]
     texts = status["status_texts"]
     assert any(re.match(r"PCASeg: .*\d+%", t) for t in texts), texts  # progress
