@@ -377,7 +377,11 @@ def graft(tree, node, faces, sub_leaves, sub_parent):
 def redecompose(vertices, faces, face_sizes, tree, node, progress=None, **params):
     """(tree, result): node `node`'s faces (with its sub-parts; the body: its own faces)
     decomposed again on their own with `params` (core.decompose's), the node in the role of
-    the body; the parts found replace its sub-parts."""
+    the body; the parts found replace its sub-parts. As in the part tree, a part found in
+    a part is kept only if it is salient there: at least part_tree.MIN_SUBPART_SHARE of
+    the node's area and clear of the node's border with its parent (where the node itself
+    sticks out); the others stay the node's own faces."""
+    from .part_tree import MIN_SUBPART_SHARE
     from .pipeline import decompose
 
     corner_vertex, face_start = flatten_faces(faces, face_sizes)
@@ -386,4 +390,15 @@ def redecompose(vertices, faces, face_sizes, tree, node, progress=None, **params
         raise MeshError(f"{tree.names[node]} has no faces.")
     v, cv, sizes = sub_mesh(vertices, corner_vertex, face_start, mask)
     result = decompose(v, cv, face_sizes=sizes, progress=progress, **params)
-    return graft(tree, node, mask, result.leaves, result.parent), result
+    leaves = np.asarray(result.leaves, np.int64).copy()
+    parent = np.asarray(result.parent, np.int64)
+    if node:
+        surface = Surface(vertices, corner_vertex, np.diff(face_start))
+        border = surface.touching(mask, ~mask)[mask]
+        area = np.asarray(result.face_area)
+        top = level_one(parent)[leaves]
+        for part in np.flatnonzero(parent == 0):
+            faces_of = top == part
+            if area[faces_of].sum() < MIN_SUBPART_SHARE * area.sum() or border[faces_of].any():
+                leaves[faces_of] = 0
+    return graft(tree, node, mask, leaves, parent), result
