@@ -355,8 +355,8 @@ def sub_mesh(vertices, corner_vertex, face_start, faces):
 def graft(tree, node, faces, sub_leaves, sub_parent):
     """The tree with node's subtree replaced by a decomposition of its faces: the sub-result's
     body is the node, its parts become the node's descendants."""
-    sub_leaves = np.asarray(sub_leaves, np.int64)
-    sub_parent = np.asarray(sub_parent, np.int64)
+    sub = tidy(sub_leaves, sub_parent, [""] * len(sub_parent))  # only nodes with faces
+    sub_leaves, sub_parent = sub.leaves, sub.parent
     leaves, parent = tree.leaves.copy(), tree.parent.copy()
     names = list(tree.names)
     origin = np.asarray(tree.origin if tree.origin is not None else np.arange(len(parent)))
@@ -379,8 +379,8 @@ def redecompose(vertices, faces, face_sizes, tree, node, progress=None, **params
     decomposed again on their own with `params` (core.decompose's), the node in the role of
     the body; the parts found replace its sub-parts. As in the part tree, a part found in
     a part is kept only if it is salient there: at least part_tree.MIN_SUBPART_SHARE of
-    the node's area and clear of the node's border with its parent (where the node itself
-    sticks out); the others stay the node's own faces."""
+    the node's area and clear of the node's borders (where the node itself sticks out of
+    its parent; for the body, where its parts are); the others stay the node's own faces."""
     from .part_tree import MIN_SUBPART_SHARE
     from .pipeline import decompose
 
@@ -392,13 +392,12 @@ def redecompose(vertices, faces, face_sizes, tree, node, progress=None, **params
     result = decompose(v, cv, face_sizes=sizes, progress=progress, **params)
     leaves = np.asarray(result.leaves, np.int64).copy()
     parent = np.asarray(result.parent, np.int64)
-    if node:
-        surface = Surface(vertices, corner_vertex, np.diff(face_start))
-        border = surface.touching(mask, ~mask)[mask]
-        area = np.asarray(result.face_area)
-        top = level_one(parent)[leaves]
-        for part in np.flatnonzero(parent == 0):
-            faces_of = top == part
-            if area[faces_of].sum() < MIN_SUBPART_SHARE * area.sum() or border[faces_of].any():
-                leaves[faces_of] = 0
+    surface = Surface(vertices, corner_vertex, np.diff(face_start))
+    border = surface.touching(mask, ~mask)[mask]
+    area = np.asarray(result.face_area)
+    top = level_one(parent)[leaves]
+    for part in np.flatnonzero(parent == 0):
+        faces_of = top == part
+        if area[faces_of].sum() < MIN_SUBPART_SHARE * area.sum() or border[faces_of].any():
+            leaves[faces_of] = 0
     return graft(tree, node, mask, leaves, parent), result

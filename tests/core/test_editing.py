@@ -188,3 +188,16 @@ def test_redecompose_a_part_keeps_the_rest(creature):
     outside = ~editing.subtree_faces(tree, 1)
     assert np.array_equal(part.leaves[outside], tree.leaves[outside])
     assert np.array_equal(editing.subtree_faces(part, 1), editing.subtree_faces(tree, 1))
+
+
+def test_redecompose_the_body_finds_a_merged_part_again(creature):
+    c, _, tree, _ = creature
+    merged = editing.merge(tree, [4])
+    again, _ = editing.redecompose(c.vertices, c.faces, None, merged, 0, depth=1)
+    check(again)
+    new = [n for n in range(1, len(again.parent)) if again.origin[n] == -1]
+    assert new and again.names[new[0]] == "Part 4"  # the free name
+    lost = tree.leaves == 4
+    overlap = max(((again.leaves == n) & lost).sum() / ((again.leaves == n) | lost).sum()
+                  for n in new)
+    assert overlap > 0.8

@@ -802,12 +802,13 @@ def edit_assign(obj, win, area, region):
 
 
 def edit_redecompose(obj, win, area, region):
-    """Re-decompose Part 1 with depth 3: its dialog (a screenshot), then OK (Enter)."""
+    """Re-decompose the body (whose tail Merge Parts gave back to it): its dialog (a
+    screenshot), then OK (Enter)."""
     phase = state.setdefault("redecompose", 0)
     x, y = region.x + region.width // 2, region.y + region.height // 2
     if phase == 0:
         bpy.ops.object.mode_set(mode="OBJECT")
-        obj.pcaseg.active_part = _row(obj, 1)
+        obj.pcaseg.active_part = _row(obj, 0)
         win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
         bpy.ops.pcaseg.redecompose_part("INVOKE_DEFAULT")
     elif phase == 1:
@@ -822,6 +823,34 @@ def edit_redecompose(obj, win, area, region):
         return True
     state["redecompose"] = phase + 1
     return False
+
+
+def do_ask_before_decompose():
+    """Decompose on a hand-edited result asks first: the question (a screenshot), Esc, and
+    the hand edits are still there."""
+    if state["ticks"] - state["settle"] < 2:
+        return
+    win, area, region, ui = view3d()
+    obj = bpy.data.objects[state["obj"]]
+    phase = state.setdefault("ask", 0)
+    x, y = region.x + region.width // 2, region.y + region.height // 2
+    if phase == 0:
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+        with override(win, area, region):
+            bpy.ops.pcaseg.decompose("INVOKE_DEFAULT")
+    elif phase == 1:
+        _edit_shot("decompose-asks")
+        win.event_simulate(type="ESC", value="PRESS", x=x, y=y)
+        win.event_simulate(type="ESC", value="RELEASE", x=x, y=y)
+    else:
+        status["decompose_asked"] = obj.pcaseg.hand_edits == state["edits_done"] > 0
+        note("Decompose asked before dropping %d hand edits; Esc kept them: %s"
+             % (state["edits_done"], status["decompose_asked"]))
+        with override(win, area, region):
+            bpy.ops.object.mode_set(mode="EDIT")
+        state["step"] = "clear_in_edit_mode"
+    state["ask"] = phase + 1
+    state["settle"] = state["ticks"]
 
 
 EDITS = [("merge", edit_merge), ("split", edit_split), ("move-cut", edit_move_cut),
@@ -843,9 +872,7 @@ def do_edit():
         _edit_check(name)
         _edit_shot(name)
     if not state["edits"]:
-        with override(win, area, region):
-            bpy.ops.object.mode_set(mode="EDIT")
-        state["step"] = "clear_in_edit_mode"
+        state["step"] = "ask_before_decompose"
         return
     name, act = state["edits"][0]
     with override(win, area, region):

@@ -133,6 +133,7 @@ def test_sidebar_decompose_screenshot(gui_out, blender_binary):
     assert all(e["ok"] for e in status["edits"].values()), status["edits"]
     for path in status["edit_screenshots"].values():
         assert Path(path).exists(), path
+    assert status.get("decompose_asked"), "Decompose did not ask before dropping hand edits"
     assert sorted(status["show_screenshots"]) == ["C1", "OFF", "PARTS", "PROTRUSION"]
     texts = status["status_texts"]
     assert any(re.match(r"PCASeg: .*\d+%", t) for t in texts), texts  # progress
