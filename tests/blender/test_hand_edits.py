@@ -213,8 +213,9 @@ def test_outputs_agree_after_each_edit(addon, operation):
     before = [(p.name, p.n_faces) for p in obj.pcaseg.parts]
     operation(obj)
     check_consistent(obj)
-    assert [(p.name, p.n_faces) for p in obj.pcaseg.parts] != before
-    assert obj.pcaseg.hand_edits == 1
+    if operation is not op_redecompose:  # (the limbs' body has no salient part of its own)
+        assert [(p.name, p.n_faces) for p in obj.pcaseg.parts] != before
+    assert obj.pcaseg.hand_edits == 1 and obj.pcaseg.report.count("By hand: ") == 1
 
 
 def creature_split(obj):
@@ -402,9 +403,17 @@ def test_renaming_a_part_renames_its_bone_and_group(addon):
 
 def test_creature_edits_agree(addon):
     obj = creature_object()
+    obj.pcaseg.depth = 1
     assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
     obj.pcaseg.active_part = 1
     assert bpy.ops.pcaseg.redecompose_part(depth=2) == {"FINISHED"}
     check_consistent(obj)
-    assert bpy.ops.pcaseg.merge_parts(parts="1 2") == {"FINISHED"}
+    n = len(obj.pcaseg.parts)
+    assert obj.pcaseg.parts[4].level == 1
+    assert bpy.ops.pcaseg.merge_parts(parts="4") == {"FINISHED"}  # a leg into the body
     check_consistent(obj)
+    assert len(obj.pcaseg.parts) == n - 1
+    # Re-decompose the body: the leg is found again, a new part.
+    assert bpy.ops.pcaseg.redecompose_part(part=0, depth=1) == {"FINISHED"}
+    check_consistent(obj)
+    assert len(obj.pcaseg.parts) == n and obj.pcaseg.hand_edits == 3
