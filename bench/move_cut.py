@@ -52,6 +52,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     tree = edits.read_tree(obj)
     ring = editing.rings(edits.surface(obj), tree, args.part)
+    corners = display.topology(obj.data)
     press_s = time.perf_counter() - t0
     offsets = [-1.0 + 2.0 * i / (args.steps - 1) for i in range(args.steps)]
     timings = {}
@@ -62,7 +63,7 @@ def main(argv=None):
             t0 = time.perf_counter()
             leaves = editing.cut_leaves(tree, ring, offset)
             t1 = time.perf_counter()
-            edits.preview(obj, leaves, tree)
+            edits.preview(obj, leaves, tree, corners)
             core.append(t1 - t0)
             write.append(time.perf_counter() - t1)
         timings[shown] = core, write

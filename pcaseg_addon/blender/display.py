@@ -66,11 +66,19 @@ def part_renamed(obj):
         _redraw()
 
 
-def corner_colours(obj, mode):
+def topology(mesh):
+    """(corner_face, corner_vertex) of an Object Mode mesh: what corner_colours reads of
+    it besides the attributes (a caller that redraws often, Move Cut, keeps it)."""
+    corner_vertex = np.empty(len(mesh.loops), np.int32)
+    mesh.loops.foreach_get("vertex_index", corner_vertex)
+    return mesh_data.loop_faces(mesh), corner_vertex
+
+
+def corner_colours(obj, mode, corners=None):
     """(n_corners, 4) linear colours of obj's face corners for a display mode, and the
-    legend that explains them."""
+    legend that explains them; `corners`: topology(obj.data), if the caller has it."""
     mesh = obj.data
-    corner_face = mesh_data.loop_faces(mesh)
+    corner_face, corner_vertex = corners if corners is not None else topology(mesh)
     if mode == "PARTS":
         # Every leaf of the part tree in its colour (the leaves are the parts at depth 1).
         name = results.LEAF_ATTRIBUTE if results.LEAF_ATTRIBUTE in mesh.attributes \
@@ -79,8 +87,6 @@ def corner_colours(obj, mode):
         n = int(labels.max(initial=0)) + 1
         palette = np.array([results.part_colour(k) for k in range(n)])
         corner_label = labels[corner_face]
-        corner_vertex = np.empty(len(mesh.loops), np.int32)
-        mesh.loops.foreach_get("vertex_index", corner_vertex)
         # A vertex whose faces belong to more than one part is on a border; the band
         # grows from there ring by ring (vertex -> its faces -> their vertices).
         low = np.full(len(mesh.vertices), n, np.int64)
@@ -129,8 +135,9 @@ def _viewports():
     return [area.spaces.active for area in _areas()]
 
 
-def apply(obj, context=None):
-    """Show obj.pcaseg.display in the viewports (call in any mode)."""
+def apply(obj, context=None, corners=None):
+    """Show obj.pcaseg.display in the viewports (call in any mode); `corners`: see
+    corner_colours."""
     global _shown
     state = obj.pcaseg
     mode = state.display
@@ -143,7 +150,7 @@ def apply(obj, context=None):
         else:
             if DISPLAY_ATTRIBUTE not in mesh.attributes:
                 state.saved_active_colour = mesh.color_attributes.active_color_name or ""
-            colours, legend = corner_colours(obj, mode)
+            colours, legend = corner_colours(obj, mode, corners)
             attr = mesh.attributes.get(DISPLAY_ATTRIBUTE)
             if attr is None:
                 attr = mesh.color_attributes.new(DISPLAY_ATTRIBUTE, "FLOAT_COLOR", "CORNER")

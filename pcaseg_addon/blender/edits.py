@@ -122,10 +122,11 @@ def _joints(before, tree, old):
     return joints
 
 
-def preview(obj, leaves, tree):
+def preview(obj, leaves, tree, corners=None):
     """The cheap outputs of `leaves` (same numbering as `tree`) while a cut moves: the part
-    and leaf attributes, the material indices and face sets, the viewport colours. The
-    rest follows at the end with write_tree."""
+    and leaf attributes, the material indices and face sets, the viewport colours
+    (`corners`: display.topology of the mesh, kept by the caller). The rest follows at
+    the end with write_tree."""
     mesh = obj.data
     state = obj.pcaseg
     from ..core.editing import level_one
@@ -139,8 +140,9 @@ def preview(obj, leaves, tree):
     if state.wrote_face_sets and results.FACE_SET in mesh.attributes:
         mesh.attributes[results.FACE_SET].data.foreach_set("value", leaves + 1)
     if state.display == "PARTS":
-        display.apply(obj)
-    mesh.update()
+        display.apply(obj, corners=corners)  # (updates the mesh)
+    else:
+        mesh.update()
 
 
 def active_node(obj, part=-1):

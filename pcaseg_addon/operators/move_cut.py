@@ -1,7 +1,7 @@
 import bpy
 import numpy as np
 
-from ..blender import edits, mesh_data, run
+from ..blender import display, edits, mesh_data, run
 
 # Offset per pixel of mouse movement, in ring radii (a 200-pixel drag: one radius).
 PER_PIXEL = 1.0 / 200.0
@@ -31,6 +31,7 @@ class PCASEG_OT_move_cut(bpy.types.Operator):
         self._node = edits.active_node(obj, self.part)
         self._tree = edits.read_tree(obj)
         self._ring = editing.rings(edits.surface(obj), self._tree, self._node)
+        self._corners = display.topology(obj.data)
 
     def execute(self, context):
         from ..core import MeshError, editing
@@ -75,7 +76,7 @@ class PCASEG_OT_move_cut(bpy.types.Operator):
         from ..core import editing
 
         leaves = editing.cut_leaves(self._tree, self._ring, self.offset)
-        edits.preview(self._obj, leaves, self._tree)
+        edits.preview(self._obj, leaves, self._tree, self._corners)
         context.area.header_text_set(
             f"Move Cut of {self._tree.names[self._node]}: {self.offset:+.2f} radii   "
             "(drag; click or Enter: confirm, right-click or Esc: cancel)")
