@@ -4,8 +4,10 @@ from ..blender import run
 from ..parameters import PANEL
 from ..properties import OUTPUTS
 
-# Share of a results row for the part's name; faces and area share the rest.
-NAME_COLUMN = 0.5
+# Share of a results row for the part's name (indented by level); its share of the area
+# has the rest. The active part's face count is under the list: with a third column,
+# "Part 2.1" was cut to "Pa..." at the default sidebar width.
+NAME_COLUMN = 0.72
 
 
 class _PCASegPanel:
@@ -84,17 +86,17 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
 
 
 class PCASEG_UL_parts(bpy.types.UIList):
-    """The part tree: colour, name (editable), faces with sub-parts, share of the area"""
+    """The part tree: colour, name (editable) and share of the area of each node"""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
-        # The name side gets the room: faces and share of the area are short numbers.
+        # The name side gets the room: the share of the area is a short number.
         split = layout.split(factor=NAME_COLUMN)
         row = split.row(align=True)
         # Indented by level (the parts under the body one step in), with a triangle that
         # folds a node's sub-parts away; a tree of one level needs neither.
         if any(p.level > 1 for p in data.parts):
-            for _ in range(max(item.level - 1, 0)):
-                row.label(icon="BLANK1")
+            if item.level > 1:  # narrower than an icon a level: names stay whole
+                row.separator(factor=1.5 * (item.level - 1))
             if any(p.parent == item.label for p in data.parts) and item.level > 0:
                 row.prop(item, "expanded", text="", emboss=False,
                          icon="DISCLOSURE_TRI_DOWN" if item.expanded else "DISCLOSURE_TRI_RIGHT")
@@ -105,9 +107,7 @@ class PCASEG_UL_parts(bpy.types.UIList):
         swatch.ui_units_x = 1
         swatch.prop(item, "colour", text="")
         row.prop(item, "name", text="", emboss=False)
-        numbers = split.row(align=True)
-        numbers.label(text=f"{item.n_faces}")
-        numbers.label(text=f"{100 * item.area_fraction:.1f}%")
+        split.label(text=f"{100 * item.area_fraction:.1f}%")
 
     def filter_items(self, context, data, propname):
         """Hide the sub-parts of folded nodes (and, with a name filter, non-matching ones)."""
@@ -139,11 +139,12 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
         layout = self.layout
         head = layout.split(factor=NAME_COLUMN)
         head.label(text="Part")
-        numbers = head.row()
-        numbers.label(text="Faces")
-        numbers.label(text="Area")
+        head.label(text="Area")
         layout.template_list("PCASEG_UL_parts", "", settings, "parts", settings, "active_part",
                              rows=min(max(len(settings.parts), 2), 8))
+        if 0 <= settings.active_part < len(settings.parts):
+            part = settings.parts[settings.active_part]
+            layout.label(text=f"{part.name}: {part.n_faces:,} faces")
         layout.prop(settings, "display")
         row = layout.row(align=True)
         node = settings.parts[settings.active_part].label \
@@ -179,12 +180,12 @@ def draw_edit_tools(layout, context):
     row = col.row(align=True)
     row.operator("pcaseg.merge_parts", icon="AUTOMERGE_OFF")
     row.operator("pcaseg.split_part", text="Split Here", icon="SCULPTMODE_HLT")
-    row = col.row(align=True)
-    row.operator("pcaseg.move_cut", icon="ARROW_LEFTRIGHT")
-    row.operator("pcaseg.redecompose_part", text="Re-decompose", icon="FILE_REFRESH")
+    # Whole rows: "Re-decompose Part" is cut at half the default sidebar width.
+    col.operator("pcaseg.move_cut", icon="ARROW_LEFTRIGHT")
+    col.operator("pcaseg.redecompose_part", icon="FILE_REFRESH")
     if context.mode == "EDIT_MESH":
         row = col.row(align=True)
-        row.operator("pcaseg.assign_to_part", icon="FACESEL")
+        row.operator("pcaseg.assign_to_part", text="Assign", icon="FACESEL")
         row.operator("pcaseg.assign_to_part", text="New Part", icon="ADD").new_part = True
 
 
