@@ -2,12 +2,13 @@
 
     blender -b -P pcaseg_addon/batch.py -- --input MESHES/ --out-dir RESULTS/ \\
         [--jobs N] [--contact-sheet SHEET.png] [--csv SUMMARY.csv] [--plots DIR] [--force]
-        [--scheduler tcp://HOST:8786 | local]
+        [--armature] [--scheduler tcp://HOST:8786 | local]
 
 Each mesh is decomposed by its own worker, a separate ``blender -b`` (or, under the
 bpy module, a separate Python) running the one-file batch, so a crash or a bad mesh
 stops only that mesh. Per mesh, RESULTS/ gets ``<name>.json`` (the report) and
-``<name>.seg``, plus ``<name>.png`` (the preview) when a contact sheet is asked;
+``<name>.seg``, plus ``<name>.png`` (the preview) when a contact sheet is asked and
+``<name>.blend`` (the mesh with its results and PCASeg's armature) with --armature;
 ``<name>`` is the file's stem, or stem-extension when two files share a stem. A mesh
 whose outputs all exist, are newer than the mesh and were made with the same
 parameter options is skipped (``--force`` redoes it), so a stopped run resumes
@@ -33,6 +34,7 @@ import threading
 import time
 
 from .. import contact_sheet, parameters
+from ..parameters import machine_cores as available
 from ..child_env import clean_environment
 from . import batch_task, files, images
 
@@ -65,7 +67,7 @@ def add_options(parser):
     g.add_argument("--out-dir", metavar="DIR", help="where each mesh's <name>.json, <name>.seg "
                    "(and <name>.png) go; created if missing (required with --input DIR)")
     g.add_argument("--jobs", "-j", type=int, metavar="N",
-                   help=f"worker processes at a time (default: the number of cores, {_cores()})")
+                   help=f"worker processes at a time (default: the number of cores, {available()})")
     g.add_argument("--csv", metavar="SUMMARY.csv", help="the summary: mesh, faces, parts, seconds, "
                    "explained variance of PC1..PC3, error (default: DIR/summary.csv)")
     g.add_argument("--contact-sheet", metavar="SHEET.png", help="render each mesh's preview "
@@ -87,11 +89,8 @@ def file_mode_error(args):
     return None
 
 
-def _cores():
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
+def _without_cores(overrides):
+    return {k: v for k, v in overrides.items() if k != "cores"}
 
 
 class FolderError(Exception):
@@ -168,10 +167,12 @@ def make_folder(folder, what, error=FolderError):
 class Plan:
     """The outputs of one mesh and how to put them in place."""
 
-    def __init__(self, name, path, out_dir, sheet, plots):
+    def __init__(self, name, path, out_dir, sheet, plots, armature=False):
         self.name, self.path = name, path
         self.out = {"json": os.path.join(out_dir, name + ".json"),
                     "seg": os.path.join(out_dir, name + ".seg")}
+        if armature:  # the armature lives in a .blend: the worker saves one
+            self.out["blend"] = os.path.join(out_dir, name + ".blend")
         if sheet:
             self.out["preview"] = os.path.join(out_dir, name + ".png")
         if plots:
@@ -189,7 +190,9 @@ class Plan:
             if not all(os.path.getmtime(p) >= newer for p in self.out.values()):
                 return False
             with open(self.out["json"], encoding="utf-8") as fh:
-                return json.load(fh).get("overrides") == overrides
+                done_with = json.load(fh).get("overrides") or {}
+            # The labels do not depend on the cores a worker was given.
+            return _without_cores(done_with) == _without_cores(overrides)
         except (OSError, ValueError):
             return False
 
@@ -374,12 +377,13 @@ def run(args, meshes, stream=None):
     out_dir = os.path.abspath(args.out_dir)
     os.makedirs(out_dir, exist_ok=True)
     sheet_path = args.contact_sheet or args.preview
-    plans = [Plan(name, path, out_dir, bool(sheet_path), args.plots) for name, path in meshes.items()]
+    plans = [Plan(name, path, out_dir, bool(sheet_path), args.plots, args.armature)
+             for name, path in meshes.items()]
     overrides = parameters.given(args)
     todo = [p for p in plans if args.force or not p.is_done(overrides)]
     for plan in plans:
         plan.skipped = plan not in todo
-    jobs = max(1, min(args.jobs or _cores(), len(todo) or 1))
+    jobs = max(1, min(args.jobs or available(), len(todo) or 1))
     if args.scheduler and todo:
         from . import batch_dask  # only here: the local batch needs no Dask
 
@@ -389,7 +393,11 @@ def run(args, meshes, stream=None):
     try:
         print(f"pcaseg: {len(plans)} meshes in {args.input}: {len(plans) - len(todo)} already done, "
               f"{len(todo)} to do {backend.describe()}", file=stream, flush=True)
-        code = _run_tasks(backend, worker_command(), parameters.to_argv(overrides), todo,
+        # No oversubscription: the cores are shared out between the workers (one each when
+        # there are as many workers as cores), unless --cores says otherwise.
+        worker_values = dict(overrides)
+        worker_values.setdefault("cores", max(1, available() // jobs))
+        code = _run_tasks(backend, worker_command(), parameters.to_argv(worker_values), todo,
                           Progress(len(plans), len(plans) - len(todo), stream))
     finally:
         backend.close()

@@ -14,6 +14,8 @@ round its part (it ends where a third label begins) is redrawn by clean_open_bor
 shortest path between its two ends.
 """
 
+import functools
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
@@ -57,21 +59,24 @@ def edge_cut_costs(graph, vertices, centroid, normal):
 def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH,
                      progress=None):
     """Return new labels where every part's border to the body is a shortest separating loop.
-    `progress(fraction)` is called after each part."""
+    `progress(fraction)` is called after each part and between the steps of one."""
     labels = labels.copy()
     cost, length = edge_cut_costs(graph, vertices, centroid, normal)
     n_parts = int(labels.max())
     for part in range(1, n_parts + 1):
-        clean_part_border(labels, part, graph, cost, length, band_width)
+        tick = None if progress is None else functools.partial(progress, (part - 1) / n_parts)
+        clean_part_border(labels, part, graph, cost, length, band_width, tick)
         if progress is not None:
             progress(part / n_parts)
     return labels
 
 
-def clean_part_border(labels, part, graph, cost, length, band_width, retries=NARROWER_RETRIES):
+def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
+                      retries=NARROWER_RETRIES):
     """Redraw one part's borders to the body in place; a band whose loop does not
     separate (the band wraps around the body: the head region of PSB 383 reaches along the
     back) is tried again at half the width, `retries` times."""
+    tick = tick or _no_tick
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     la, lb = labels[fa], labels[fb]
@@ -88,8 +93,10 @@ def clean_part_border(labels, part, graph, cost, length, band_width, retries=NAR
     )
     seeds = np.unique(np.r_[fa[border], fb[border]])
     reach = band_width * radius
+    tick()
     dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
                             limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
+    tick()
     band = movable & np.where(labels == part, dist <= reach * INWARD_SHARE,
                               dist <= reach * OUTWARD_SHARE)
     inside = (labels == part) & ~band
@@ -98,15 +105,18 @@ def clean_part_border(labels, part, graph, cost, length, band_width, retries=NAR
         return
     band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m)
     n_comp, comp = csgraph.connected_components(_face_subgraph(graph, band, m), directed=False)
+    tick()
     # Every face outside the band is a component of its own: visit only the band's
     # components with at least two faces (one pass, not one mask per component).
     size = np.bincount(comp[band], minlength=n_comp)
     failed = False
     for c in np.flatnonzero(size >= 2).tolist():
         members = band & (comp == c)
-        failed |= not _cut_band(labels, part, members, inside, outside, graph, cost)
+        failed |= not _cut_band(labels, part, members, inside, outside, graph, cost, tick)
+        tick()
     if failed and retries > 0:
-        clean_part_border(labels, part, graph, cost, length, 0.5 * band_width, retries - 1)
+        clean_part_border(labels, part, graph, cost, length, 0.5 * band_width, tick,
+                          retries - 1)
 
 
 def _fill_band_holes(graph, band, inside, outside, movable, m):
@@ -134,7 +144,11 @@ def _fill_band_holes(graph, band, inside, outside, movable, m):
     return band | island, inside & ~island, outside & ~island
 
 
-def _shortest_loop(sheets, sources, nv):
+def _no_tick():
+    pass
+
+
+def _shortest_loop(sheets, sources, nv, tick=_no_tick):
     """(i, length, predecessors) of the first source whose loop (the path from it on sheet 0
     to itself on sheet 1) is shortest, as argmin over one Dijkstra per source would give.
 
@@ -151,6 +165,7 @@ def _shortest_loop(sheets, sources, nv):
     while True:
         d, p = csgraph.dijkstra(sheets, directed=True, indices=int(sources[i]),
                                 return_predecessors=True)
+        tick()
         done[i] = True
         loop[i] = d[sources[i] + nv]
         if loop[i] < best_len:
@@ -178,7 +193,7 @@ def _face_subgraph(graph, mask, m, blocked=None):
     return sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(m, m)).tocsr()
 
 
-def _cut_band(labels, part, band, inside, outside, graph, cost):
+def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     region = band | inside | outside
@@ -199,8 +214,10 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
          (np.r_[fa[seam_edges], fb[seam_edges]], np.r_[fb[seam_edges], fa[seam_edges]])),
         shape=(m, m),
     )
+    tick()
     dist, pred = csgraph.dijkstra(seam_graph, directed=True, indices=start,
                                   return_predecessors=True)
+    tick()
     reached_outside = np.flatnonzero(outside & np.isfinite(dist))
     if not len(reached_outside):
         return False
@@ -211,6 +228,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     keys = np.minimum(fa, fb).astype(np.int64) * m + np.maximum(fa, fb)
     step_keys = np.minimum(path[:-1], path[1:]).astype(np.int64) * m + np.maximum(path[:-1], path[1:])
     crossed = np.flatnonzero(np.isin(keys, step_keys))
+    tick()
 
     # Two-sheeted edge graph over the vertices of the band's usable edges.
     ue = np.flatnonzero(usable)
@@ -230,7 +248,8 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     sources = np.unique(np.r_[la[flips], lb[flips]])
     if not len(sources):
         return False
-    best, best_len, pred = _shortest_loop(sheets, sources, nv)
+    tick()
+    best, best_len, pred = _shortest_loop(sheets, sources, nv, tick)
     if not np.isfinite(best_len):
         return False
     node = int(sources[best] + nv)
@@ -245,6 +264,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost):
     cut = np.zeros(len(fa), bool)
     cut[ue[np.isin(edge_keys, loop_keys)]] = True
 
+    tick()
     # Faces still connected to the part's interior without crossing the loop join the part.
     n_comp, comp = csgraph.connected_components(
         _face_subgraph(graph, region, m, blocked=cut), directed=False)

@@ -30,6 +30,8 @@ def smooth_vertices(mesh, delta, iterations, progress=None):
     w = umbrella_operator(mesh)
     # v + delta*(W v - v) = (1-delta) v + delta W v, applied as one sparse operator.
     step = (1.0 - delta) * sp.identity(w.shape[0], format="csr") + delta * w
+    if progress is not None:
+        progress(0.0)
     for i in range(int(iterations)):
         v = step @ v
         if progress is not None:

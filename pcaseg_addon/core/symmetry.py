@@ -8,8 +8,12 @@ centroids land, on average, within ``tolerance`` (a fraction of the RMS radius) 
 centroid; a mesh posed asymmetrically (a human walking) is then left alone.
 """
 
+import functools
+
 import numpy as np
 from scipy.spatial import cKDTree
+
+from .cores import nearest_in_chunks
 
 # Accepted when 95 % of the area lies within this many times its own spacing (the
 # distance from a face centroid to the nearest other centroid) of the nearest centroid
@@ -37,10 +41,11 @@ def reflect(points, plane):
     return points - 2.0 * (points @ normal - offset)[:, None] * normal
 
 
-def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE):
+def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tick=None):
     """(plane, mirror) or (None, None): the principal plane whose mirror image of the
     centroids lies nearest to them, if it passes, and for every face the index of the face
-    nearest to its mirror image."""
+    nearest to its mirror image. `workers`: threads for the nearest-neighbour queries;
+    `tick()` is called between chunks of them."""
     if len(centroid) < 8 or area.sum() <= 0:
         return None, None
     w = area / area.sum()
@@ -48,7 +53,8 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE):
     rel = centroid - centre
     _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
     tree = cKDTree(centroid)
-    spacing = np.maximum(tree.query(centroid, k=2)[0][:, 1], 1e-300)
+    query = functools.partial(nearest_in_chunks, tree, workers=workers, tick=tick)
+    spacing = np.maximum(query(centroid, k=2)[0][:, 1], 1e-300)
     planes = [np.r_[normal, normal @ centre] for normal in axes.T]
 
     # Looking up mirror images that lie far from the surface is slow (0.7-1.1 s a plane on
@@ -63,12 +69,38 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE):
     near = [i for i, (mean, _, _, _) in enumerate(sampled) if mean <= SAMPLE_MARGIN * best_mean]
     if all(sampled[i][1] > SAMPLE_MARGIN * tolerance for i in near):
         return None, None
-    full = {i: _mirror_gap(tree, centroid, w, spacing, planes[i]) for i in near}
-    best = min(near, key=lambda i: full[i][0])
-    _, p95, mirror, _ = full[best]
-    if not p95 <= tolerance:
+
+    # In full, each face's mirror image is first looked up only within the tolerance (a
+    # bounded query is fast however far the image lies), which decides the test; the
+    # least mean gap over all faces is then made exact on the planes that pass, and on
+    # another only if an approximate lookup (at most twice the true gap) says it could
+    # still be less: the plane and the mirror map are those of looking every face up.
+    weight = w / w.sum()
+    images = {i: reflect(centroid, planes[i]) for i in near}
+    gaps, nearest, far = {}, {}, {}
+    for i in near:
+        gaps[i], nearest[i], far[i] = _mirror_gaps(query, images[i], tolerance * spacing)
+    passes = {i: _passes(gaps[i] / spacing, weight, tolerance) for i in near}
+    if not any(passes.values()):
         return None, None
-    return planes[best], mirror
+    for i in near:
+        if passes[i]:
+            _exact(query, images[i], gaps[i], nearest[i], far[i])
+    least = min(weight @ gaps[i] for i in near if passes[i])
+    mean = {}
+    for i in near:
+        if far[i].any():
+            approx, _ = query(images[i][far[i]], eps=1.0)
+            lower = weight[~far[i]] @ gaps[i][~far[i]] + 0.5 * (weight[far[i]] @ approx)
+            if lower > least * (1 + 1e-9):
+                mean[i] = np.inf
+                continue
+            _exact(query, images[i], gaps[i], nearest[i], far[i])
+        mean[i] = weight @ gaps[i]
+    best = min(near, key=lambda i: mean[i])
+    if not passes[best]:
+        return None, None
+    return planes[best], nearest[best]
 
 
 def _mirror_gap(tree, points, weight, spacing, plane):
@@ -77,9 +109,42 @@ def _mirror_gap(tree, points, weight, spacing, plane):
     gap, nearest = tree.query(reflect(points, plane))
     weight = weight / weight.sum()
     relative = gap / spacing
+    return weight @ gap, _p95(relative, weight), nearest, gap
+
+
+def _p95(relative, weight):
+    """The area-weighted 95th percentile of the relative gaps."""
     order = np.argsort(relative)
-    p95 = relative[order][min(np.searchsorted(np.cumsum(weight[order]), 0.95), len(order) - 1)]
-    return weight @ gap, p95, nearest, gap
+    return relative[order][min(np.searchsorted(np.cumsum(weight[order]), 0.95), len(order) - 1)]
+
+
+def _passes(relative, weight, tolerance):
+    """Whether 95 % of the area lies within `tolerance` of its mirror image (relative gaps;
+    inf where only known to be beyond the tolerance: the answer is the same)."""
+    return bool(_p95(relative, weight) <= tolerance)
+
+
+def _exact(query, points, gap, index, far):
+    """Fill in the exact nearest neighbours of the `far` points (in place)."""
+    if far.any():
+        gap[far], index[far] = query(points[far])
+        far[:] = False
+
+
+def _mirror_gaps(query, points, within):
+    """(gap, index, far): each point's distance to its nearest tree point and that point's
+    index where the distance is at most `within` (per point); elsewhere (`far`) inf.
+    A mirror image inside a body is about as far from much of the surface, so its exact
+    query visits most of the tree (at 300k faces 24 s for three planes, at 1M minutes);
+    the tolerance only needs the near ones."""
+    gap = np.full(len(points), np.inf)
+    index = np.zeros(len(points), np.int64)
+    # One bounded query per doubling of the spacing (scipy takes one bound per query).
+    group = np.floor(np.log2(within / within.min())).astype(np.int64)
+    for g in np.unique(group).tolist():
+        rows = np.flatnonzero(group == g)
+        gap[rows], index[rows] = query(points[rows], distance_upper_bound=within[rows].max())
+    return gap, index, ~np.isfinite(gap)
 
 
 def symmetrise_parts(labels, area, mirror):

@@ -12,7 +12,7 @@ import pytest
 
 from conftest import bpy
 
-from pcaseg_addon import report_schema
+from pcaseg_addon import parameters, report_schema
 from shapes import cut_out, mannequin, write_obj
 
 
@@ -82,7 +82,11 @@ def test_folder_run_resume_and_redo(folder, tmp_path, capfd):
         assert 1 >= ev[0] >= ev[1] >= ev[2] > 0 and float(row["seconds"]) > 0
         report = __import__("json").load(open(out / f"{name}.json"))
         assert report_schema.validate(report) == [] and report_schema.consistency(report) == []
+        # The workers share the cores out (2 workers on 2 cores: one each).
+        cores = report["overrides"].pop("cores")
         assert report["overrides"] == {"iterations": 60}
+        assert cores == report["objects"][0]["parameters"]["cores"]
+        assert cores == max(1, parameters.machine_cores() // 2)
         assert len(np.loadtxt(out / f"{name}.seg", dtype=int)) == faces[name]
         assert (out / f"{name}.png").is_file()
     assert not (out / "broken.json").exists()
@@ -177,6 +181,28 @@ def test_folder_outputs_go_to_new_folders_and_workers_get_a_clean_environment(
     assert sorted(p.name for p in plots.iterdir()) == ["figure_pca.png", "figure_protrusion.png"]
     log = (out / ".pcaseg-work" / "broken" / "log.txt").read_text()
     assert "file ends early" in log and "OpenColorIO" not in log, log
+
+
+def test_folder_armature_reaches_the_workers(addon, tmp_path, capfd):
+    """--armature goes to every worker: each mesh also gets <name>.blend holding the mesh
+    with its results and PCASeg's armature; a mesh done before without it is redone."""
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    write_off(meshes / "figure.off", *mannequin())
+    out = tmp_path / "out"
+    assert _main("--input", meshes, "--out-dir", out, "--iterations", 30, "--jobs", 1) == 0
+    assert not (out / "figure.blend").exists()
+    assert _main("--input", meshes, "--out-dir", out, "--iterations", 30, "--jobs", 1,
+                 "--armature") == 0
+    assert "0 already done, 1 to do" in capfd.readouterr().err
+    path = out / "figure.blend"
+    assert path.is_file()
+    with bpy.data.libraries.load(str(path)) as (src, dst):
+        dst.objects = list(src.objects)
+    arms = [o for o in dst.objects if o.type == "ARMATURE"]
+    mesh = next(o for o in dst.objects if o.type == "MESH")
+    assert len(arms) == 1 and len(arms[0].data.bones) == len(mesh.pcaseg.parts) > 1
+    assert mesh.modifiers[mesh.pcaseg.rig_modifier].object == arms[0]
 
 
 def test_empty_folder_and_folder_options_on_a_file(addon, tmp_path, capsys):
