@@ -603,6 +603,8 @@ def scroll_sidebar(ui, wheel, notches=15):
     win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
     for _ in range(notches):
         win.event_simulate(type=wheel, value="PRESS", x=x, y=y)
+    # Away from the buttons again: a mouse resting on one shows its tooltip in the shot.
+    win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=max(ui.x - 300, 10), y=y)
 
 
 def do_panel_bottom():
