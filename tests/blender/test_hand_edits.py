@@ -9,19 +9,10 @@ import pytest
 
 from conftest import bpy, creature_object, decorate, face_values, limbs_object, snapshot
 
+from bench.rig_pose import weights as vertex_weights  # noqa: E402
+
 
 # --- the outputs agree --------------------------------------------------------------------
-
-def vertex_weights(obj, names):
-    """(n_vertices, len(names)) weights of the named vertex groups (0 where absent)."""
-    index = {obj.vertex_groups[n].index: i for i, n in enumerate(names) if n in obj.vertex_groups}
-    w = np.zeros((len(obj.data.vertices), len(names)))
-    for v in obj.data.vertices:
-        for g in v.groups:
-            if g.group in index:
-                w[v.index, index[g.group]] = g.weight
-    return w
-
 
 def part_groups(obj):
     """Each node's vertex group name (the face-area one, or the skin weights' by node)."""
