@@ -65,8 +65,8 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     sample = np.arange(0, len(centroid), max(1, len(centroid) // SAMPLE_FACES))
     sampled = [_mirror_gap(tree, centroid[sample], w[sample], spacing[sample], plane)
                for plane in planes]
-    best_mean = min(mean for mean, _, _, _ in sampled)
-    near = [i for i, (mean, _, _, _) in enumerate(sampled) if mean <= SAMPLE_MARGIN * best_mean]
+    best_mean = min(mean for mean, _ in sampled)
+    near = [i for i, (mean, _) in enumerate(sampled) if mean <= SAMPLE_MARGIN * best_mean]
     if all(sampled[i][1] > SAMPLE_MARGIN * tolerance for i in near):
         return None, None
 
@@ -75,28 +75,27 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     # least mean gap over all faces is then made exact on the planes that pass, and on
     # another only if an approximate lookup (at most twice the true gap) says it could
     # still be less: the plane and the mirror map are those of looking every face up.
-    weight = w / w.sum()
     images = {i: reflect(centroid, planes[i]) for i in near}
     gaps, nearest, far = {}, {}, {}
     for i in near:
         gaps[i], nearest[i], far[i] = _mirror_gaps(query, images[i], tolerance * spacing)
-    passes = {i: _passes(gaps[i] / spacing, weight, tolerance) for i in near}
+    passes = {i: _passes(gaps[i] / spacing, w, tolerance) for i in near}
     if not any(passes.values()):
         return None, None
     for i in near:
         if passes[i]:
             _exact(query, images[i], gaps[i], nearest[i], far[i])
-    least = min(weight @ gaps[i] for i in near if passes[i])
+    least = min(w @ gaps[i] for i in near if passes[i])
     mean = {}
     for i in near:
         if far[i].any():
             approx, _ = query(images[i][far[i]], eps=1.0)
-            lower = weight[~far[i]] @ gaps[i][~far[i]] + 0.5 * (weight[far[i]] @ approx)
+            lower = w[~far[i]] @ gaps[i][~far[i]] + 0.5 * (w[far[i]] @ approx)
             if lower > least * (1 + 1e-9):
                 mean[i] = np.inf
                 continue
             _exact(query, images[i], gaps[i], nearest[i], far[i])
-        mean[i] = weight @ gaps[i]
+        mean[i] = w @ gaps[i]
     best = min(near, key=lambda i: mean[i])
     if not passes[best]:
         return None, None
@@ -104,12 +103,11 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
 
 
 def _mirror_gap(tree, points, weight, spacing, plane):
-    """(weighted mean gap, area-weighted 95th percentile of gap / spacing, nearest face,
-    gap) of the points' mirror images in plane."""
-    gap, nearest = tree.query(reflect(points, plane))
+    """(weighted mean gap, area-weighted 95th percentile of gap / spacing) of the points'
+    mirror images in plane."""
+    gap, _ = tree.query(reflect(points, plane))
     weight = weight / weight.sum()
-    relative = gap / spacing
-    return weight @ gap, _p95(relative, weight), nearest, gap
+    return weight @ gap, _p95(gap / spacing, weight)
 
 
 def _p95(relative, weight):
