@@ -1,7 +1,7 @@
 import bpy
 import numpy as np
 
-from ..blender import mesh_data, results, run
+from ..blender import edits, mesh_data, results, run
 
 
 def set_face_selection(mesh, faces):
@@ -44,9 +44,7 @@ class PCASEG_OT_select_part(bpy.types.Operator):
             faces = results.subtree_faces(obj, self.part)
             count = int(np.count_nonzero(faces))
             if self.extend:
-                old = np.empty(len(mesh.polygons), bool)
-                mesh.polygons.foreach_get("select", old)
-                faces |= old
+                faces |= edits.selected_faces(obj)
             set_face_selection(mesh, faces)
         if obj.mode != "EDIT":
             bpy.ops.object.mode_set(mode="EDIT")
