@@ -151,7 +151,10 @@ def symmetrise_parts(labels, area, mirror):
     A part's twin is the part that lies at least half inside its mirror image (or it inside
     the twin's); itself when it lies across the plane. Of a pair,
     the larger side is kept and mirrored onto the other (one arm taken whole at the
-    shoulder, the other only as the hand: both become the whole arm); a part that lies
+    shoulder, the other only as the hand: both become the whole arm), unless the smaller
+    is at least 1 - ALIKE of the larger: then both keep only what the other has too
+    (their regions differ by where each spilled into the body: the larger side of hard
+    creature 25 gave its twin 130 body faces); a part that lies
     across the plane (a head, a tail) gets the union with its own mirror image; a part
     whose mirror image is body (found on one side only) gets a mirrored twin as a new
     part. Only body faces and the pair's own faces change hands, and a pair already cut
@@ -190,6 +193,13 @@ def symmetrise_parts(labels, area, mirror):
             inter = area[image & (labels == b)].sum()
             union = part_area[b] + area[image].sum() - inter
             if inter < (1.0 - ALIKE) * union:
-                new[(new == b) & ~image] = 0
-                new[image & ((new == 0) | (new == b))] = b
+                if part_area[b] >= (1.0 - ALIKE) * part_area[a]:
+                    # Two sides as large as each other differ by where each spilled into
+                    # the body: both keep only what the other has too.
+                    common = (new == b) & image
+                    new[(new == a) & ~(labels[mirror] == b)] = 0
+                    new[(new == b) & ~common] = 0
+                else:
+                    new[(new == b) & ~image] = 0
+                    new[image & ((new == 0) | (new == b))] = b
     return new

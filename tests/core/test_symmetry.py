@@ -65,6 +65,18 @@ def test_the_larger_side_of_a_pair_is_mirrored_onto_the_other():
     assert mirror_consistency(out, area, mirror) == 1.0
 
 
+def test_two_sides_as_large_as_each_other_keep_what_both_have():
+    vertices, faces = strip()
+    area, centroid = geometry(vertices, faces)
+    x = centroid[:, 0]
+    labels = np.zeros(len(faces), np.int64)
+    labels[(x > 1) & (x < 10)] = 1  # the left one spilled inwards,
+    labels[x > 31] = 2  # the right one as far out as it goes
+    mirror = mirror_of_faces(vertices, faces, np.array([1.0, 0, 0, 20.0]))
+    out = symmetrise_parts(labels, area, mirror)
+    assert np.array_equal(out == 1, (x > 1) & (x < 9)) and np.array_equal(out == 2, (x > 31) & (x < 39))
+
+
 def test_a_part_found_on_one_side_only_gets_a_twin():
     vertices, faces = strip()
     area, centroid = geometry(vertices, faces)
