@@ -24,6 +24,17 @@ PRESETS = parameters.PRESETS
 SMALL_PIECE_SHARE = 0.1
 # Below this relative variation of mu, nothing protrudes (a sphere): all of it is body.
 MIN_PROTRUSION_CONTRAST = 0.05
+# The body test: a body under this share of the largest part's area is the seam where
+# regions met, not a body (keep_the_body). Measured: Spot 0.00, the Venus 0.02, the cactus
+# 0.11, PSB Glasses, Busts, Vases 362/363, Bearing 344 and Fish 224 0.00-0.07; the
+# smallest real body of the PSB models is 0.28 of its largest part (Bird 242, Fish 223).
+TINY_BODY = 0.2
+# ... and the new body's mean protrusion at most this share of the next large part's:
+# Spot 0.49, the Venus 0.67, the cactus 0.58, PSB Vase 363 0.37; alike, and left as they
+# are, PSB Glasses 0.98-1.0, Busts 0.86-0.96, Fish 224 0.87, Vase 362 0.80 and Bearing 344
+# 0.77 (with them all, the part tree's leaves lost 0.006 and the cut discrepancy 0.003:
+# half a pair of glasses, or of a bust, is no body to refine the other half against).
+CLEARLY_LESS = 0.7
 # A part whose surface faces inwards (score below this) is a hollow, not a salient part.
 CAVITY_SCORE = -0.5
 # Levels of the part tree decompose() builds unless told (parameters.py says why 2).
@@ -386,10 +397,26 @@ def keep_the_body(labels, area, p):
     With few limbs the region of one limb can take the body and leave its own tip as
     "body" (the bunny's and Spot's trunks were a part and the head the body, the Venus's
     bust a part and the head the body); the body test cuts a region that floods the body
-    only when little is left, which those pass."""
+    only when little is left, which those pass.
+
+    When what is left for the body is under TINY_BODY of the largest part, it is no body
+    but the seam where regions met (Spot's 0.0 % between its trunk and head, the Venus's
+    1 % between bust and head, the cactus's 5 %), and it protrudes least of all, being
+    the lowest ground: the least protruding of the parts at least half as large as the
+    largest becomes the body and the seam goes with it, if it protrudes clearly less than
+    the others (CLEARLY_LESS); two alike (the lenses of a pair of glasses, the halves of
+    a bust) stay parts, and the seam between them the body."""
     k = int(labels.max())
     part_area = np.bincount(labels, weights=area, minlength=k + 1)
     mean_p = np.bincount(labels, weights=area * p, minlength=k + 1) / np.maximum(part_area, 1e-300)
+    large = np.flatnonzero(part_area >= 0.5 * part_area[1:].max()) if k else []
+    if len(large) and part_area[0] < TINY_BODY * part_area[1:].max():
+        by_p = large[np.argsort(mean_p[large], kind="stable")]
+        if len(by_p) == 1 or mean_p[by_p[0]] <= CLEARLY_LESS * mean_p[by_p[1]]:
+            merged = labels.copy()
+            merged[labels == by_p[0]] = 0
+            return _compact(merged)
+        return labels
     core = np.flatnonzero((part_area > part_area[0]) & (mean_p < mean_p[0]))
     if not len(core):
         return labels

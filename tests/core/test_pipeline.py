@@ -211,3 +211,17 @@ def test_the_largest_least_protruding_piece_is_the_body():
     assert keep_the_body(labels, area, p).tolist() == [1, 1, 0, 0, 0, 0, 2]
     # A large part that protrudes more than the body (a long tail) stays a part.
     assert keep_the_body(labels, area, 1.0 - p).tolist() == labels.tolist()
+
+
+def test_a_seam_left_between_two_regions_is_no_body():
+    from pcaseg_addon.core.pipeline import keep_the_body
+
+    # Label 0 is a seam of one face between a trunk (1) and a head (2), and protrudes
+    # least: the trunk, clearly the less protruding of the two, becomes the body.
+    labels = np.array([1, 1, 1, 1, 1, 0, 2, 2, 2, 2])
+    area = np.r_[np.ones(5), 0.05, np.ones(4)]
+    p = np.array([0.3, 0.3, 0.3, 0.3, 0.3, 0.0, 0.7, 0.7, 0.7, 0.7])
+    assert keep_the_body(labels, area, p).tolist() == [0] * 6 + [1] * 4
+    # Two halves alike (a pair of glasses' lenses): the seam stays the body.
+    p[6:] = 0.32
+    assert keep_the_body(labels, area, p).tolist() == labels.tolist()
