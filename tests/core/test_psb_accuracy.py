@@ -8,12 +8,14 @@ from bench.evaluate import columns, leaves_column, load_manifest, run, summarise
 # Measured with `python -m bench.evaluate` (Rand index error, lower is better): 0.184 all,
 # 0.118 limbs at f9f3991; 0.182 and 0.117 with the body test and the symmetry step
 # (issue 11), which fix bodies given away and sides cut unlike on the hard creatures;
-# 0.181 and 0.116 with the clean-up's filled bands and open borders (issue 11, second round).
-MAX_RI_ALL = 0.182
-MAX_RI_LIMBS = 0.117
+# 0.181 and 0.116 with the clean-up's filled bands and open borders (issue 11, second round);
+# 0.1796 and 0.1126 with mirrored pairs of about the same size cut to what both sides have
+# (issue 11, third round: the Birds 0.129 -> 0.101).
+MAX_RI_ALL = 0.1800
+MAX_RI_LIMBS = 0.1130
 # Cut discrepancy over the models where it is defined: 0.307 before the second round,
-# 0.3065 after; issue 11 asks for no worse.
-MAX_CD = 0.3072
+# 0.3065 after, 0.3067 after the third; issue 11 asks for no worse than 0.3071.
+MAX_CD = 0.3071
 # Issue 11: no category more than 0.01 worse than before the body test and the symmetry
 # step. Level 1 and leaves (depth 2) measured then, per category:
 BEFORE_ISSUE_11 = {  # category: (level 1 RI, leaves RI)
@@ -33,20 +35,21 @@ LEAVES_SINCE = {"Fish": 0.403}
 # Border jaggedness (length over smoothed length, every border of every model), measured
 # median 1.050 and 95th percentile 1.363 (1.053 and 1.364 with closed loops measured
 # against a regular polygon of as many edges, bench/metrics.py); 1.047 and 1.152 with the
-# clean-up's filled bands and open borders (issue 11, second round). Issue 11 asks for
-# 1.05 and 1.15.
-MAX_JAGGED_MEDIAN = 1.050
-MAX_JAGGED_P95 = 1.16
+# clean-up's filled bands and open borders (issue 11, second round); 1.047 and 1.146 with
+# the third round's mirrored pairs. Issue 11 asks for 1.05 and 1.15.
+MAX_JAGGED_MEDIAN = 1.048
+MAX_JAGGED_P95 = 1.150
 # The part tree's leaves at the default depth 2 (the same runs): 0.168 all, 0.112 limbs;
 # Human 0.083, Fourleg 0.247, Armadillo 0.136, Teddy 0.093, each below level 1 (0.093,
 # 0.257, 0.151, 0.105); no category more than 0.01 worse than level 1 (the most: Ant
 # +0.003). (Issue 12b: the centre line's corners, the widening at a neck's end, the
 # halfway cut of long straight tubes; before them 0.169 all, 0.111 limbs.) The second
 # round of issue 11 (borders) measured 0.168 and 0.110 on the tree before issue 12b, 0.166
-# and 0.110 with it (Human 0.082, Fourleg 0.245, Armadillo 0.129, Teddy 0.089).
+# and 0.110 with it (Human 0.082, Fourleg 0.245, Armadillo 0.129, Teddy 0.089); 0.1649
+# and 0.1074 after the third round (level 1's Birds).
 TREE_DEPTH = 2
-MAX_LEAF_RI_ALL = 0.167
-MAX_LEAF_RI_LIMBS = 0.111
+MAX_LEAF_RI_ALL = 0.1655
+MAX_LEAF_RI_LIMBS = 0.1080
 LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy")
 MAX_LEAVES_WORSE = 0.01
 
