@@ -399,10 +399,11 @@ def keep_the_body(labels, area, p):
     bust a part and the head the body); the body test cuts a region that floods the body
     only when little is left, which those pass.
 
-    When what is left for the body is under TINY_BODY of the largest part, it is no body
-    but the seam where regions met (Spot's 0.0 % between its trunk and head, the Venus's
-    1 % between bust and head, the cactus's 5 %), and it protrudes least of all, being
-    the lowest ground: the least protruding of the parts at least half as large as the
+    When what is left for the body is under TINY_BODY of the largest part and protrudes
+    less than every large part, it is no body but the seam where regions met, the lowest
+    ground (Spot's 0.0 % between its trunk and head, the Venus's 1 % between bust and hips,
+    the cactus's 5 %; the bunny's head, 12 %, protrudes more than its trunk and swaps
+    with it as above): the least protruding of the parts at least half as large as the
     largest becomes the body and the seam goes with it, if it protrudes clearly less than
     the others (CLEARLY_LESS); two alike (the lenses of a pair of glasses, the halves of
     a bust) stay parts, and the seam between them the body."""
@@ -410,7 +411,8 @@ def keep_the_body(labels, area, p):
     part_area = np.bincount(labels, weights=area, minlength=k + 1)
     mean_p = np.bincount(labels, weights=area * p, minlength=k + 1) / np.maximum(part_area, 1e-300)
     large = np.flatnonzero(part_area >= 0.5 * part_area[1:].max()) if k else []
-    if len(large) and part_area[0] < TINY_BODY * part_area[1:].max():
+    if len(large) and part_area[0] < TINY_BODY * part_area[1:].max() \
+            and mean_p[0] < mean_p[large].min():
         by_p = large[np.argsort(mean_p[large], kind="stable")]
         if len(by_p) == 1 or mean_p[by_p[0]] <= CLEARLY_LESS * mean_p[by_p[1]]:
             merged = labels.copy()

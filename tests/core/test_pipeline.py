@@ -225,3 +225,7 @@ def test_a_seam_left_between_two_regions_is_no_body():
     # Two halves alike (a pair of glasses' lenses): the seam stays the body.
     p[6:] = 0.32
     assert keep_the_body(labels, area, p).tolist() == labels.tolist()
+    # A small "body" that protrudes more than the trunk is a head (the bunny's), no seam:
+    # it swaps with the trunk.
+    p = np.array([0.2, 0.2, 0.2, 0.2, 0.2, 0.5, 0.7, 0.7, 0.7, 0.7])
+    assert keep_the_body(labels, area, p).tolist() == [0] * 5 + [1] + [2] * 4
