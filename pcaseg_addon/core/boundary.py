@@ -57,28 +57,75 @@ def edge_cut_costs(graph, vertices, centroid, normal):
 
 
 def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH,
-                     progress=None):
+                     progress=None, cores=None, costs=None):
     """Return new labels where every part's border to the body is a shortest separating loop.
-    `progress(fraction)` is called after each part and between the steps of one."""
+    `progress(fraction)` is called after each part and between the steps of one. `cores`
+    (a core.cores.Cores) cleans the parts side by side; `costs`: edge_cut_costs(...) if
+    already known."""
     labels = labels.copy()
-    cost, length = edge_cut_costs(graph, vertices, centroid, normal)
+    cost, length = edge_cut_costs(graph, vertices, centroid, normal) if costs is None else costs
     n_parts = int(labels.max())
-    for part in range(1, n_parts + 1):
+    parts = range(1, n_parts + 1)
+    ahead = None
+    if cores is not None and n_parts > 1 and cores.worth(len(labels)):
+        ahead = cores.map(_clean_alone, [(labels, part, graph, cost, length, band_width)
+                                         for part in parts], size=len(labels))
+    original = labels.copy() if ahead is not None else None
+    for part in parts:
         tick = None if progress is None else functools.partial(progress, (part - 1) / n_parts)
-        clean_part_border(labels, part, graph, cost, length, band_width, tick)
+        if ahead is None:
+            clean_part_border(labels, part, graph, cost, length, band_width, tick)
+        else:
+            _merge_alone(labels, original, part, ahead[part - 1], graph, cost, length,
+                         band_width, tick)
         if progress is not None:
             progress(part / n_parts)
     return labels
 
 
+def _clean_alone(args):
+    """One part's clean-up on the labels as the labelling left them (in a worker): the faces
+    it changed, their new labels, and (packed bits) the faces its outcome depended on."""
+    labels, part, graph, cost, length, band_width = args
+    cleaned = labels.copy()
+    seen = np.zeros(len(labels), bool)
+    clean_part_border(cleaned, part, graph, cost, length, band_width, seen=seen)
+    changed = np.flatnonzero(cleaned != labels)
+    return changed, cleaned[changed], np.packbits(seen)
+
+
+def _merge_alone(labels, original, part, alone, graph, cost, length, band_width, tick):
+    """Apply one part's clean-up done alone (_clean_alone) to `labels`, in which the parts
+    before it are already cleaned, exactly as clean_part_border would have done it there.
+
+    Its outcome depended only on the faces it saw (its own, those its band's Dijkstras
+    reached, the islands off its band) and their neighbours (a face next to one reached
+    could have joined it). Where no earlier part changed any of those faces, the result
+    done alone is the one done in turn; elsewhere the part is cleaned again here."""
+    changed, values, seen_bits = alone
+    seen = np.unpackbits(seen_bits, count=len(labels)).view(bool)
+    fa, fb = graph.face_a, graph.face_b
+    near = seen.copy()
+    near[fa[seen[fb]]] = True
+    near[fb[seen[fa]]] = True
+    if np.any(labels[near] != original[near]):
+        clean_part_border(labels, part, graph, cost, length, band_width, tick)
+    else:
+        labels[changed] = values
+
+
 def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
-                      retries=NARROWER_RETRIES):
+                      retries=NARROWER_RETRIES, seen=None):
     """Redraw one part's borders to the body in place; a band whose loop does not
     separate (the band wraps around the body: the head region of PSB 383 reaches along the
-    back) is tried again at half the width, `retries` times."""
+    back) is tried again at half the width, `retries` times. `seen` (a boolean array, if
+    given) gets every face whose label the outcome depends on, but for their neighbours:
+    the part's faces, the faces its band's Dijkstra reaches and the islands off the band."""
     tick = tick or _no_tick
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
+    if seen is not None:
+        seen |= labels == part
     la, lb = labels[fa], labels[fb]
     border = ((la == part) & (lb == 0)) | ((la == 0) & (lb == part))
     if not border.any():
@@ -97,13 +144,15 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
                             limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
     tick()
+    if seen is not None:
+        seen |= np.isfinite(dist)
     band = movable & np.where(labels == part, dist <= reach * INWARD_SHARE,
                               dist <= reach * OUTWARD_SHARE)
     inside = (labels == part) & ~band
     outside = ~(labels == part) & ~band
     if not inside.any() or not outside.any():
         return
-    band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m)
+    band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m, seen)
     n_comp, comp = csgraph.connected_components(_face_subgraph(graph, band, m), directed=False)
     tick()
     # Every face outside the band is a component of its own: visit only the band's
@@ -116,10 +165,10 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
         tick()
     if failed and retries > 0:
         clean_part_border(labels, part, graph, cost, length, 0.5 * band_width, tick,
-                          retries - 1)
+                          retries - 1, seen)
 
 
-def _fill_band_holes(graph, band, inside, outside, movable, m):
+def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None):
     """(band, inside, outside) with every island off the band (a speck of body inside the
     part's side of the band, a dent of the part out in the body, a stray patch) made band.
 
@@ -138,6 +187,8 @@ def _fill_band_holes(graph, band, inside, outside, movable, m):
     for side in (inside, outside):
         size = np.bincount(comp[side], minlength=n_comp)
         keep[int(np.argmax(size))] = True
+    if seen is not None:
+        seen |= off_band & ~keep[comp]
     island = off_band & ~keep[comp] & movable
     if not island.any():
         return band, inside, outside
@@ -185,6 +236,20 @@ def _shortest_loop(sheets, sources, nv, tick=_no_tick):
     return best, loop[best], preds.get(best)
 
 
+def _edges_along(a, b, step_a, step_b, n):
+    """Indices of the edges (a, b) that are steps (step_a, step_b) of a path, either way
+    round, in order; nodes are below n. Only edges with both ends on the path are
+    compared (np.isin over every edge of a million faces took 0.1 s a call)."""
+    on_path = np.zeros(n, bool)
+    on_path[step_a] = True
+    on_path[step_b] = True
+    near = np.flatnonzero(on_path[a] & on_path[b])
+    a, b = a[near], b[near]
+    key = np.minimum(a, b).astype(np.int64) * n + np.maximum(a, b)
+    step = np.minimum(step_a, step_b).astype(np.int64) * n + np.maximum(step_a, step_b)
+    return near[np.isin(key, step)]
+
+
 def _face_subgraph(graph, mask, m, blocked=None):
     keep = mask[graph.face_a] & mask[graph.face_b]
     if blocked is not None:
@@ -225,9 +290,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
     while path[-1] != start:
         path.append(int(pred[path[-1]]))
     path = np.array(path)
-    keys = np.minimum(fa, fb).astype(np.int64) * m + np.maximum(fa, fb)
-    step_keys = np.minimum(path[:-1], path[1:]).astype(np.int64) * m + np.maximum(path[:-1], path[1:])
-    crossed = np.flatnonzero(np.isin(keys, step_keys))
+    crossed = _edges_along(fa, fb, path[:-1], path[1:], m)
     tick()
 
     # Two-sheeted edge graph over the vertices of the band's usable edges.
@@ -259,17 +322,16 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
         loop_nodes.append(node)
     loop_vertices = np.array(loop_nodes) % nv
     ea, eb = loop_vertices[:-1], loop_vertices[1:]
-    loop_keys = np.minimum(ea, eb).astype(np.int64) * nv + np.maximum(ea, eb)
-    edge_keys = np.minimum(la, lb).astype(np.int64) * nv + np.maximum(la, lb)
     cut = np.zeros(len(fa), bool)
-    cut[ue[np.isin(edge_keys, loop_keys)]] = True
+    cut[ue[_edges_along(la, lb, ea, eb, nv)]] = True
 
     tick()
     # Faces still connected to the part's interior without crossing the loop join the part.
     n_comp, comp = csgraph.connected_components(
         _face_subgraph(graph, region, m, blocked=cut), directed=False)
-    part_comps = np.unique(comp[inside])
-    side = np.isin(comp, part_comps) & region
+    part_comp = np.zeros(n_comp, bool)
+    part_comp[comp[inside]] = True
+    side = part_comp[comp] & region
     if (side & outside).any():
         return False  # the loop does not separate: leave this band as it was
     labels[band & side] = part
@@ -278,7 +340,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
 
 
 def clean_open_borders(labels, graph, vertices, centroid, normal, area,
-                       band_width=DEFAULT_BAND_WIDTH):
+                       band_width=DEFAULT_BAND_WIDTH, costs=None):
     """Return new labels where every open border (a chain of edges between two labels that
     ends where a third label begins: a part touching another part, a leg touching the tail)
     is a shortest path between its two ends.
@@ -291,10 +353,11 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, area,
     shortest path along mesh edges inside it between the chain's two ends (concave
     creases cheaper, as for loops) is the new border, and the band's faces go to the side
     of it they fall on. Where the path does not split the band in two, or moves more than
-    MAX_CHAIN_MOVE of the smaller label's area, the chain is kept.
+    MAX_CHAIN_MOVE of the smaller label's area, the chain is kept. `costs`:
+    edge_cut_costs(...) if already known.
     """
     labels = labels.copy()
-    cost, length = edge_cut_costs(graph, vertices, centroid, normal)
+    cost, length = edge_cut_costs(graph, vertices, centroid, normal) if costs is None else costs
     fa, fb = graph.face_a, graph.face_b
     la, lb = labels[fa], labels[fb]
     on_border = np.flatnonzero(la != lb)
@@ -368,10 +431,8 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     while path[-1] != where[0]:
         path.append(int(pred[path[-1]]))
     path = np.array(path)
-    path_keys = np.minimum(path[:-1], path[1:]).astype(np.int64) * nv + np.maximum(path[:-1], path[1:])
-    ue_keys = np.minimum(ea, eb).astype(np.int64) * nv + np.maximum(ea, eb)
     cut = np.zeros(len(fa), bool)
-    cut[ue[np.isin(ue_keys, path_keys)]] = True
+    cut[ue[_edges_along(ea, eb, path[:-1], path[1:], nv)]] = True
     # The two labels' other borders stay closed; inside the band the old border opens.
     la, lb = labels[fa], labels[fb]
     cut |= (la != lb) & ~inner

@@ -72,6 +72,10 @@ class Cores:
         self.heartbeat = heartbeat
         self.parallel = self.n > 1 and can_fork()
 
+    def worth(self, size):
+        """Whether calls on a graph of `size` nodes go to workers."""
+        return self.parallel and size >= MIN_NODES
+
     def start(self, fn, *args, size=0, **kwargs):
         """fn(*args, **kwargs) in a worker when there are cores to spare and `size` (the
         graph's nodes) is worth it; `.result()` of what this returns waits for it."""
@@ -104,14 +108,45 @@ class Cores:
             del _CALLS[call_id]
         return _InWorker(future, fn, args, kwargs, self.heartbeat)
 
+    def beside(self, fn, *args, **kwargs):
+        """fn(*args, **kwargs) on a thread beside the caller when there are cores to spare
+        (for numpy sorts, sparse products and cKDTree queries, which release the GIL);
+        `.result()` waits for it, calling heartbeat() meanwhile. On one core, the call runs
+        in the caller when its result is asked for."""
+        if self.n < 2:
+            return _Later(fn, args, kwargs)
+        return _OnThread(fn, args, kwargs, self.heartbeat)
+
     def map(self, fn, arg_list, size=0):
-        """[fn(a) for a in arg_list], up to `n` at a time in workers."""
-        out, pending = [], []
-        for arg in arg_list:
-            pending.append(self.start(fn, arg, size=size))
-            if len(pending) >= self.n:
-                out.append(pending.pop(0).result())
-        return out + [p.result() for p in pending]
+        """[fn(a) for a in arg_list], on up to `n` workers at a time (one pool: a worker
+        takes the next call as soon as it is free)."""
+        arg_list = list(arg_list)
+        if len(arg_list) < 2:
+            return [self.start(fn, a, size=size).result() for a in arg_list]
+        if not (self.parallel and size >= MIN_NODES):
+            return [fn(a) for a in arg_list]
+        import concurrent.futures.process
+        import multiprocessing
+
+        if sys.modules.get("__mp_main__") is sys.modules.get("__main__"):
+            sys.modules.pop("__mp_main__", None)
+        ids = [next(_ids) for _ in arg_list]
+        _CALLS.update((i, (fn, (a,), {})) for i, a in zip(ids, arg_list))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DeprecationWarning)
+                pool = concurrent.futures.ProcessPoolExecutor(
+                    min(self.n, len(arg_list)), mp_context=multiprocessing.get_context("fork"))
+                futures = [pool.submit(_run, i) for i in ids]  # the workers fork at the first
+            pool.shutdown(wait=False)
+        except (OSError, RuntimeError, ValueError):
+            self.parallel = False
+            return [fn(a) for a in arg_list]
+        finally:
+            for i in ids:
+                del _CALLS[i]
+        return [_InWorker(f, fn, (a,), {}, self.heartbeat).result()
+                for f, a in zip(futures, arg_list)]
 
 
 class _Later:
@@ -122,6 +157,35 @@ class _Later:
 
     def result(self):
         return self.fn(*self.args, **self.kwargs)
+
+
+class _OnThread:
+    """A call on a thread of its own; an exception it raises is raised by result()."""
+
+    def __init__(self, fn, args, kwargs, heartbeat):
+        import threading
+
+        self.heartbeat = heartbeat
+        self.out = None
+        self.error = None
+        self.thread = threading.Thread(target=self._run, args=(fn, args, kwargs),
+                                       name="pcaseg-beside", daemon=True)
+        self.thread.start()
+
+    def _run(self, fn, args, kwargs):
+        try:
+            self.out = fn(*args, **kwargs)
+        except BaseException as exc:  # handed to the caller by result()
+            self.error = exc
+
+    def result(self):
+        while self.thread.is_alive():
+            self.thread.join(HEARTBEAT)
+            if self.thread.is_alive() and self.heartbeat is not None:
+                self.heartbeat()
+        if self.error is not None:
+            raise self.error
+        return self.out
 
 
 class _InWorker:

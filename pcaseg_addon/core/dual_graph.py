@@ -70,11 +70,14 @@ def face_edge_pairs(mesh, tick=None):
     return fa, fb, lo[c1], hi[c1], consistent, n_boundary, n_nonmanifold
 
 
-def build_dual_graph(mesh, vertices, centroid, tick=None):
+def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     """Dual graph weighted by centroid -> shared-edge midpoint -> centroid lengths;
-    `tick()` is called between the steps."""
+    `tick()` is called between the steps. `pairs`: face_edge_pairs(mesh) if already
+    known (decompose() finds them while the vertices are being smoothed)."""
     tick = tick or (lambda: None)
-    fa, fb, va, vb, consistent, n_boundary, n_nonmanifold = face_edge_pairs(mesh, tick)
+    if pairs is None:
+        pairs = face_edge_pairs(mesh, tick)
+    fa, fb, va, vb, consistent, n_boundary, n_nonmanifold = pairs
     tick()
     mid = 0.5 * (vertices[va] + vertices[vb])
     weight = np.linalg.norm(centroid[fa] - mid, axis=1) + np.linalg.norm(mid - centroid[fb], axis=1)

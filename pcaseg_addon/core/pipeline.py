@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
 from .cores import Cores, nearest_in_chunks
-from .dual_graph import DualGraph, build_dual_graph, orient_normals
+from .dual_graph import DualGraph, build_dual_graph, face_edge_pairs, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
 
@@ -26,6 +26,9 @@ SMALL_PIECE_SHARE = 0.1
 MIN_PROTRUSION_CONTRAST = 0.05
 # A part whose surface faces inwards (score below this) is a hollow, not a salient part.
 CAVITY_SCORE = -0.5
+# On pieces smaller than this the mirror test runs when needed, not on a thread beside
+# the protrusion (a thread costs more than the test there).
+MIRROR_BESIDE_FACES = 20000
 # Levels of the part tree decompose() builds unless told (parameters.py says why 2).
 DEFAULT_DEPTH = parameters.BY_NAME["depth"].default
 
@@ -154,13 +157,12 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     m_in = len(valid)
     cores = Cores(params["cores"], heartbeat=tracker.beat)
 
-    smoothed = tracker.run("smoothing", smooth_vertices, mesh, delta, iterations,
-                           progress=lambda f: tracker.report("smoothing", f))
+    smoothed, pairs, (area_orig, centroid_orig, normal_orig) = tracker.run(
+        "smoothing", _smooth_beside_topology, mesh, delta, iterations, tracker, cores)
     area, centroid, _ = face_geometry(mesh.with_vertices(smoothed))
     tracker.beat()
-    area_orig, centroid_orig, normal_orig = face_geometry(mesh)
     graph = tracker.run("dual_graph", build_dual_graph, mesh, smoothed, centroid,
-                        tick=tracker.beat)
+                        tick=tracker.beat, pairs=pairs)
     if graph.n_nonmanifold_edges:
         messages.append(f"{graph.n_nonmanifold_edges} non-manifold edges: every pair of their "
                         "faces was treated as neighbours.")
@@ -259,6 +261,28 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     )
 
 
+def _smooth_beside_topology(mesh, delta, iterations, tracker, cores):
+    """(smoothed vertices, face_edge_pairs, face_geometry) of the mesh. With cores to
+    spare the smoothing (sparse products, which release the GIL) runs on a thread while
+    the caller sorts the edges and computes the input's face geometry; the caller keeps
+    reporting the smoothing's progress meanwhile."""
+    if cores.n < 2:
+        smoothed = smooth_vertices(mesh, delta, iterations,
+                                   progress=lambda f: tracker.report("smoothing", f))
+        tracker.beat()
+        return smoothed, face_edge_pairs(mesh, tracker.beat), face_geometry(mesh)
+
+    def seen(fraction):  # on the thread: only noted, the caller reports it
+        tracker.last = ("smoothing", fraction)
+
+    job = cores.beside(smooth_vertices, mesh, delta, iterations, progress=seen)
+    pairs = face_edge_pairs(mesh, tracker.beat)
+    tracker.beat()
+    geometry = face_geometry(mesh)
+    tracker.beat()
+    return job.result(), pairs, geometry
+
+
 def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centroid_orig,
                normal_orig, params, tracker, cores):
     """The part tree below `labels`; its sub-parts come from stages 3-7 run on a node's
@@ -295,6 +319,13 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     `whole` is False for a node of the part tree, whose sub-parts keep the node's own
     body whatever their size (keep_the_body is for a whole piece of the mesh)."""
     m = len(area)
+    mirror_job = None
+    if params["mirror_tolerance"] > 0 and cores.n > 1 and m >= MIRROR_BESIDE_FACES:
+        # The mirror test depends on the geometry only: with cores to spare it runs on a
+        # thread (cKDTree queries release the GIL) beside the protrusion and labelling,
+        # whether or not it will be needed.
+        mirror_job = cores.beside(symmetry.find_mirror_plane, centroid_orig, area_orig,
+                                  params["mirror_tolerance"])
     mu = tracker.run("protrusion", protrusion.protrusion_mu, graph.matrix, area, centroid,
                      params["n_base"], share=share,
                      progress=lambda f: tracker.report("protrusion", f * share), cores=cores)
@@ -341,14 +372,21 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig)
     tracker.beat()
 
+    costs = []  # the clean-up's edge costs, once
+
     def finish(labels):
         """The clean-up, then the unattached parts and the hollows back to the body."""
         if params["boundary_cleanup"] and labels.max() > 0:
+            if not costs:
+                costs.extend(boundary.edge_cut_costs(graph, vertices, centroid_orig,
+                                                     normal_orig))
             labels = tracker.run("boundary", boundary.clean_boundaries, labels, graph, vertices,
                                  centroid_orig, normal_orig, params["band_width"], share=share,
-                                 progress=lambda f: tracker.report("boundary", f * share))
+                                 progress=lambda f: tracker.report("boundary", f * share),
+                                 cores=cores, costs=costs)
             labels = boundary.clean_open_borders(labels, graph, vertices, centroid_orig,
-                                                 normal_orig, area_orig, params["band_width"])
+                                                 normal_orig, area_orig, params["band_width"],
+                                                 costs=costs)
         tracker.beat()
         if params["max_border_ratio"] > 0 and labels.max() > 0:
             labels = drop_unattached_parts(labels, graph, vertices, area_orig,
@@ -360,9 +398,12 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     symmetric = labels
     if params["mirror_tolerance"] > 0 and labels.max() > 0:
         # Mirrored parts cut alike, before the clean-up smooths the borders on both sides.
-        plane, mirror = symmetry.find_mirror_plane(centroid_orig, area_orig,
-                                                   params["mirror_tolerance"], workers=cores.n,
-                                                   tick=tracker.beat)
+        if mirror_job is not None:
+            plane, mirror = mirror_job.result()
+        else:
+            plane, mirror = symmetry.find_mirror_plane(centroid_orig, area_orig,
+                                                       params["mirror_tolerance"],
+                                                       workers=cores.n, tick=tracker.beat)
         if plane is not None:
             symmetric = symmetry.symmetrise_parts(labels, area_orig, mirror)
     if symmetric is labels or np.array_equal(symmetric, labels):
