@@ -45,13 +45,18 @@ CHAIN_BAND = 0.5
 MAX_CHAIN_MOVE = 0.25
 
 
-def edge_cut_costs(graph, vertices, centroid, normal):
+def edge_cut_costs(graph, vertices, centroid, normal, tick=None):
     """Cost of cutting along the mesh edge shared by each dual edge: its length, made
     cheaper where the two faces meet in a concave crease."""
+    tick = tick or _no_tick
     length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+    tick()
     na, nb = normal[graph.face_a], normal[graph.face_b]
+    tick()
     bend = np.clip(1.0 - np.einsum("ij,ij->i", na, nb), 0.0, 2.0)
+    tick()
     towards_b = centroid[graph.face_b] - centroid[graph.face_a]
+    tick()
     concave = np.einsum("ij,ij->i", towards_b, na) > 0
     return np.maximum(length / (1.0 + CONCAVITY_DISCOUNT * bend * concave), 1e-15), length
 
@@ -152,7 +157,9 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     outside = ~(labels == part) & ~band
     if not inside.any() or not outside.any():
         return
+    tick()
     band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m, seen)
+    tick()
     n_comp, comp = csgraph.connected_components(_face_subgraph(graph, band, m), directed=False)
     tick()
     # Every face outside the band is a component of its own: visit only the band's
@@ -297,6 +304,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
     ue = np.flatnonzero(usable)
     va, vb = graph.vertex_a[ue], graph.vertex_b[ue]
     verts, local = np.unique(np.r_[va, vb], return_inverse=True)
+    tick()
     local = np.asarray(local).ravel()
     la, lb = local[: len(ue)], local[len(ue):]
     nv = len(verts)
@@ -307,7 +315,9 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
     b1 = np.where(flips, lb, lb + nv)
     rows = np.r_[la, b0, la + nv, b1]
     cols = np.r_[b0, la, b1, la + nv]
+    tick()
     sheets = sp.csr_matrix((np.r_[w, w, w, w], (rows, cols)), shape=(2 * nv, 2 * nv))
+    tick()
     sources = np.unique(np.r_[la[flips], lb[flips]])
     if not len(sources):
         return False
@@ -340,7 +350,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
 
 
 def clean_open_borders(labels, graph, vertices, centroid, normal, area,
-                       band_width=DEFAULT_BAND_WIDTH, costs=None):
+                       band_width=DEFAULT_BAND_WIDTH, costs=None, tick=None):
     """Return new labels where every open border (a chain of edges between two labels that
     ends where a third label begins: a part touching another part, a leg touching the tail)
     is a shortest path between its two ends.
@@ -354,13 +364,15 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, area,
     creases cheaper, as for loops) is the new border, and the band's faces go to the side
     of it they fall on. Where the path does not split the band in two, or moves more than
     MAX_CHAIN_MOVE of the smaller label's area, the chain is kept. `costs`:
-    edge_cut_costs(...) if already known.
+    edge_cut_costs(...) if already known; `tick()` is called between the steps.
     """
+    tick = tick or _no_tick
     labels = labels.copy()
     cost, length = edge_cut_costs(graph, vertices, centroid, normal) if costs is None else costs
     fa, fb = graph.face_a, graph.face_b
     la, lb = labels[fa], labels[fb]
     on_border = np.flatnonzero(la != lb)
+    tick()
     if not len(on_border):
         return labels
     k = int(labels.max()) + 1
@@ -389,11 +401,13 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, area,
             continue
         end_nodes = np.flatnonzero((chain == c) & (degree == 1))
         end_vertices = node_key[end_nodes] // (k * k)
-        _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width)
+        tick()
+        _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width, tick)
     return labels
 
 
-def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width):
+def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width,
+                  tick=_no_tick):
     """Replace one open border (dual edges `edges`) by the shortest path between its end
     vertices inside a band of its two labels' faces, in place."""
     fa, fb = graph.face_a, graph.face_b
@@ -405,12 +419,14 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     sub = sp.csr_matrix(
         (np.r_[graph.weight[keep], graph.weight[keep]],
          (np.r_[fa[keep], fb[keep]], np.r_[fb[keep], fa[keep]])), shape=(m, m))
+    tick()
     reach = CHAIN_BAND * band_width * length[edges].sum() / (2 * np.pi)
     # Towards the body the band reaches further, as for loops; between two parts alike.
     share_low, share_high = (OUTWARD_SHARE, INWARD_SHARE) if low == 0 else (1.0, 1.0)
     seeds = np.unique(np.r_[fa[edges], fb[edges]])
     dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
                             limit=reach * max(share_low, share_high))
+    tick()
     band = movable & np.where(labels == low, dist <= reach * share_low, dist <= reach * share_high)
     inner = band[fa] & band[fb]
     ue = np.flatnonzero(inner)
@@ -423,8 +439,10 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
         return False
     w = cost[ue]
     path_graph = sp.csr_matrix((np.r_[w, w], (np.r_[ea, eb], np.r_[eb, ea])), shape=(nv, nv))
+    tick()
     d, pred = csgraph.dijkstra(path_graph, directed=True, indices=int(where[0]),
                                return_predecessors=True)
+    tick()
     if not np.isfinite(d[where[1]]):
         return False
     path = [int(where[1])]
@@ -436,8 +454,10 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     # The two labels' other borders stay closed; inside the band the old border opens.
     la, lb = labels[fa], labels[fb]
     cut |= (la != lb) & ~inner
+    tick()
     n_comp, comp = csgraph.connected_components(
         _face_subgraph(graph, movable, m, blocked=cut), directed=False)
+    tick()
     fixed = movable & ~band
     low_comp = np.bincount(comp[fixed & (labels == low)], minlength=n_comp) > 0
     high_comp = np.bincount(comp[fixed & (labels == high)], minlength=n_comp) > 0

@@ -17,6 +17,7 @@ be started, every call runs in the caller: the same results on one core.
 import itertools
 import os
 import sys
+import time
 import warnings
 
 import numpy as np
@@ -29,9 +30,10 @@ HEARTBEAT = 0.05
 # process holding 1 GB) would cost more than the call.
 MIN_NODES = 200_000
 
-# Nearest-neighbour queries run in chunks of this many points (about 0.1 s at 1M faces),
-# with a sign of life between them.
-QUERY_CHUNK = 1 << 16
+# Nearest-neighbour queries run in chunks of about this many seconds (the first of
+# FIRST_CHUNK points), with a sign of life between them.
+CHUNK_SECONDS = 0.05
+FIRST_CHUNK = 256
 
 # The calls a forked worker finds in its copy of this module: id -> (function, args).
 _CALLS = {}
@@ -45,16 +47,31 @@ def can_fork():
 def nearest_in_chunks(tree, points, workers=1, tick=None, **options):
     """cKDTree.query(points, workers=workers, **options) in chunks, tick() after each (the
     answers do not depend on the chunks). A point far inside a surface (a mirror image, an
-    eye inside a head) is slow to look up, about as far from much of it."""
-    if tick is None or len(points) <= QUERY_CHUNK:
+    eye inside a head) is slow to look up, about as far from much of it: the chunks grow
+    or shrink to take about CHUNK_SECONDS each."""
+    if tick is None:
         return tree.query(points, workers=workers, **options)
     gap, index = [], []
-    for start in range(0, len(points), QUERY_CHUNK):
-        d, j = tree.query(points[start:start + QUERY_CHUNK], workers=workers, **options)
+    start, size = 0, FIRST_CHUNK
+    while start < len(points) or not gap:
+        t0 = time.perf_counter()
+        d, j = tree.query(points[start:start + size], workers=workers, **options)
+        seconds = time.perf_counter() - t0
         gap.append(d)
         index.append(j)
+        start += size
         tick()
+        size = int(min(max(size * CHUNK_SECONDS / max(seconds, 1e-6), 16), 4 * size, 1 << 20))
     return np.concatenate(gap), np.concatenate(index)
+
+
+def quietly(tick, fn, *args, **kwargs):
+    """fn(*args, **kwargs) on a thread while the caller calls tick() every HEARTBEAT
+    seconds: for one long call that releases the GIL (a sort, building a sparse matrix,
+    a k-d tree), which the caller cannot interrupt to report. Without a tick, in the caller."""
+    if tick is None:
+        return fn(*args, **kwargs)
+    return _OnThread(fn, args, kwargs, tick).result()
 
 
 def _run(call_id):
@@ -71,6 +88,9 @@ class Cores:
         self.n = max(1, int(n))
         self.heartbeat = heartbeat
         self.parallel = self.n > 1 and can_fork()
+        # With one core, long single calls (a Dijkstra over a million faces) still run in a
+        # worker, one at a time, so that the caller can report and be cancelled meanwhile.
+        self.quiet = self.n == 1 and can_fork() and heartbeat is not None
 
     def worth(self, size):
         """Whether calls on a graph of `size` nodes go to workers."""
@@ -80,7 +100,14 @@ class Cores:
         """fn(*args, **kwargs) in a worker when there are cores to spare and `size` (the
         graph's nodes) is worth it; `.result()` of what this returns waits for it."""
         if not (self.parallel and size >= MIN_NODES):
+            if self.n == 1 and self.quiet and size >= MIN_NODES:
+                # One core: the call still runs in a worker, started only when its result
+                # is asked for (so one core computes at a time), while the caller reports.
+                return _Later(lambda: self._fork(fn, args, kwargs).result(), (), {})
             return _Later(fn, args, kwargs)
+        return self._fork(fn, args, kwargs)
+
+    def _fork(self, fn, args, kwargs):
         import concurrent.futures.process
         import multiprocessing
 
@@ -102,7 +129,7 @@ class Cores:
                 future = pool.submit(_run, call_id)  # forks here
             pool.shutdown(wait=False)
         except (OSError, RuntimeError, ValueError):
-            self.parallel = False  # no worker: on one core from now on
+            self.parallel = self.quiet = False  # no worker: in the caller from now on
             return _Later(fn, args, kwargs)
         finally:
             del _CALLS[call_id]
@@ -124,7 +151,7 @@ class Cores:
         if len(arg_list) < 2:
             return [self.start(fn, a, size=size).result() for a in arg_list]
         if not (self.parallel and size >= MIN_NODES):
-            return [fn(a) for a in arg_list]
+            return [self.start(fn, a, size=size).result() for a in arg_list]
         import concurrent.futures.process
         import multiprocessing
 

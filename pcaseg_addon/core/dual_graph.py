@@ -6,6 +6,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
+from .cores import quietly
+
 # csgraph drops explicit zeros, which would silently disconnect faces at zero-length edges;
 # zero-length dual edges get this share of the longest one.
 MIN_EDGE_WEIGHT = 1e-12
@@ -25,6 +27,10 @@ class DualGraph:
 
     def components(self):
         return csgraph.connected_components(self.matrix, directed=False)
+
+
+def _no_tick():
+    pass
 
 
 def face_edge_pairs(mesh, tick=None):
@@ -47,6 +53,8 @@ def face_edge_pairs(mesh, tick=None):
     else:
         face_sorted = mesh.corner_face[order]
     group_start = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
+    if tick is not None:
+        tick()
     group_size = np.diff(np.r_[group_start, len(key_sorted)])
     n_boundary = int((group_size == 1).sum())
     n_nonmanifold = int((group_size > 2).sum())
@@ -62,6 +70,8 @@ def face_edge_pairs(mesh, tick=None):
         first = np.repeat(np.arange(len(key_sorted)), later)
         offset = np.arange(len(first)) - np.repeat(np.cumsum(later) - later, later)
         second = first + 1 + offset
+    if tick is not None:
+        tick()
     fa, fb = face_sorted[first], face_sorted[second]
     keep = fa != fb
     first, second, fa, fb = first[keep], second[keep], fa[keep], fb[keep]
@@ -74,13 +84,17 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     """Dual graph weighted by centroid -> shared-edge midpoint -> centroid lengths;
     `tick()` is called between the steps. `pairs`: face_edge_pairs(mesh) if already
     known (decompose() finds them while the vertices are being smoothed)."""
-    tick = tick or (lambda: None)
+    tick = tick or _no_tick
     if pairs is None:
         pairs = face_edge_pairs(mesh, tick)
     fa, fb, va, vb, consistent, n_boundary, n_nonmanifold = pairs
     tick()
     mid = 0.5 * (vertices[va] + vertices[vb])
-    weight = np.linalg.norm(centroid[fa] - mid, axis=1) + np.linalg.norm(mid - centroid[fb], axis=1)
+    tick()
+    weight = np.linalg.norm(centroid[fa] - mid, axis=1)
+    tick()
+    weight += np.linalg.norm(mid - centroid[fb], axis=1)
+    tick()
     # Relative to the mesh's own scale, so that a tiny mesh keeps its geometry.
     scale = float(np.max(weight)) if len(weight) else 0.0
     weight = np.maximum(weight, MIN_EDGE_WEIGHT * scale if scale > 0 else MIN_EDGE_WEIGHT)
@@ -99,13 +113,12 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     fa, fb, va, vb, weight = fa[first], fb[first], va[first], vb[first], weight[first]
     consistent = consistent[first]
     tick()
-    matrix = sp.csr_matrix(
-        (np.r_[weight, weight], (np.r_[fa, fb], np.r_[fb, fa])), shape=(m, m)
-    )
+    matrix = quietly(None if tick is _no_tick else tick, sp.csr_matrix,
+                     (np.r_[weight, weight], (np.r_[fa, fb], np.r_[fb, fa])), shape=(m, m))
     return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
 
 
-def orient_normals(graph, normal, centroid, area):
+def orient_normals(graph, normal, centroid, area, tick=None):
     """Face normals flipped where needed so that neighbours agree, pointing outwards.
 
     Orientation is propagated along a breadth-first tree of the dual graph: a face is
@@ -113,12 +126,14 @@ def orient_normals(graph, normal, centroid, area):
     by pointer jumping, so no per-face loop). One connected piece is expected.
     """
     m = len(normal)
+    tick = tick or (lambda: None)
     if m < 2 or graph.consistent is None:
         return normal
     # The matrix is symmetric: directed=True visits the same neighbours in the same order
     # without scipy adding the transpose.
     _, parent = csgraph.breadth_first_order(graph.matrix, 0, directed=True,
                                             return_predecessors=True)
+    tick()
     parent = np.where(parent < 0, np.arange(m), parent)
     # Whether the tree edge to the parent is inconsistent, by looking the edge up.
     lo, hi = np.minimum(graph.face_a, graph.face_b), np.maximum(graph.face_a, graph.face_b)
@@ -132,6 +147,7 @@ def orient_normals(graph, normal, centroid, area):
     parity = np.zeros(m, bool)
     parity[child] = ~graph.consistent[edge]
     while True:
+        tick()
         grand = parent[parent]
         parity = parity ^ (parity[parent] & (parent != np.arange(m)))
         if np.array_equal(grand, parent):

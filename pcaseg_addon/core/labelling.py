@@ -16,6 +16,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
+from .cores import quietly
+
 
 @dataclass
 class MergeTree:
@@ -35,24 +37,33 @@ def descending_rank(values):
     return rank
 
 
-def steepest_ascent_basins(face_a, face_b, rank):
+def steepest_ascent_basins(face_a, face_b, rank, tick=None):
     """Basin of every face: follow the highest higher neighbour until a local maximum."""
+    tick = tick or _no_tick
     m = len(rank)
     src = np.r_[face_a, face_b]
     dst = np.r_[face_b, face_a]
     up = rank[dst] < rank[src]
     src, dst = src[up], dst[up]
+    tick()
     parent = np.arange(m)
-    order = np.lexsort((rank[dst], src))
+    order = quietly(None if tick is _no_tick else tick, np.lexsort, (rank[dst], src))
+    tick()
     first = order[np.r_[True, src[order][1:] != src[order][:-1]]] if len(order) else order
     parent[src[first]] = dst[first]
     while True:  # pointer jumping: O(log m) vectorised rounds
+        tick()
         grand = parent[parent]
         if np.array_equal(grand, parent):
             break
         parent = grand
     peaks, basin = np.unique(parent, return_inverse=True)
+    tick()
     return np.asarray(basin).ravel(), peaks
+
+
+def _no_tick():
+    pass
 
 
 def find_root(parent, i):
@@ -62,10 +73,13 @@ def find_root(parent, i):
     return i
 
 
-def merge_tree(face_a, face_b, c1):
-    """Basins, their adjacencies by saddle level, and the persistence of every maximum."""
+def merge_tree(face_a, face_b, c1, tick=None):
+    """Basins, their adjacencies by saddle level, and the persistence of every maximum;
+    `tick()` is called between the steps."""
+    tick = tick or _no_tick
     rank = descending_rank(c1)
-    basin, peaks = steepest_ascent_basins(face_a, face_b, rank)
+    tick()
+    basin, peaks = steepest_ascent_basins(face_a, face_b, rank, tick)
     ba, bb = basin[face_a], basin[face_b]
     cross = ba != bb
     ba, bb = ba[cross], bb[cross]
@@ -73,12 +87,15 @@ def merge_tree(face_a, face_b, c1):
     lower = np.maximum(rank[face_a[cross]], rank[face_b[cross]])
     lo, hi = np.minimum(ba, bb), np.maximum(ba, bb)
     order = np.lexsort((lower, lo * np.int64(len(peaks)) + hi))
+    tick()
     key = (lo * np.int64(len(peaks)) + hi)[order]
     first = order[np.r_[True, key[1:] != key[:-1]]] if len(order) else order
     ea, eb, saddle_rank = lo[first], hi[first], lower[first]
     by_level = np.argsort(saddle_rank, kind="stable")
     ea, eb, saddle_rank = ea[by_level], eb[by_level], saddle_rank[by_level]
+    tick()
     order_desc = np.argsort(rank)  # face of each rank
+    tick()
     saddle = c1[order_desc[saddle_rank]] if len(saddle_rank) else np.zeros(0)
 
     peak_value = c1[peaks]

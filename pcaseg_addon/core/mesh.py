@@ -117,6 +117,7 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     if vertices.ndim != 2 or (vertices.size and vertices.shape[1] != 3):
         raise MeshError(f"Vertices must be an (n, 3) array, got shape {vertices.shape}.")
     corner_vertex, face_start = flatten_faces(faces, face_sizes)
+    tick()
     m = len(face_start) - 1
     if m == 0:
         raise MeshError("The mesh has no faces: there is nothing to decompose.")
@@ -128,6 +129,7 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
         raise MeshError(
             f"Some faces refer to vertices that do not exist (indices must be 0..{len(vertices) - 1})."
         )
+    tick()
     messages = []
     used = np.zeros(len(vertices), bool)
     used[corner_vertex] = True
@@ -144,7 +146,7 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     # Weld coincident vertices (exact positions), for the analysis only.
     tick()
     used_idx = np.flatnonzero(used)
-    unique_pos, inverse = unique_rows(vertices[used_idx])
+    unique_pos, inverse = unique_rows(vertices[used_idx], tick)
     tick()
     welded_of = np.full(len(vertices), -1, np.int64)
     welded_of[used_idx] = inverse
@@ -155,10 +157,12 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
             "(the mesh itself is unchanged)."
         )
     corners = welded_of[corner_vertex]
+    tick()
 
     # Drop repeated consecutive corners (a-a-b-c), then faces left with fewer than 3 corners.
     corner_face = _corner_face(face_start)
     keep_corner = corners != corners[_corner_next(face_start)]
+    tick()
     kept_sizes = np.bincount(corner_face[keep_corner], minlength=m)
     valid = kept_sizes >= 3
     n_degenerate = int((~valid).sum())
@@ -172,8 +176,9 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     keep_corner &= valid[corner_face]
     tick()
     new_start = np.concatenate([[0], np.cumsum(kept_sizes[valid])]).astype(np.int64)
-    mesh = PolygonMesh(unique_pos, canonical_rotation(corners[keep_corner], new_start),
-                       new_start, messages)
+    kept = corners[keep_corner]
+    tick()
+    mesh = PolygonMesh(unique_pos, canonical_rotation(kept, new_start), new_start, messages)
     return mesh, valid
 
 
@@ -185,6 +190,12 @@ def canonical_rotation(corner_vertex, face_start):
     sizes = np.diff(face_start)
     if not len(sizes):
         return corner_vertex
+    k = _uniform_size(face_start)
+    if k is not None:
+        # All faces alike (triangles): a roll of each row, the same corners as below.
+        rows = corner_vertex.reshape(-1, k)
+        first = np.argmin(rows, axis=1)  # the earliest lowest corner
+        return np.take_along_axis(rows, (first[:, None] + np.arange(k)) % k, 1).ravel()
     face_of = np.repeat(np.arange(len(sizes)), sizes)
     lowest = np.minimum.reduceat(corner_vertex, face_start[:-1])
     pos = np.arange(len(corner_vertex)) - face_start[face_of]
@@ -204,17 +215,22 @@ def _cross(x, y):
     return out
 
 
-def face_geometry(mesh):
-    """Per-face areas, centroids (area-weighted over a triangle fan) and unit normals."""
+def face_geometry(mesh, tick=None):
+    """Per-face areas, centroids (area-weighted over a triangle fan) and unit normals;
+    `tick()` is called between the steps."""
+    tick = tick or (lambda: None)
     v = mesh.vertices
     cv = mesh.corner_vertex
     start = mesh.face_start
     if np.all(mesh.face_size == 3):
         tri = cv.reshape(-1, 3)
         a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
+        tick()
         cross = _cross(b - a, c - a)
+        tick()
         area = 0.5 * np.linalg.norm(cross, axis=1)
         centroid = (a + b + c) / 3.0
+        tick()
         vector_area = 0.5 * cross
     else:
         # Fan triangles (first, i, i+1) for every corner i that is neither first nor last.
@@ -242,11 +258,16 @@ def face_geometry(mesh):
     return area, centroid, normal
 
 
-def unique_rows(points):
+def unique_rows(points, tick=None):
     """(unique rows in lexicographic order, inverse): what np.unique(points, axis=0,
     return_inverse=True) returns, by one lexsort of the columns (np.unique with an axis
     sorts a structured view, several times slower on a million rows)."""
-    order = np.lexsort(points.T[::-1])
+    if tick is None:
+        order = np.lexsort(points.T[::-1])
+    else:  # one long sort: on a thread, while the caller reports
+        from .cores import quietly
+
+        order = quietly(tick, np.lexsort, points.T[::-1])
     ordered = points[order]
     new = np.ones(len(points), bool)
     if len(points) > 1:

@@ -26,9 +26,9 @@ SMALL_PIECE_SHARE = 0.1
 MIN_PROTRUSION_CONTRAST = 0.05
 # A part whose surface faces inwards (score below this) is a hollow, not a salient part.
 CAVITY_SCORE = -0.5
-# On pieces smaller than this the mirror test runs when needed, not on a thread beside
-# the protrusion (a thread costs more than the test there).
-MIRROR_BESIDE_FACES = 20000
+# Below this many faces the smoothing and the mirror test run in turn, not on a thread
+# beside the topology and the protrusion (a thread costs more than it saves there).
+BESIDE_FACES = 20000
 # Levels of the part tree decompose() builds unless told (parameters.py says why 2).
 DEFAULT_DEPTH = parameters.BY_NAME["depth"].default
 
@@ -155,11 +155,11 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
                                                 depth))
     messages = list(mesh.messages)
     m_in = len(valid)
-    cores = Cores(params["cores"], heartbeat=tracker.beat)
+    cores = Cores(params["cores"], heartbeat=None if progress is None else tracker.beat)
 
     smoothed, pairs, (area_orig, centroid_orig, normal_orig) = tracker.run(
         "smoothing", _smooth_beside_topology, mesh, delta, iterations, tracker, cores)
-    area, centroid, _ = face_geometry(mesh.with_vertices(smoothed))
+    area, centroid, _ = face_geometry(mesh.with_vertices(smoothed), tracker.beat)
     tracker.beat()
     graph = tracker.run("dual_graph", build_dual_graph, mesh, smoothed, centroid,
                         tick=tracker.beat, pairs=pairs)
@@ -266,11 +266,13 @@ def _smooth_beside_topology(mesh, delta, iterations, tracker, cores):
     spare the smoothing (sparse products, which release the GIL) runs on a thread while
     the caller sorts the edges and computes the input's face geometry; the caller keeps
     reporting the smoothing's progress meanwhile."""
-    if cores.n < 2:
+    if cores.n < 2 or mesh.n_faces < BESIDE_FACES:
         smoothed = smooth_vertices(mesh, delta, iterations,
                                    progress=lambda f: tracker.report("smoothing", f))
         tracker.beat()
-        return smoothed, face_edge_pairs(mesh, tracker.beat), face_geometry(mesh)
+        pairs = face_edge_pairs(mesh, tracker.beat)
+        tracker.beat()
+        return smoothed, pairs, face_geometry(mesh, tracker.beat)
 
     def seen(fraction):  # on the thread: only noted, the caller reports it
         tracker.last = ("smoothing", fraction)
@@ -278,7 +280,7 @@ def _smooth_beside_topology(mesh, delta, iterations, tracker, cores):
     job = cores.beside(smooth_vertices, mesh, delta, iterations, progress=seen)
     pairs = face_edge_pairs(mesh, tracker.beat)
     tracker.beat()
-    geometry = face_geometry(mesh)
+    geometry = face_geometry(mesh, tracker.beat)
     tracker.beat()
     return job.result(), pairs, geometry
 
@@ -307,8 +309,11 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
                                inner, 0.0, [], cores, whole=False)
         return out[0]
 
+    tracker.beat()
     mid = 0.5 * (vertices[graph.vertex_a] + vertices[graph.vertex_b])
+    tracker.beat()
     length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+    tracker.beat()
     return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
                                 centroid_orig, area_orig, depth, salient_parts)
 
@@ -320,7 +325,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     body whatever their size (keep_the_body is for a whole piece of the mesh)."""
     m = len(area)
     mirror_job = None
-    if params["mirror_tolerance"] > 0 and cores.n > 1 and m >= MIRROR_BESIDE_FACES:
+    if params["mirror_tolerance"] > 0 and cores.n > 1 and m >= BESIDE_FACES:
         # The mirror test depends on the geometry only: with cores to spare it runs on a
         # thread (cKDTree queries release the GIL) beside the protrusion and labelling,
         # whether or not it will be needed.
@@ -342,17 +347,19 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
 
     def label():
         tracker.report("labelling", 0.0)
-        tree = labelling.merge_tree(graph.face_a, graph.face_b, c1)
+        tree = labelling.merge_tree(graph.face_a, graph.face_b, c1, tick=tracker.beat)
         tracker.report("labelling", 0.5 * share)
         kept = labelling.kept_maxima(tree, c1, params["persistence"])
         kept = kept[c1[tree.basin_peak[kept]] > 0]
         if params["cut"] == "zero":
             return labelling.zero_level_neighbourhoods(tree, c1, kept)
         hoods = labelling.merge_level_neighbourhoods(tree, c1, kept)
+        tracker.beat()
         if params["cut"] == "neck":
             # A region that spilled into the body (its border is long for its area) is cut
             # back to its neck; regions that already look like limbs are left alone.
             length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+            tracker.beat()
             limit = params["max_border_ratio"] or np.inf
             left = area_orig[~np.any(hoods, axis=0)].sum() if hoods else area_orig.sum()
             flooded = params["body_test"] * left if params["body_test"] > 0 else np.inf
@@ -360,16 +367,20 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
             # of a pair of glasses), the body is the small piece that joins them: no cut.
             big = [area_orig[h].sum() > flooded for h in hoods]
             flood = big if sum(big) == 1 else [False] * len(hoods)
-            hoods = [labelling.neck_cut(h, c1, graph.face_a, graph.face_b, length, area_orig)
-                     if f
-                     or labelling.border_ratio(h, graph.face_a, graph.face_b, length, area_orig) > limit
-                     else h for h, f in zip(hoods, flood)]
+            cut = []
+            for h, f in zip(hoods, flood):
+                tracker.beat()
+                cut.append(labelling.neck_cut(h, c1, graph.face_a, graph.face_b, length, area_orig)
+                           if f or labelling.border_ratio(h, graph.face_a, graph.face_b, length,
+                                                          area_orig) > limit
+                           else h)
+            hoods = cut
         return hoods
 
     hoods = tracker.run("labelling", label, share=share)
     labels = tracker.run("boolean", boolean.split_body_and_parts, hoods, m, share=share)
     # Both the clean-up's concavity test and the hollow test need outward normals.
-    normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig)
+    normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig, tick=tracker.beat)
     tracker.beat()
 
     costs = []  # the clean-up's edge costs, once
@@ -378,21 +389,24 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         """The clean-up, then the unattached parts and the hollows back to the body."""
         if params["boundary_cleanup"] and labels.max() > 0:
             if not costs:
+                tracker.beat()
                 costs.extend(boundary.edge_cut_costs(graph, vertices, centroid_orig,
-                                                     normal_orig))
+                                                     normal_orig, tick=tracker.beat))
             labels = tracker.run("boundary", boundary.clean_boundaries, labels, graph, vertices,
                                  centroid_orig, normal_orig, params["band_width"], share=share,
                                  progress=lambda f: tracker.report("boundary", f * share),
                                  cores=cores, costs=costs)
             labels = boundary.clean_open_borders(labels, graph, vertices, centroid_orig,
                                                  normal_orig, area_orig, params["band_width"],
-                                                 costs=costs)
+                                                 costs=costs, tick=tracker.beat)
         tracker.beat()
         if params["max_border_ratio"] > 0 and labels.max() > 0:
             labels = drop_unattached_parts(labels, graph, vertices, area_orig,
                                            params["max_border_ratio"])
+            tracker.beat()
         if params["drop_hollows"] and labels.max() > 0:
             labels = drop_cavities(labels, area_orig, centroid_orig, normal_orig)
+            tracker.beat()
         return labels
 
     symmetric = labels
@@ -404,8 +418,10 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
             plane, mirror = symmetry.find_mirror_plane(centroid_orig, area_orig,
                                                        params["mirror_tolerance"],
                                                        workers=cores.n, tick=tracker.beat)
+        tracker.beat()
         if plane is not None:
             symmetric = symmetry.symmetrise_parts(labels, area_orig, mirror)
+            tracker.beat()
     if symmetric is labels or np.array_equal(symmetric, labels):
         labels = finish(labels)
     else:

@@ -108,7 +108,8 @@ def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
         None if progress is None else lambda f: progress(split + (1 - split) * f), first_row=True)
     exact_row = exact.result()[0][cells.seed]
     scale = float(cells.area @ exact_row) / max(float(cells.area @ row), 1e-300)
-    return cells.interpolate(mu_cells, centroid) * scale
+    return cells.interpolate(mu_cells, centroid,
+                             tick=None if progress is None else lambda: progress(1.0)) * scale
 
 
 def _sampled_mu(matrix, area, centroid, k, progress=None, first_row=False):
@@ -132,10 +133,11 @@ class PatchGraph:
     cells: list  # per grid: (m,) node of each face
     edges: list  # per grid: (a, b) its neighbouring nodes, each pair once
 
-    def interpolate(self, values, face_centroid):
+    def interpolate(self, values, face_centroid, tick=None):
         """Per-face values from per-node values at the seeds: in each grid, each cell's
         linear fit (least squares over its neighbours' seeds, in 3-D with a little ridge
         for the normal direction) evaluated at the face; then the mean over the grids."""
+        tick = tick or (lambda: None)
         c = len(values)
         anchor = face_centroid[self.seed]
         out = np.zeros(len(face_centroid))
@@ -153,8 +155,10 @@ class PatchGraph:
             ridge = 1e-3 * np.trace(normal_eq, axis1=1, axis2=2) + 1e-300
             normal_eq += ridge[:, None, None] * np.eye(3)
             gradient = np.linalg.solve(normal_eq, rhs[:, :, None])[:, :, 0]
+            tick()
             offset = face_centroid - anchor[cell]
             out += values[cell] + np.einsum("ij,ij->i", gradient[cell], offset)
+            tick()
         return out / len(self.cells)
 
 
@@ -169,10 +173,11 @@ def _shortest_per_pair(a, b, length, n):
     return a[first], b[first], shortest
 
 
-def _grid_seeds(frame, side, g, area, centroid):
+def _grid_seeds(frame, side, g, area, centroid, tick=None):
     """The seed faces of grid `g`: per occupied box, the face nearest its area-weighted
     centre (the first such face)."""
     m = len(area)
+    tick = tick or (lambda: None)
     # Boxes symmetric about the centre: the same grid whichever way an axis points.
     box = np.floor(frame / side + (0.5, 0.0, 0.25, 0.75)[g % 4]).astype(np.int64)
     box -= box.min(0)
@@ -180,6 +185,7 @@ def _grid_seeds(frame, side, g, area, centroid):
     key = (box[:, 0] * span[1] + box[:, 1]) * span[2] + box[:, 2]
     _, box_of = np.unique(key, return_inverse=True)
     box_of = np.asarray(box_of).ravel()
+    tick()
     n_box = int(box_of.max()) + 1
     box_area = np.bincount(box_of, area, n_box)
     box_centre = np.stack([np.bincount(box_of, centroid[:, j] * area, n_box)
@@ -187,9 +193,11 @@ def _grid_seeds(frame, side, g, area, centroid):
     box_centre /= np.where(box_area > 0, box_area, 1.0)[:, None]
     gap = centroid - box_centre[box_of]
     gap = np.einsum("ij,ij->i", gap, gap)
+    tick()
     # Per box, the first face at the smallest gap (what a lexsort would pick), in O(m).
     least = np.full(n_box, np.inf)
     np.minimum.at(least, box_of, gap)
+    tick()
     at_least = np.flatnonzero(gap == least[box_of])
     seed = np.full(n_box, m, np.int64)
     np.minimum.at(seed, box_of[at_least], at_least)
@@ -233,10 +241,12 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     coo = matrix.tocoo()
     u, v = coo.row, coo.col
     seeds = []
+    done = [0.0]  # the share of the building done: reported again by tick()
+    tick = (lambda: None) if progress is None else (lambda: progress(done[0]))
     for g in range(grids):
-        if progress is not None:
-            progress(0.0)
-        seeds.append(_grid_seeds(frame, side, g, area, centroid))
+        tick()
+        seeds.append(_grid_seeds(frame, side, g, area, centroid, tick))
+    tick()
     # The grids' multi-source Dijkstras, side by side on `cores`.
     voronoi = (cores or Cores()).map(_voronoi, [(matrix, seed) for seed in seeds], size=m)
     cells, dists, parts = [], [], []
@@ -255,18 +265,19 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
         cells.append(cell)
         dists.append(dist)
         offset += len(seed)
-        if progress is not None:
-            progress((g + 1) / (grids + 1))
+        done[0] = (g + 1) / (grids + 1)
+        tick()
     c = offset
     edges = [(a, b) for a, b, _ in parts]
     for g in range(grids):
         for h in range(g + 1, grids):
             parts.append(_shortest_per_pair(cells[g], cells[h], dists[g] + dists[h], c))
-            if progress is not None:
-                progress(grids / (grids + 1))
+            done[0] = grids / (grids + 1)
+            tick()
     a = np.concatenate([p[0] for p in parts])
     b = np.concatenate([p[1] for p in parts])
     w = np.concatenate([p[2] for p in parts])
+    tick()
     graph = sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(c, c))
     seed = np.concatenate(seeds)
     cell_area = np.zeros(c)
@@ -275,6 +286,7 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
         cell_area += np.bincount(cell, area, c) / grids
         cell_centroid += np.stack([np.bincount(cell, centroid[:, j] * area, c)
                                    for j in range(3)], 1) / grids
+        tick()
     cell_centroid /= np.where(cell_area > 0, cell_area, 1.0)[:, None]
     empty = cell_area <= 0
     cell_centroid[empty] = centroid[seed[empty]]

@@ -13,7 +13,7 @@ import functools
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .cores import nearest_in_chunks
+from .cores import nearest_in_chunks, quietly
 
 # Accepted when 95 % of the area lies within this many times its own spacing (the
 # distance from a face centroid to the nearest other centroid) of the nearest centroid
@@ -52,7 +52,7 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     centre = w @ centroid
     rel = centroid - centre
     _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
-    tree = cKDTree(centroid)
+    tree = quietly(tick, cKDTree, centroid)
     query = functools.partial(nearest_in_chunks, tree, workers=workers, tick=tick)
     spacing = np.maximum(query(centroid, k=2)[0][:, 1], 1e-300)
     planes = [np.r_[normal, normal @ centre] for normal in axes.T]
@@ -63,7 +63,7 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     # up in full (a mirror plane's gap is about the spacing, the others' many times it),
     # and none is when each of those fails the test on the sample by SAMPLE_MARGIN.
     sample = np.arange(0, len(centroid), max(1, len(centroid) // SAMPLE_FACES))
-    sampled = [_mirror_gap(tree, centroid[sample], w[sample], spacing[sample], plane)
+    sampled = [_mirror_gap(query, centroid[sample], w[sample], spacing[sample], plane)
                for plane in planes]
     best_mean = min(mean for mean, _ in sampled)
     near = [i for i, (mean, _) in enumerate(sampled) if mean <= SAMPLE_MARGIN * best_mean]
@@ -102,10 +102,10 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     return planes[best], nearest[best]
 
 
-def _mirror_gap(tree, points, weight, spacing, plane):
+def _mirror_gap(query, points, weight, spacing, plane):
     """(weighted mean gap, area-weighted 95th percentile of gap / spacing) of the points'
     mirror images in plane."""
-    gap, _ = tree.query(reflect(points, plane))
+    gap, _ = query(reflect(points, plane))
     weight = weight / weight.sum()
     return weight @ gap, _p95(gap / spacing, weight)
 

@@ -87,3 +87,56 @@ def test_cores_defaults_to_the_machine_and_is_checked():
     assert parameters.resolve()["cores"] == parameters.machine_cores() >= 1
     with pytest.raises(parameters.ParameterError, match="Cores"):
         parameters.resolve(cores=0)
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+@pytest.mark.parametrize("sees_everything", [False, True])
+def test_parts_cleaned_side_by_side_match_the_parts_cleaned_in_turn(sees_everything,
+                                                                    monkeypatch):
+    """Each part's clean-up done alone in a worker is kept where no earlier part changed
+    what it depended on, and done again in turn where one did (forced here by a part that
+    depends on every face): either way the labels of cleaning the parts one by one."""
+    from pcaseg_addon.core import boundary
+    from pcaseg_addon.core.dual_graph import build_dual_graph, orient_normals
+    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
+
+    c = make_creature(n_limbs=5, seed=3, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    area, centroid, normal = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    normal = orient_normals(graph, normal, centroid, area)
+    labels = np.asarray(c.labels, np.int64)[:len(area)].copy()
+    assert labels.max() >= 3
+    in_turn = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    if sees_everything:
+        alone = boundary._clean_alone
+
+        def depends_on_everything(args):
+            changed, values, seen = alone(args)
+            return changed, values, np.packbits(np.ones(len(args[0]), bool))
+
+        monkeypatch.setattr(boundary, "_clean_alone", depends_on_everything)
+    side_by_side = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal,
+                                             cores=cores.Cores(2))
+    assert np.array_equal(in_turn, side_by_side)
+    assert not np.array_equal(in_turn, labels)  # the clean-up did move borders
+
+
+def test_one_core_runs_long_calls_in_a_worker_while_reporting(monkeypatch):
+    """With one core a long call still goes to a worker (one at a time) when someone is
+    listening, so that the caller keeps reporting; the answer is the caller's own."""
+    if not cores.can_fork():
+        pytest.skip("worker processes need fork (Linux)")
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    beats = []
+    one = cores.Cores(1, heartbeat=lambda: beats.append(1))
+    import time
+
+    def slow_square(x):
+        time.sleep(0.3)
+        return x * x
+
+    assert one.start(slow_square, 7, size=1).result() == 49
+    assert len(beats) >= 3
+    assert cores.Cores(1).start(slow_square, 3, size=1).result() == 9  # no listener: here
