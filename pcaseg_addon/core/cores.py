@@ -1,17 +1,21 @@
-"""The machine's other cores: long scipy calls run in a worker process while the caller
+"""The machine's other cores: long scipy calls run in worker processes while the caller
 reports progress (and can be cancelled), or computes something else meanwhile.
 
-scipy's csgraph (Dijkstra, in scipy 1.10, 1.17 and 1.18) and its sparse products hold the
-GIL: two threads of them are no faster than one, and a thread that waits on them cannot
-report progress either. cKDTree queries do release it (their ``workers`` argument), so the
-mirror test uses threads.
+scipy's csgraph (Dijkstra, in scipy 1.10, 1.17 and 1.18) holds the GIL: two threads of
+it are no faster than one, and a thread that waits on it cannot report progress either.
+So the patch graph's two multi-source Dijkstras, its scale row and the parts' border
+clean-ups (Cores.map, Cores.start) run in workers. numpy's sorts, scipy's sparse products
+and cKDTree do release the GIL, so the smoothing (beside the edge sort) and the mirror
+test (beside the protrusion) run on threads (Cores.beside), and one long sort or matrix
+build runs on a thread while the caller reports (quietly).
 
 Workers are forked from the caller (concurrent.futures' ProcessPoolExecutor with the
 fork start method), so they inherit its arrays as they are: only the call's small
 arguments go to the worker and its result comes back, and no interpreter is started
 (inside Blender ``sys.executable`` is Blender itself). Without fork (Windows, macOS, where
-forking a GUI application is unsafe), with one core, on small inputs or if a worker cannot
-be started, every call runs in the caller: the same results on one core.
+forking a GUI application is unsafe), on small inputs or if a worker cannot be started,
+every call runs in the caller: the same results on one core. With one core and someone
+listening to the progress, a long call still runs in a worker, one at a time.
 """
 
 import itertools
