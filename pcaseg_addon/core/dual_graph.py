@@ -6,8 +6,6 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import quietly
-
 # csgraph drops explicit zeros, which would silently disconnect faces at zero-length edges;
 # zero-length dual edges get this share of the longest one.
 MIN_EDGE_WEIGHT = 1e-12
@@ -113,8 +111,11 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     fa, fb, va, vb, weight = fa[first], fb[first], va[first], vb[first], weight[first]
     consistent = consistent[first]
     tick()
-    matrix = quietly(None if tick is _no_tick else tick, sp.csr_matrix,
-                     (np.r_[weight, weight], (np.r_[fa, fb], np.r_[fb, fa])), shape=(m, m))
+    # (Built on a thread while the caller reports, it raised the peak at 1M faces by 47 MB:
+    # the thread's own malloc arena.)
+    matrix = sp.csr_matrix(
+        (np.r_[weight, weight], (np.r_[fa, fb], np.r_[fb, fa])), shape=(m, m)
+    )
     return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
 
 

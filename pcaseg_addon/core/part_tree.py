@@ -31,6 +31,7 @@ Armadillo, Teddy, Ant, Octopus) and the articulated creatures of bench/articulat
 `python -m bench.evaluate --depth N` and `python -m bench.articulated` measure them.
 """
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -141,21 +142,31 @@ class _Surface:
         self.face_a, self.face_b = face_a, face_b
         self.edge_mid, self.edge_length = edge_mid, edge_length
         self.centroid, self.area = centroid, area
-        m = len(area)
-        step = np.linalg.norm(centroid[face_a] - centroid[face_b], axis=1)
-        self.step = np.maximum(step, 1e-12 * max(float(step.max(initial=0.0)), 1e-300))
-        self.matrix = sp.csr_matrix((np.r_[self.step, self.step],
-                                     (np.r_[face_a, face_b], np.r_[face_b, face_a])), shape=(m, m))
+
+    @functools.cached_property
+    def step(self):
+        """Centroid-to-centroid lengths of the dual edges (only a refinement needs them:
+        at depth 1 they are never made)."""
+        step = np.linalg.norm(self.centroid[self.face_a] - self.centroid[self.face_b], axis=1)
+        return np.maximum(step, 1e-12 * max(float(step.max(initial=0.0)), 1e-300))
+
+    @functools.cached_property
+    def matrix(self):
+        m = len(self.area)
+        fa, fb = self.face_a, self.face_b
+        return sp.csr_matrix((np.r_[self.step, self.step], (np.r_[fa, fb], np.r_[fb, fa])),
+                             shape=(m, m))
 
 
 def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, depth,
-               salient_parts):
+               salient_parts, tick=None):
     """The tree below the level-1 `labels` (0 = body), down to level `depth`.
 
     face_a/face_b: dual edges; edge_mid/edge_length: their shared mesh edge's midpoint and
     length; centroid/area: per face, input coordinates. salient_parts(idx) returns the
     labels 0..k of the pipeline run on the faces idx (one connected piece) as a body.
     """
+    tick = tick or (lambda: None)  # called between the joints
     surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area)
     leaves = np.asarray(labels, np.int64).copy()
     k = int(leaves.max()) if len(leaves) else 0
@@ -177,7 +188,10 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
             queue.append(child)
     parent = np.array(parent, np.int64)
     level = np.array(level, np.int64)
-    joints = [_joint(surface, leaves, parent, n, kinds[n]) for n in range(1, len(parent))]
+    joints = []
+    for n in range(1, len(parent)):
+        tick()
+        joints.append(_joint(surface, leaves, parent, n, kinds[n]))
     return PartTree(leaves, parent, level, joints)
 
 

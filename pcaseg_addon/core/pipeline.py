@@ -163,6 +163,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     tracker.beat()
     graph = tracker.run("dual_graph", build_dual_graph, mesh, smoothed, centroid,
                         tick=tracker.beat, pairs=pairs)
+    del pairs  # the graph keeps its own (deduplicated) copies
     if graph.n_nonmanifold_edges:
         messages.append(f"{graph.n_nonmanifold_edges} non-manifold edges: every pair of their "
                         "faces was treated as neighbours.")
@@ -315,7 +316,7 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
     length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
     tracker.beat()
     return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
-                                centroid_orig, area_orig, depth, salient_parts)
+                                centroid_orig, area_orig, depth, salient_parts, tracker.beat)
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,
