@@ -102,6 +102,34 @@ SUBPART_NECK_RATIO = 0.6
 # Protrusion inside a node with fewer base patches than level 1 (a sub-part only has to
 # stand out from its node; 32 keeps mu within 1-3%).
 TREE_BASE_PATCHES = 32
+# Hands (at depth >= 2): level-1 parts are the fingers of one hand when at least
+# HAND_MIN_FINGERS of them (a hand's 3-5; a pair of ears or horns is two) have the rings
+# where they leave the body within FINGER_SPACING ring radii of the next one (fingers of a
+# palm: 2.5-8 on the generator's, whose palms are up to twice as wide as the fingers
+# need; limbs of a body: 3.3 at the closest the generator makes, mostly 5-20), whose radii
+# are within FINGER_RADII_RATIO of each other, and which point within FINGER_SPREAD
+# degrees of their mean direction ...
+HAND_MIN_FINGERS = 3
+FINGER_SPACING = 8.0
+FINGER_SPREAD = 60.0
+FINGER_RADII_RATIO = 2.0
+# ... and the body around them is an arm: the rings of equal geodesic distance from the
+# fingers' roots stay a tube (past the palm, at least ARM_MIN_RADII of its thinnest radius
+# long) until they widen by ARM_WIDENING into the body's (a shoulder: 2-6 times an arm's
+# perimeter; an elbow's or a palm's bulge after a wrist: under 1.6). The arm is cut where
+# its rings start to widen (ARM_WIDENING_START over the thinnest of the ARM_RISE_RADII
+# before), and
+# is at most ARM_MAX_SHARE of the body's area.
+ARM_WIDENING = 1.0
+ARM_WIDENING_START = 0.2
+ARM_MIN_RADII = 3.0
+ARM_MAX_SHARE = 0.4
+ARM_RISE_RADII = 2.0
+# The arm's profile is binned at ARM_BIN_RADII of a finger's radius and smoothed over
+# ARM_SMOOTHING_RADII of it, out to ARM_MAX_BINS bins.
+ARM_BIN_RADII = 0.25
+ARM_SMOOTHING_RADII = 1.0
+ARM_MAX_BINS = 600
 
 
 @dataclass
@@ -132,6 +160,7 @@ class PartTree:
     parent: np.ndarray  # (n_nodes,) -1 for the body
     level: np.ndarray  # (n_nodes,)
     joints: list  # Joint per node 1..n_nodes-1
+    labels: np.ndarray = None  # (m,) level 1 (group_hands may have joined fingers to arms)
 
 
 class _Surface:
@@ -149,12 +178,15 @@ class _Surface:
 
 
 def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, depth,
-               salient_parts):
+               salient_parts, fingers=()):
     """The tree below the level-1 `labels` (0 = body), down to level `depth`.
 
     face_a/face_b: dual edges; edge_mid/edge_length: their shared mesh edge's midpoint and
     length; centroid/area: per face, input coordinates. salient_parts(idx) returns the
     labels 0..k of the pipeline run on the faces idx (one connected piece) as a body.
+    fingers: face masks of nodes already known below a level-1 part (group_hands): each
+    hangs below the node of its part's chain it touches most (as deep as `depth` allows)
+    and is refined after that chain.
     """
     surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area)
     leaves = np.asarray(labels, np.int64).copy()
@@ -162,23 +194,201 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     parent = [-1] + [0] * k
     level = [0] + [1] * k
     kinds = ["body"] + ["part"] * k
-    queue = list(range(1, k + 1))
-    while queue:
-        node = queue.pop(0)
-        if level[node] >= depth:
-            continue
-        children = _refine(surface, leaves, node, salient_parts)
-        for mask, kind in children:
-            child = len(parent)
-            leaves[mask] = child
-            kinds.append(kind)
-            parent.append(node)
-            level.append(level[node] + 1)
-            queue.append(child)
-    parent = np.array(parent, np.int64)
-    level = np.array(level, np.int64)
+    premade = []
+    not_border = np.zeros(len(leaves), bool)  # the fingers' roots are no node's border
+    for mask in fingers:
+        premade.append(len(parent))
+        parent.append(int(leaves[mask][0]))
+        level.append(2)
+        kinds.append("finger")
+        leaves[mask] = premade[-1]
+        not_border |= mask
+
+    def grow(queue):
+        while queue:
+            node = queue.pop(0)
+            if level[node] >= depth:
+                continue
+            top = node
+            while top not in premade and level[top] > 1:
+                top = parent[top]
+            # Inside a finger its own faces make borders again.
+            blind = not_border & ~subtree_mask(leaves, parent, top) if top in premade \
+                else not_border
+            children = _refine(surface, leaves, node, salient_parts, blind)
+            for mask, kind in children:
+                child = len(parent)
+                leaves[mask] = child
+                kinds.append(kind)
+                parent.append(node)
+                level.append(level[node] + 1)
+                queue.append(child)
+
+    grow(list(range(1, k + 1)))
+    for finger in premade:
+        _hang_finger(surface, leaves, parent, level, finger, depth, not_border)
+    grow([f for f in premade if level[f] < depth])
+    # Parents before their children, level by level (already so without fingers).
+    order = np.argsort(np.array(level), kind="stable")
+    new_id = np.empty(len(order), np.int64)
+    new_id[order] = np.arange(len(order))
+    parent = np.array([-1 if parent[o] < 0 else new_id[parent[o]] for o in order], np.int64)
+    level = np.array(level, np.int64)[order]
+    kinds = [kinds[o] for o in order]
+    leaves = new_id[leaves]
     joints = [_joint(surface, leaves, parent, n, kinds[n]) for n in range(1, len(parent))]
-    return PartTree(leaves, parent, level, joints)
+    return PartTree(leaves, parent, level, joints, np.asarray(labels, np.int64))
+
+
+def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
+    """Move `finger` below the node of its part's subtree that it shares the longest
+    border with (a hand's palm), or that node's nearest ancestor shallow enough."""
+    fa, fb = surface.face_a, surface.face_b
+    own = leaves == finger
+    inside = in_subtree(np.array(parent), parent[finger])[leaves] & ~fingers
+    across = np.r_[leaves[fb][own[fa] & inside[fb]], leaves[fa][own[fb] & inside[fa]]]
+    weight = np.r_[surface.edge_length[own[fa] & inside[fb]],
+                   surface.edge_length[own[fb] & inside[fa]]]
+    if not len(across):
+        return
+    node = int(np.argmax(np.bincount(across, weight)))
+    while level[node] + 1 > depth:
+        node = parent[node]
+    parent[finger] = node
+    level[finger] = level[node] + 1
+
+
+def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area):
+    """Level-1 `labels` with each hand's fingers joined to the arm they sit on, and the
+    fingers' face masks (nodes below the arm, for build_tree's `fingers`).
+
+    Level 1 makes every finger of a hand a part of its own and leaves the arm in the body
+    (the arm does not stick out of the body as far as the fingers stick out of it). At
+    depth >= 2 the fingers of one hand (see HAND_MIN_FINGERS) are grouped and the arm is
+    cut from the body where its rings widen into the body's (ARM_WIDENING): the arm
+    becomes the level-1 part, its joints and fingers the nodes below it. `labels`
+    unchanged (and no masks) when nothing is a hand; numbers may have gaps afterwards.
+    """
+    labels = np.asarray(labels, np.int64)
+    k = int(labels.max()) if len(labels) else 0
+    if k < HAND_MIN_FINGERS:
+        return labels, []
+    surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area)
+    tree_parent = np.zeros(k + 1, np.int64)
+    tree_parent[0] = -1
+    rings = [_joint(surface, labels, tree_parent, n, "part") for n in range(1, k + 1)]
+    centre = np.array([j.centre for j in rings])
+    radius = np.array([j.radius for j in rings])
+    # A finger's direction: from its root's centre to its own (the root ring's normal tips
+    # over where level 1 cut it aslant).
+    count = np.maximum(np.bincount(labels, surface.area, k + 1), 1e-300)
+    inner = np.stack([np.bincount(labels, surface.area * centroid[:, j], k + 1) for j in range(3)],
+                     1)[1:] / count[1:, None]
+    normal = inner - centre
+    normal /= np.maximum(np.linalg.norm(normal, axis=1), 1e-300)[:, None]
+    gap = np.linalg.norm(centre[:, None] - centre[None], axis=2)
+    small, large = np.minimum(radius[:, None], radius[None]), np.maximum(radius[:, None], radius[None])
+    near = (gap <= FINGER_SPACING * small) & (large <= FINGER_RADII_RATIO * small) & (small > 0)
+    np.fill_diagonal(near, False)
+    _, hand = csgraph.connected_components(sp.csr_matrix(near), directed=False)
+    out = labels.copy()
+    body = labels == 0
+    masks = []
+    for h in range(int(hand.max()) + 1):
+        members = np.flatnonzero(hand == h)
+        if len(members) < HAND_MIN_FINGERS:
+            continue
+        mean = normal[members].sum(0)
+        if np.linalg.norm(mean) <= 0:
+            continue
+        mean /= np.linalg.norm(mean)
+        members = members[normal[members] @ mean >= np.cos(np.radians(FINGER_SPREAD))]
+        if len(members) < HAND_MIN_FINGERS:
+            continue
+        parts = members + 1
+        arm = _arm(surface, labels, body, parts, centre[members], float(np.median(radius[members])))
+        if arm is None:
+            continue
+        k += 1
+        masks += [labels == p for p in parts]
+        out[arm | np.isin(labels, parts)] = k
+        body &= ~arm
+    return out, masks
+
+
+def _arm(surface, labels, body, parts, roots, finger_radius):
+    """(m,) mask of the body's faces that are the arm below the fingers `parts` (whose
+    roots' centres are `roots`), or None when the body there is no arm."""
+    fingers = np.isin(labels, parts)
+    fa, fb = surface.face_a, surface.face_b
+    source = np.zeros(len(labels), bool)
+    source[fb[fingers[fa] & body[fb]]] = True
+    source[fa[fingers[fb] & body[fa]]] = True
+    idx = np.flatnonzero(body)
+    if not source.any() or finger_radius <= 0:
+        return None
+    pos = np.full(len(labels), -1, np.int64)
+    pos[idx] = np.arange(len(idx))
+    sub = surface.matrix[idx][:, idx]
+    width = ARM_BIN_RADII * finger_radius
+    n_bins = ARM_MAX_BINS
+    d = csgraph.dijkstra(sub, directed=True, indices=pos[source], min_only=True,
+                         limit=n_bins * width)
+    near = np.isfinite(d)
+    b = np.minimum((np.where(near, d, 0.0) / width).astype(np.int64), n_bins - 1)
+    a = np.where(near, surface.area[idx], 0.0)
+    x = surface.centroid[idx]
+    sigma = ARM_SMOOTHING_RADII / ARM_BIN_RADII
+    bin_area = np.bincount(b, a, n_bins)
+    perimeter = _smooth(bin_area / width, sigma)
+    weight = np.maximum(_smooth(bin_area, sigma), 1e-300)
+    line = np.stack([_smooth(np.bincount(b, a * x[:, j], n_bins), sigma) for j in range(3)], 1) \
+        / weight[:, None]
+    # Past the palm's first rings (where those round each finger's root have merged).
+    spread = float(np.linalg.norm(roots - roots.mean(0), axis=1).max())
+    start = min(n_bins - 1, int(np.ceil(spread / width)))
+    thinnest = np.minimum.accumulate(np.maximum(perimeter[start:], 1e-300))
+    wide = perimeter[start:] >= (1.0 + ARM_WIDENING) * thinnest
+    # Wide for an arm's radius on end (not the bulge of an elbow's outer side).
+    run = max(1, int(round(thinnest[-1] / (2 * np.pi) / width)))
+    hits = np.flatnonzero(np.convolve(wide, np.ones(run), "valid") >= run)
+    if not len(hits):
+        return None
+    i = int(hits[0])
+    # Where the rise into the body starts: the last ring within ARM_WIDENING_START of the
+    # thinnest over the ARM_RISE_RADII before it (an arm may thicken slowly towards its
+    # shoulder: 40% over 6 radii on the generator's).
+    span = max(1, int(round(ARM_RISE_RADII * thinnest[i] / (2 * np.pi) / width)))
+    p = np.maximum(perimeter[start:start + i + 1], 1e-300)
+    floor = np.array([p[max(0, j - span):j + 1].min() for j in range(i + 1)])
+    low = np.flatnonzero(p <= (1.0 + ARM_WIDENING_START) * floor)
+    c = start + int(low[-1])
+    arm_radius = float(thinnest[c - start]) / (2 * np.pi)
+    if (c + 0.5) * width - spread < ARM_MIN_RADII * arm_radius:
+        return None
+    level = (c + 0.5) * width
+    reach = max(1, int(round(arm_radius / width)))
+    direction = line[min(n_bins - 1, c + reach)] - line[max(0, c - reach)]
+    norm = np.linalg.norm(direction)
+    if norm <= 0:
+        return None
+    direction /= norm
+    band = near & (np.abs(d - level) <= arm_radius)
+    toward = (x - line[c]) @ direction < 0
+    arm = near & np.where(band, toward, d < level)
+    # The piece at the fingers, with whatever it cuts off from the rest of the body.
+    comp = _components(sub, arm)
+    keep = arm & np.isin(comp, np.unique(comp[pos[source][arm[pos[source]]]]))
+    rest = ~keep
+    comp = _components(sub, rest)
+    sizes = np.bincount(comp[rest], surface.area[idx][rest])
+    keep |= rest & (comp != int(np.argmax(sizes)))
+    body_area = surface.area[idx].sum()
+    if not keep.any() or surface.area[idx][keep].sum() > ARM_MAX_SHARE * body_area:
+        return None
+    out = np.zeros(len(labels), bool)
+    out[idx[keep]] = True
+    return out
 
 
 def node_names(parent):
@@ -211,14 +421,15 @@ def subtree_mask(leaves, parent, node):
 
 # --- refinement of one node ---------------------------------------------------------------
 
-def _refine(surface, leaves, node, salient_parts):
-    """Face masks of the children of `node` (possibly none)."""
+def _refine(surface, leaves, node, salient_parts, not_border):
+    """Face masks of the children of `node` (possibly none). The faces of `not_border`
+    (fingers) make no border of the node where it touches them."""
     own = leaves == node
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return []
     fa, fb = surface.face_a, surface.face_b
-    crossing = own[fa] != own[fb]
+    crossing = (own[fa] != own[fb]) & ~not_border[fa] & ~not_border[fb]
     border = np.zeros(len(leaves), bool)
     border[fa[crossing]] = True
     border[fb[crossing]] = True

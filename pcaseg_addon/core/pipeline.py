@@ -218,6 +218,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     labels = _number_by_area(labels, area_orig, centroid_orig)
     tree = tracker.run("tree", _part_tree, labels, depth, graph, mesh.vertices, area,
                        centroid, area_orig, centroid_orig, normal_orig, params, tracker, cores)
+    labels = tree.labels
     # Back to the input's faces: degenerate ones take their nearest valid neighbour's values.
     full_labels = np.zeros(m_in, np.int64)
     full_leaves = np.zeros(m_in, np.int64)
@@ -285,8 +286,13 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
 
     mid = 0.5 * (vertices[graph.vertex_a] + vertices[graph.vertex_b])
     length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+    fingers = []
+    if depth >= 2:
+        labels, fingers = part_tree.group_hands(labels, graph.face_a, graph.face_b, mid,
+                                                length, centroid_orig, area_orig)
+        labels = _number_by_area(labels, area_orig, centroid_orig)
     return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
-                                centroid_orig, area_orig, depth, salient_parts)
+                                centroid_orig, area_orig, depth, salient_parts, fingers)
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,
