@@ -42,9 +42,11 @@ import scipy.sparse.csgraph as csgraph
 # 10-20%, the noise of a 10k-face limb's profile about 5%).
 NARROWING = 0.15
 # A neck ends where the perimeter, after staying within WIDENING_START of its thinnest
-# ring since the border, rises to WIDENING more within JOINT_REACH radii (a head is
-# 1.5-3 times as wide as its neck; a forearm widens to an elbow by 10-20%).
-WIDENING = 0.5
+# ring since the border, rises to WIDENING more within JOINT_REACH radii (a head's rings
+# are 1.4-3 times its neck's: the articulated creatures' from 1.4, so 0.5 missed some;
+# a forearm widens to an elbow by 10-20%; 0.35 against 0.5: creatures' leaf count right
+# on 10 against 7, PSB leaves the same but Glasses 0.154 against 0.145).
+WIDENING = 0.35
 WIDENING_START = 0.1
 # ... and stays that wide for WIDE_RADII neck radii (a head does; the bulge of the rings on
 # the outside of a sharp bend, up to 60% on a tube bent round 1.2 radii, is shorter).
