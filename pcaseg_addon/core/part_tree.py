@@ -105,13 +105,15 @@ SUBPART_NECK_RATIO = 0.6
 # stand out from its node; 32 keeps mu within 1-3%).
 TREE_BASE_PATCHES = 32
 # Hands (at depth >= 2): level-1 parts are the fingers of one hand when at least
-# HAND_MIN_FINGERS of them (a hand's 3-5; a pair of ears or horns is two) have the rings
+# HAND_MIN_FINGERS of them (a hand's 3-5, of which level 1 finds as few as two on some
+# creatures; two ears on a head on a neck would be grouped alike: head and neck one part,
+# the ears below; 3 against 2: creatures' leaf RI 0.060 against 0.042, PSB the same) have the rings
 # where they leave the body within FINGER_SPACING ring radii of the next one (fingers of a
 # palm: 2.5-8 on the generator's, whose palms are up to twice as wide as the fingers
 # need; limbs of a body: 3.3 at the closest the generator makes, mostly 5-20), whose radii
 # are within FINGER_RADII_RATIO of each other, and which point within FINGER_SPREAD
 # degrees of their mean direction ...
-HAND_MIN_FINGERS = 3
+HAND_MIN_FINGERS = 2
 FINGER_SPACING = 8.0
 FINGER_SPREAD = 60.0
 FINGER_RADII_RATIO = 2.0
