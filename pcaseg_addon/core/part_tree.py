@@ -94,6 +94,14 @@ SINGLE_LOOP_SHARE = 0.9
 # A node of fewer faces is not refined: its rings are a handful of faces, too coarse to
 # show a joint or a part of its own (the PSB limbs have 600-4,000 faces).
 MIN_NODE_FACES = 100
+# A limb thinner than MIN_JOINT_SCALE of the mesh's size (the radius of a sphere of its
+# area; its median ring radius) is not split along its length: no joint is salient at
+# that scale (it may still have sub-parts). Measured radii of the limbs split: PSB Ant
+# legs 0.068-0.089, Octopus tentacles 0.01-0.07, Fourleg lower legs 0.05-0.08, Human
+# arms 0.08-0.10 and legs 0.15-0.18, the articulated creatures' limbs 0.13-0.36. With it
+# the PSB leaves score 0.164 against 0.166 (Ant 0.076 against 0.078, Glasses 0.103
+# against 0.154, Octopus 0.059 against 0.054: its tentacles' tips become sub-parts).
+MIN_JOINT_SCALE = 0.08
 # Salient sub-parts: at least this share of the node's area ...
 MIN_SUBPART_SHARE = 0.02
 # ... and a neck under this share of the node's widest ring: the tip of a plain tube is
@@ -174,6 +182,7 @@ class _Surface:
         self.face_a, self.face_b = face_a, face_b
         self.edge_mid, self.edge_length = edge_mid, edge_length
         self.centroid, self.area = centroid, area
+        self.scale = float(np.sqrt(area.sum() / (4 * np.pi)))  # a sphere's radius as big
         m = len(area)
         step = np.linalg.norm(centroid[face_a] - centroid[face_b], axis=1)
         self.step = np.maximum(step, 1e-12 * max(float(step.max(initial=0.0)), 1e-300))
@@ -440,7 +449,7 @@ def _refine(surface, leaves, node, salient_parts, not_border):
     border &= own
     sub = surface.matrix[idx][:, idx]
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
-    if profile is not None:
+    if profile is not None and np.median(profile.radius) >= MIN_JOINT_SCALE * surface.scale:
         split = _split_at_joint(surface, sub, idx, border[idx], profile)
         if split is not None:
             child, kind = split
