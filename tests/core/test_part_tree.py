@@ -94,7 +94,8 @@ def test_depth_one_is_level_one(creature):
     assert one.parent.tolist() == [-1] + [0] * one.n_parts
     assert one.level.tolist() == [0] + [1] * one.n_parts
     assert len(one.joints) == one.n_parts
-    # Level 1 does not depend on the depth.
+    # Level 1 does not depend on the depth (but for hands, which this creature has not:
+    # test_fingers_of_a_hand_hang_below_their_arm).
     assert np.array_equal(three.labels, one.labels)
     assert one.parameters["depth"] == 1 and three.parameters["depth"] == 3
 
@@ -217,12 +218,14 @@ def test_node_names():
         "Body", "Part 1", "Part 2", "Part 1.1", "Part 1.1.1", "Part 1.2", "Part 2.1"]
 
 
-# Measured (python -m bench.articulated): creatures 4, 16, 23 and 25 get every leaf, leaf RI
-# 0.018, 0.010, 0.022 and 0.023 (level 1 against the same leaves 0.038, 0.019, 0.038 and
-# 0.059), median joint-centre error 0.037, 0.031, 0.035 and 0.056 of the limb's length
-# (25: three limbs of three segments 3-4 radii long each).
+# Measured (python -m bench.articulated): creatures 4, 16, 23, 25 and 27 get every leaf,
+# leaf RI 0.018, 0.010, 0.022, 0.023 and 0.012 (level 1 against the same leaves 0.038,
+# 0.019, 0.038, 0.059 and 0.046), median joint-centre error 0.037, 0.031, 0.035, 0.056 and
+# 0.025 of the limb's length (25: three limbs of three segments 3-4 radii long each; 27:
+# five limbs, four with hands of 3-4 fingers).
 @pytest.mark.parametrize("index, max_ri, max_joint", [(4, 0.025, 0.05), (16, 0.015, 0.045),
-                                                      (23, 0.03, 0.05), (25, 0.03, 0.07)])
+                                                      (23, 0.03, 0.05), (25, 0.03, 0.07),
+                                                      (27, 0.015, 0.03)])
 def test_articulated_creatures(index, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
@@ -233,3 +236,30 @@ def test_articulated_creatures(index, max_ri, max_joint):
     assert rand_index_error(r.leaves, c.leaf_labels) <= max_ri
     assert rand_index_error(r.leaves, c.leaf_labels) < rand_index_error(r.labels, c.leaf_labels)
     assert np.median(joint_errors(c, r)) <= max_joint
+
+
+def test_fingers_of_a_hand_hang_below_their_arm():
+    # Creature 21: three limbs with hands of three fingers. Level 1 (depth 1) makes each
+    # finger a part and leaves the arms in the body; at depth >= 2 each hand's fingers and
+    # the arm they sit on are one level-1 part, the fingers nodes below the arm's deepest
+    # segment the depth allows. Measured: 3 parts (9 at depth 1), 9 fingers, leaf RI 0.039
+    # (level 1 0.123), median joint-centre error 0.011 of the limb's length.
+    from bench.articulated import articulated_creature, joint_errors
+    from bench.metrics import rand_index_error
+
+    c = articulated_creature(21)
+    one = decompose(c.vertices, c.faces, depth=1)
+    r = decompose(c.vertices, c.faces, depth=3)
+    assert one.n_parts == 9 and r.n_parts == c.n_parts == 3
+    fingers = [j.node for j in r.joints if j.kind == "finger"]
+    assert len(fingers) == 9
+    assert all(r.level[f] == 3 and r.level[r.parent[f]] == 2 for f in fingers)
+    for f in fingers:  # each finger lies in its arm's level-1 part
+        top = r.parent[f]
+        while r.parent[top] != 0:
+            top = r.parent[top]
+        assert np.all(r.labels[r.leaves == f] == top)
+    assert np.all(r.parent[1:] < np.arange(1, len(r.parent)))
+    assert rand_index_error(r.leaves, c.leaf_labels) <= 0.045
+    assert rand_index_error(r.labels, c.leaf_labels) <= 0.13
+    assert np.median(joint_errors(c, r)) <= 0.02
