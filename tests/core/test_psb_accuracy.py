@@ -43,9 +43,12 @@ MAX_JAGGED_P95 = 1.16
 # +0.003). (Issue 12b: the centre line's corners, the widening at a neck's end, the
 # halfway cut of long straight tubes; before them 0.169 all, 0.111 limbs.) The second
 # round of issue 11 (borders) measured 0.168 and 0.110 on the tree before issue 12b, 0.166
-# and 0.110 with it (Human 0.082, Fourleg 0.245, Armadillo 0.129, Teddy 0.089).
+# and 0.110 with it (Human 0.082, Fourleg 0.245, Armadillo 0.129, Teddy 0.089). Issue 12c
+# (no joints along limbs under 8% of the mesh's size; hands grouped, which no PSB model
+# triggers): 0.164 and 0.110 (Ant 0.076, Glasses 0.103, Octopus 0.059 against level 1's
+# 0.052).
 TREE_DEPTH = 2
-MAX_LEAF_RI_ALL = 0.167
+MAX_LEAF_RI_ALL = 0.165
 MAX_LEAF_RI_LIMBS = 0.111
 LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy")
 MAX_LEAVES_WORSE = 0.01
