@@ -2,7 +2,8 @@
 
     python -m bench.tree_pictures OUT.png MESH [MESH ...] [--depth 3] [--views front,side]
 
-MESH is a mesh file, or psb:ID for a benchmark model. Rendered in numpy (no Blender):
+MESH is a mesh file, psb:ID for a benchmark model or articulated:N for creature N of
+bench/articulated.py. Rendered in numpy (no Blender):
 each face is splatted as points in proportion to its area, z-buffered, flat-shaded, so it
 runs headless anywhere the core runs.
 """
@@ -112,6 +113,11 @@ def save_png(canvas, path):
 
 
 def load(spec):
+    if spec.startswith("articulated:"):
+        from bench.articulated import articulated_creature
+
+        c = articulated_creature(int(spec.split(":")[1]))
+        return (f"articulated {spec.split(':')[1]}", c.vertices, c.faces)
     if spec.startswith("psb:"):
         return (f"PSB {spec[4:]}", *read_mesh(PSB / "off" / f"{spec[4:]}.off"))
     return (Path(spec).stem, *read_mesh(spec))
