@@ -101,10 +101,10 @@ PARAMETERS = (
                       "features; lower lets protrusion alone decide what sticks out",
               flag="--lambda", metavar="L", advanced=False),
     # The part tree (core/part_tree.py). On the PSB development models the leaves at
-    # depth 2 score 0.168 all, 0.112 limbs (Rand index error, against 0.182 and 0.117 at
-    # depth 1; 0.166 and 0.112 at depth 3, worse there on Ant and Octopus, whose legs and
-    # tentacles it cuts into pieces no human segmentation has), at half the tree's cost
-    # of depth 3 (python -m bench.evaluate --depth N).
+    # depth 2 score 0.164 all, 0.110 limbs (Rand index error, against 0.181 and 0.116 at
+    # depth 1; 0.163 and 0.110 at depth 3), at half the tree's cost of depth 3 (python -m
+    # bench.evaluate --depth N). A limb of three bones needs depth 3 (the articulated
+    # creatures' median joint-centre error 0.040 at depth 3, 0.086 at 2: bench.articulated).
     Parameter("depth", int, default=2, low=1, high=8, soft_max=4, label="Depth",
               tooltip="Levels of the part tree: 1 finds the parts; 2 also splits each part at "
                       "its joints and into its own parts (a hand into fingers); more goes deeper",
