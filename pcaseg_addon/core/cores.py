@@ -1,22 +1,27 @@
-"""The machine's other cores: long scipy calls run in a worker process while the caller
+"""The machine's other cores: long scipy calls run in worker processes while the caller
 reports progress (and can be cancelled), or computes something else meanwhile.
 
-scipy's csgraph (Dijkstra, in scipy 1.10, 1.17 and 1.18) and its sparse products hold the
-GIL: two threads of them are no faster than one, and a thread that waits on them cannot
-report progress either. cKDTree queries do release it (their ``workers`` argument), so the
-mirror test uses threads.
+scipy's csgraph (Dijkstra, in scipy 1.10, 1.17 and 1.18) holds the GIL: two threads of
+it are no faster than one, and a thread that waits on it cannot report progress either.
+So the patch graph's two multi-source Dijkstras, its scale row and the parts' border
+clean-ups (Cores.map, Cores.start) run in workers. numpy's sorts, scipy's sparse products
+and cKDTree do release the GIL, so the smoothing (beside the edge sort) and the mirror
+test (beside the protrusion) run on threads (Cores.beside), and one long sort or matrix
+build runs on a thread while the caller reports (quietly).
 
 Workers are forked from the caller (concurrent.futures' ProcessPoolExecutor with the
 fork start method), so they inherit its arrays as they are: only the call's small
 arguments go to the worker and its result comes back, and no interpreter is started
 (inside Blender ``sys.executable`` is Blender itself). Without fork (Windows, macOS, where
-forking a GUI application is unsafe), with one core, on small inputs or if a worker cannot
-be started, every call runs in the caller: the same results on one core.
+forking a GUI application is unsafe), on small inputs or if a worker cannot be started,
+every call runs in the caller: the same results on one core. With one core and someone
+listening to the progress, a long call still runs in a worker, one at a time.
 """
 
 import itertools
 import os
 import sys
+import time
 import warnings
 
 import numpy as np
@@ -29,9 +34,10 @@ HEARTBEAT = 0.05
 # process holding 1 GB) would cost more than the call.
 MIN_NODES = 200_000
 
-# Nearest-neighbour queries run in chunks of this many points (about 0.1 s at 1M faces),
-# with a sign of life between them.
-QUERY_CHUNK = 1 << 16
+# Nearest-neighbour queries run in chunks of about this many seconds (the first of
+# FIRST_CHUNK points), with a sign of life between them.
+CHUNK_SECONDS = 0.05
+FIRST_CHUNK = 256
 
 # The calls a forked worker finds in its copy of this module: id -> (function, args).
 _CALLS = {}
@@ -45,16 +51,31 @@ def can_fork():
 def nearest_in_chunks(tree, points, workers=1, tick=None, **options):
     """cKDTree.query(points, workers=workers, **options) in chunks, tick() after each (the
     answers do not depend on the chunks). A point far inside a surface (a mirror image, an
-    eye inside a head) is slow to look up, about as far from much of it."""
-    if tick is None or len(points) <= QUERY_CHUNK:
+    eye inside a head) is slow to look up, about as far from much of it: the chunks grow
+    or shrink to take about CHUNK_SECONDS each."""
+    if tick is None:
         return tree.query(points, workers=workers, **options)
     gap, index = [], []
-    for start in range(0, len(points), QUERY_CHUNK):
-        d, j = tree.query(points[start:start + QUERY_CHUNK], workers=workers, **options)
+    start, size = 0, FIRST_CHUNK
+    while start < len(points) or not gap:
+        t0 = time.perf_counter()
+        d, j = tree.query(points[start:start + size], workers=workers, **options)
+        seconds = time.perf_counter() - t0
         gap.append(d)
         index.append(j)
+        start += size
         tick()
+        size = int(min(max(size * CHUNK_SECONDS / max(seconds, 1e-6), 16), 4 * size, 1 << 20))
     return np.concatenate(gap), np.concatenate(index)
+
+
+def quietly(tick, fn, *args, **kwargs):
+    """fn(*args, **kwargs) on a thread while the caller calls tick() every HEARTBEAT
+    seconds: for one long call that releases the GIL (a sort, building a sparse matrix,
+    a k-d tree), which the caller cannot interrupt to report. Without a tick, in the caller."""
+    if tick is None:
+        return fn(*args, **kwargs)
+    return _OnThread(fn, args, kwargs, tick).result()
 
 
 def _run(call_id):
@@ -71,12 +92,26 @@ class Cores:
         self.n = max(1, int(n))
         self.heartbeat = heartbeat
         self.parallel = self.n > 1 and can_fork()
+        # With one core, long single calls (a Dijkstra over a million faces) still run in a
+        # worker, one at a time, so that the caller can report and be cancelled meanwhile.
+        self.quiet = self.n == 1 and can_fork() and heartbeat is not None
+
+    def worth(self, size):
+        """Whether calls on a graph of `size` nodes go to workers."""
+        return self.parallel and size >= MIN_NODES
 
     def start(self, fn, *args, size=0, **kwargs):
         """fn(*args, **kwargs) in a worker when there are cores to spare and `size` (the
         graph's nodes) is worth it; `.result()` of what this returns waits for it."""
         if not (self.parallel and size >= MIN_NODES):
+            if self.n == 1 and self.quiet and size >= MIN_NODES:
+                # One core: the call still runs in a worker, started only when its result
+                # is asked for (so one core computes at a time), while the caller reports.
+                return _Later(lambda: self._fork(fn, args, kwargs).result(), (), {})
             return _Later(fn, args, kwargs)
+        return self._fork(fn, args, kwargs)
+
+    def _fork(self, fn, args, kwargs):
         import concurrent.futures.process
         import multiprocessing
 
@@ -98,20 +133,51 @@ class Cores:
                 future = pool.submit(_run, call_id)  # forks here
             pool.shutdown(wait=False)
         except (OSError, RuntimeError, ValueError):
-            self.parallel = False  # no worker: on one core from now on
+            self.parallel = self.quiet = False  # no worker: in the caller from now on
             return _Later(fn, args, kwargs)
         finally:
             del _CALLS[call_id]
         return _InWorker(future, fn, args, kwargs, self.heartbeat)
 
+    def beside(self, fn, *args, **kwargs):
+        """fn(*args, **kwargs) on a thread beside the caller when there are cores to spare
+        (for numpy sorts, sparse products and cKDTree queries, which release the GIL);
+        `.result()` waits for it, calling heartbeat() meanwhile. On one core, the call runs
+        in the caller when its result is asked for."""
+        if self.n < 2:
+            return _Later(fn, args, kwargs)
+        return _OnThread(fn, args, kwargs, self.heartbeat)
+
     def map(self, fn, arg_list, size=0):
-        """[fn(a) for a in arg_list], up to `n` at a time in workers."""
-        out, pending = [], []
-        for arg in arg_list:
-            pending.append(self.start(fn, arg, size=size))
-            if len(pending) >= self.n:
-                out.append(pending.pop(0).result())
-        return out + [p.result() for p in pending]
+        """[fn(a) for a in arg_list], on up to `n` workers at a time (one pool: a worker
+        takes the next call as soon as it is free)."""
+        arg_list = list(arg_list)
+        if len(arg_list) < 2:
+            return [self.start(fn, a, size=size).result() for a in arg_list]
+        if not (self.parallel and size >= MIN_NODES):
+            return [self.start(fn, a, size=size).result() for a in arg_list]
+        import concurrent.futures.process
+        import multiprocessing
+
+        if sys.modules.get("__mp_main__") is sys.modules.get("__main__"):
+            sys.modules.pop("__mp_main__", None)
+        ids = [next(_ids) for _ in arg_list]
+        _CALLS.update((i, (fn, (a,), {})) for i, a in zip(ids, arg_list))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DeprecationWarning)
+                pool = concurrent.futures.ProcessPoolExecutor(
+                    min(self.n, len(arg_list)), mp_context=multiprocessing.get_context("fork"))
+                futures = [pool.submit(_run, i) for i in ids]  # the workers fork at the first
+            pool.shutdown(wait=False)
+        except (OSError, RuntimeError, ValueError):
+            self.parallel = False
+            return [fn(a) for a in arg_list]
+        finally:
+            for i in ids:
+                del _CALLS[i]
+        return [_InWorker(f, fn, (a,), {}, self.heartbeat).result()
+                for f, a in zip(futures, arg_list)]
 
 
 class _Later:
@@ -122,6 +188,35 @@ class _Later:
 
     def result(self):
         return self.fn(*self.args, **self.kwargs)
+
+
+class _OnThread:
+    """A call on a thread of its own; an exception it raises is raised by result()."""
+
+    def __init__(self, fn, args, kwargs, heartbeat):
+        import threading
+
+        self.heartbeat = heartbeat
+        self.out = None
+        self.error = None
+        self.thread = threading.Thread(target=self._run, args=(fn, args, kwargs),
+                                       name="pcaseg-beside", daemon=True)
+        self.thread.start()
+
+    def _run(self, fn, args, kwargs):
+        try:
+            self.out = fn(*args, **kwargs)
+        except BaseException as exc:  # handed to the caller by result()
+            self.error = exc
+
+    def result(self):
+        while self.thread.is_alive():
+            self.thread.join(HEARTBEAT)
+            if self.thread.is_alive() and self.heartbeat is not None:
+                self.heartbeat()
+        if self.error is not None:
+            raise self.error
+        return self.out
 
 
 class _InWorker:
