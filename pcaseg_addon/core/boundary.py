@@ -278,7 +278,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
 
 
 def clean_open_borders(labels, graph, vertices, centroid, normal, area,
-                       band_width=DEFAULT_BAND_WIDTH):
+                       band_width=DEFAULT_BAND_WIDTH, pairs=None, reach=None):
     """Return new labels where every open border (a chain of edges between two labels that
     ends where a third label begins: a part touching another part, a leg touching the tail)
     is a shortest path between its two ends.
@@ -291,7 +291,9 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, area,
     shortest path along mesh edges inside it between the chain's two ends (concave
     creases cheaper, as for loops) is the new border, and the band's faces go to the side
     of it they fall on. Where the path does not split the band in two, or moves more than
-    MAX_CHAIN_MOVE of the smaller label's area, the chain is kept.
+    MAX_CHAIN_MOVE of the smaller label's area, the chain is kept. `pairs`: only the
+    chains between these (low, high) label pairs, `reach`: the band's half-width (default
+    from the chain's length, as above): a hand edit's border (editing.py).
     """
     labels = labels.copy()
     cost, length = edge_cut_costs(graph, vertices, centroid, normal)
@@ -321,16 +323,21 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, area,
     ends = np.bincount(chain[degree == 1], minlength=n_chain)
     edge_chain = chain[na]
     for c in np.flatnonzero(ends == 2).tolist():
-        edges = on_border[edge_chain == c]
+        in_chain = edge_chain == c
+        edges = on_border[in_chain]
         if len(edges) < 4:
+            continue
+        first = np.flatnonzero(in_chain)[0]
+        if pairs is not None and (int(lo[first]), int(hi[first])) not in pairs:
             continue
         end_nodes = np.flatnonzero((chain == c) & (degree == 1))
         end_vertices = node_key[end_nodes] // (k * k)
-        _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width)
+        _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width, reach)
     return labels
 
 
-def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width):
+def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width,
+                  reach=None):
     """Replace one open border (dual edges `edges`) by the shortest path between its end
     vertices inside a band of its two labels' faces, in place."""
     fa, fb = graph.face_a, graph.face_b
@@ -342,7 +349,8 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     sub = sp.csr_matrix(
         (np.r_[graph.weight[keep], graph.weight[keep]],
          (np.r_[fa[keep], fb[keep]], np.r_[fb[keep], fa[keep]])), shape=(m, m))
-    reach = CHAIN_BAND * band_width * length[edges].sum() / (2 * np.pi)
+    if reach is None:
+        reach = CHAIN_BAND * band_width * length[edges].sum() / (2 * np.pi)
     # Towards the body the band reaches further, as for loops; between two parts alike.
     share_low, share_high = (OUTWARD_SHARE, INWARD_SHARE) if low == 0 else (1.0, 1.0)
     seeds = np.unique(np.r_[fa[edges], fb[edges]])

@@ -146,9 +146,10 @@ def merge(tree, nodes):
     return tidy(leaves, parent, tree.names, tree.origin)
 
 
-def assign(tree, faces, node=None):
+def assign(tree, faces, node=None, surface=None):
     """The faces (bool (m,) or indices) go to `node`'s own faces; node None: to a new part
-    under the body. Nodes left without faces go."""
+    under the body. Nodes left without faces go. With `surface` (a Surface of the mesh) the
+    borders the edit made are re-smoothed near it (smooth_new_borders)."""
     faces = np.asarray(faces)
     faces = faces if faces.dtype == bool else np.isin(np.arange(len(tree.leaves)), faces)
     if not faces.any():
@@ -160,7 +161,101 @@ def assign(tree, faces, node=None):
     elif node >= len(parent):
         raise MeshError("That part is not in this result.")
     leaves[faces] = node
+    if surface is not None:
+        leaves = smooth_new_borders(surface, tree.leaves, leaves, node)
     return tidy(leaves, parent, names, origin)
+
+
+# A hand edit's border is redrawn in a band SMOOTH_BAND face steps (the median dual edge)
+# either side of it, wide enough to take a face selection's saw-teeth out and too narrow
+# to undo the selection; it meets the untouched border SMOOTH_REACH steps from the edit.
+SMOOTH_BAND = 1.5
+SMOOTH_REACH = 4.0
+
+
+def near_faces(surface, faces, reach):
+    """(m,) the faces within geodesic distance `reach` of the faces `faces` (bool)."""
+    d = csgraph.dijkstra(surface.graph.matrix, directed=False, indices=np.flatnonzero(faces),
+                         min_only=True, limit=reach)
+    return np.isfinite(d)
+
+
+def smooth_new_borders(surface, before, after, node):
+    """(m,) leaves `after` (faces of `before` given to node `node`) with the borders between
+    the node and the nodes that lost faces redrawn by the automatic clean-up (boundary.py)
+    in a narrow band, only near the moved faces: a face selection's outline is saw-toothed,
+    the border it leaves should not be. Faces farther than SMOOTH_REACH face steps from the
+    moved ones keep their node. A border that goes all round near the edit (a new part
+    inside another) is a loop for clean_part_border; one that runs into the untouched
+    border or a third part is a chain between two fixed ends for clean_open_borders."""
+    moved = before != after
+    if not moved.any():
+        return after
+    g, mesh = surface.graph, surface.mesh
+    step = float(np.median(g.weight))
+    near = near_faces(surface, moved, SMOOTH_REACH * step)
+    corner_face = np.repeat(np.arange(surface.n_faces), np.diff(mesh.face_start))
+    after = after.copy()
+    for owner in np.unique(before[moved]).tolist():
+        # Labels 1, 2 for the two sides near the edit, 0 for the fixed rest.
+        local = np.zeros(len(after), np.int64)
+        local[near & (after == node)], local[near & (after == owner)] = 1, 2
+        crossing = local[g.face_a] * local[g.face_b] == 2
+        if not crossing.any():
+            continue
+        fixed = np.zeros(len(mesh.vertices), bool)
+        fixed[mesh.corner_vertex[local[corner_face] == 0]] = True
+        if not (fixed[g.vertex_a[crossing]] | fixed[g.vertex_b[crossing]]).any():
+            # A loop all round the node's faces near the edit (a new part inside another):
+            # its band lopsided outwards as for parts, SMOOTH_BAND steps wide outside.
+            radius = surface.length[crossing].sum() / (2 * np.pi)
+            width = SMOOTH_BAND * step / (boundary.OUTWARD_SHARE * radius)
+            loop = np.where(local == 1, 1, np.where(local == 2, 0, -1))
+            boundary.clean_part_border(loop, 1, g, surface.cost, surface.length, width)
+            local = np.where(loop == 1, 1, np.where(loop == 0, 2, 0))
+        else:
+            # A chain between fixed ends (where the untouched border or another part
+            # begins), with a band alike on both sides.
+            local = boundary.clean_open_borders(local, g, mesh.vertices, surface.centroid,
+                                                surface.normal, surface.area, pairs={(1, 2)},
+                                                reach=SMOOTH_BAND * step)
+        after[local == 1] = node
+        after[local == 2] = owner
+    return after
+    g = surface.graph
+    step = float(np.median(g.weight))
+    near = near_faces(surface, moved, SMOOTH_REACH * step)
+    after = after.copy()
+    for owner in np.unique(before[moved]).tolist():
+        mine, theirs = near & (after == node), near & (after == owner)
+        crossing = (after[g.face_a] == node) & (after[g.face_b] == owner)
+        crossing |= (after[g.face_a] == owner) & (after[g.face_b] == node)
+        if not crossing.any():
+            continue
+        if (near[g.face_a[crossing]] & near[g.face_b[crossing]]).all():
+            # The whole border is new: the loop round whichever side lies within reach,
+            # its band (lopsided outwards, as for parts) SMOOTH_BAND steps wide outside.
+            enclosed = mine if not (after == node)[~near].any() else theirs
+            local = np.full(len(after), -1, np.int64)
+            local[mine | theirs] = 0
+            local[enclosed] = 1
+            radius = surface.length[crossing].sum() / (2 * np.pi)
+            width = SMOOTH_BAND * step / (boundary.OUTWARD_SHARE * radius)
+            boundary.clean_part_border(local, 1, g, surface.cost, surface.length, width)
+            inner, outer = (node, owner) if enclosed is mine else (owner, node)
+            after[(mine | theirs) & (local == 1)] = inner
+            after[(mine | theirs) & (local == 0)] = outer
+        else:
+            # Labels 1, 2 for the two sides (a band alike on both), 0 for the fixed rest.
+            local = np.zeros(len(after), np.int64)
+            local[mine], local[theirs] = 1, 2
+            local = boundary.clean_open_borders(local, g, surface.mesh.vertices,
+                                                surface.centroid, surface.normal,
+                                                surface.area, pairs={(1, 2)},
+                                                reach=SMOOTH_BAND * step)
+            after[near & (local == 1)] = node
+            after[near & (local == 2)] = owner
+    return after
 
 
 # --- the surface, and rings of equal geodesic distance ------------------------------------

@@ -5,7 +5,7 @@ from ..blender import edits, mesh_data, run
 
 
 class PCASEG_OT_assign_to_part(bpy.types.Operator):
-    """Give the selected faces to the active part (or to a new part)"""
+    """Give the selected faces to the active part (or to a new part), the new border smoothed"""
 
     bl_idname = "pcaseg.assign_to_part"
     bl_label = "Assign to Part"
@@ -33,7 +33,7 @@ class PCASEG_OT_assign_to_part(bpy.types.Operator):
         node = None if self.new_part else edits.active_node(obj, self.part)
 
         def change(tree):
-            new = editing.assign(tree, faces, node)
+            new = editing.assign(tree, faces, node, surface=edits.surface(obj))
             if node is None:
                 target = int(np.flatnonzero(new.origin == -1)[0])
                 where = f"a new part, {new.names[target]}"

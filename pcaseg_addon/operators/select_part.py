@@ -16,6 +16,11 @@ def set_face_selection(mesh, faces):
     verts[corner_vertex[corner_selected]] = True
     edges = np.zeros(len(mesh.edges), bool)
     edges[corner_edge[corner_selected]] = True
+    broken = mesh.attributes.get(".select_edge")
+    if broken is not None and broken.data_type != "BOOLEAN":
+        # bpy 5.0.1's Mesh.from_pydata leaves it INT32_2D, and writing the edges'
+        # selection then crashes Blender; it is only the selection: made anew.
+        mesh.attributes.remove(broken)
     mesh.polygons.foreach_set("select", faces)
     mesh.vertices.foreach_set("select", verts)
     mesh.edges.foreach_set("select", edges)

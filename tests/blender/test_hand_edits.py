@@ -408,3 +408,42 @@ def test_creature_edits_agree(addon):
     assert bpy.ops.pcaseg.redecompose_part(part=0, depth=1) == {"FINISHED"}
     check_consistent(obj)
     assert len(obj.pcaseg.parts) == n and obj.pcaseg.hand_edits == 3
+
+
+def test_assign_smooths_the_border_only_where_it_changed(addon):
+    """The selection's saw-toothed outline is redrawn by the automatic clean-up near the
+    edit (as core editing.assign does on the same arrays); faces farther away keep their
+    part bit for bit."""
+    from bench.metrics import SegmentationEvaluator
+    from pcaseg_addon.blender import edits
+    from pcaseg_addon.core import editing
+
+    obj = creature_object(resolution=32)
+    obj.pcaseg.depth = 1
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    tree, surface = edits.read_tree(obj), edits.surface(obj)
+    part = 1
+    inside = tree.leaves == part
+    border = surface.touching(inside, tree.leaves == 0)
+    centre = surface.centroid[np.flatnonzero(border)[0]]
+    ball = np.linalg.norm(surface.centroid - centre, axis=1) < 0.5 * np.sqrt(
+        surface.area[inside].sum() / np.pi)
+    select_faces(obj, ball & (tree.leaves == 0))
+    bpy.ops.object.mode_set(mode="EDIT")  # (Edit Mode may add faces whose corners all are)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    faces = edits.selected_faces(obj)
+    bpy.ops.object.mode_set(mode="EDIT")
+    obj.pcaseg.active_part = part
+    assert bpy.ops.pcaseg.assign_to_part() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    check_consistent(obj)
+    leaves = face_values(obj.data, "pcaseg_leaf")
+    assert np.array_equal(leaves, editing.assign(tree, faces, part, surface=surface).leaves)
+    raw = editing.assign(tree, faces, part).leaves
+    far = ~editing.near_faces(surface, faces,
+                              editing.SMOOTH_REACH * np.median(surface.graph.weight))
+    assert np.array_equal(leaves[far], raw[far]) and not np.array_equal(leaves, raw)
+    evaluator = SegmentationEvaluator(surface.mesh.vertices,
+                                      np.array([p.vertices[:] for p in obj.data.polygons]))
+    jagged = [evaluator.border_jaggedness((x == part).astype(np.int64))[0] for x in (raw, leaves)]
+    assert jagged[1] < jagged[0], jagged

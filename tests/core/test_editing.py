@@ -201,3 +201,47 @@ def test_redecompose_the_body_finds_a_merged_part_again(creature):
     overlap = max(((again.leaves == n) & lost).sum() / ((again.leaves == n) | lost).sum()
                   for n in new)
     assert overlap > 0.8
+
+
+@pytest.fixture(scope="module")
+def fine_creature():
+    c = make_creature(4, seed=1, resolution=32)
+    r = decompose(c.vertices, c.faces)
+    tree = editing.Tree(r.leaves.astype(np.int64), r.parent, r.node_names)
+    return c, tree, editing.Surface(c.vertices, c.faces)
+
+
+def ball_at_border(surface, tree, part):
+    """The parent's faces in a ball on the part's border: a saw-toothed face selection."""
+    inside = tree.leaves == part
+    border = surface.touching(inside, tree.leaves == tree.parent[part])
+    centre = surface.centroid[np.flatnonzero(border)[0]]
+    radius = 0.5 * np.sqrt(surface.area[inside].sum() / np.pi)
+    near = np.linalg.norm(surface.centroid - centre, axis=1) < radius
+    return near & (tree.leaves == tree.parent[part])
+
+
+@pytest.mark.parametrize("new_part", [False, True], ids=["to_the_part", "to_a_new_part"])
+def test_assign_smooths_the_new_border_only_near_it(fine_creature, new_part):
+    from bench.metrics import SegmentationEvaluator
+
+    c, tree, surface = fine_creature
+    evaluator = SegmentationEvaluator(c.vertices, c.faces)
+    reach = editing.SMOOTH_REACH * np.median(surface.graph.weight)
+    for part in range(1, len(tree.parent)):
+        faces = ball_at_border(surface, tree, part)
+        node = None if new_part else part
+        raw = editing.assign(tree, faces, node)
+        smooth = editing.assign(tree, faces, node, surface=surface)
+        check(smooth)
+        target = int(np.flatnonzero(smooth.origin == (-1 if new_part else part))[0])
+        assert np.array_equal(raw.origin, smooth.origin)
+        # Far from the edit every face is as the plain assignment left it, bit for bit.
+        far = ~editing.near_faces(surface, faces, reach)
+        assert np.array_equal(smooth.leaves[far], raw.leaves[far])
+        # The border the selection left is smoother (the automatic ones score 1.03-1.05
+        # here, the selection's 1.13-1.22), and nearly all of the selection stays assigned.
+        raw_jag, smooth_jag = (evaluator.border_jaggedness(np.where(t.leaves == target, 1, 0))[0]
+                               for t in (raw, smooth))
+        assert smooth_jag < raw_jag - 0.03 and smooth_jag < 1.13, (part, raw_jag, smooth_jag)
+        assert np.mean(smooth.leaves[faces] == target) > 0.85
