@@ -3,9 +3,9 @@
 import bpy
 
 from . import operators, panels, properties
-from .blender import display
+from .blender import display, edits
 
-_modules = (properties, *operators.modules, *panels.modules, display)
+_modules = (properties, *operators.modules, *panels.modules, display, edits)
 _cli_handle = None
 
 

@@ -28,6 +28,17 @@ def _display(self, context):
     display.apply(self.id_data, context)
 
 
+def _get_cut_offset(self):
+    parts, i = self.parts, self.active_part
+    return parts[i].cut_offset if 0 <= i < len(parts) else 0.0
+
+
+def _set_cut_offset(self, value):
+    from .blender import edits
+
+    edits.slide_cut_of_active_part(self.id_data, value)
+
+
 # The optional outputs of Decompose: (name, label, tooltip); a property write_<name> each.
 OUTPUTS = (
     ("vertex_groups", "Vertex Groups", "One vertex group per leaf of the part tree, weighted by face "
@@ -98,6 +109,9 @@ class PCASegPart(bpy.types.PropertyGroup):
     attribute: StringProperty(options={"HIDDEN"})
     face_map: StringProperty(options={"HIDDEN"})
     subtree_group: StringProperty(options={"HIDDEN"})
+    # How far Move Cut has moved this node's border (in ring radii, + towards the tip)
+    # since Decompose or the last edit that changed its faces otherwise.
+    cut_offset: FloatProperty(options={"HIDDEN"})
 
 
 class PCASegSettings(bpy.types.PropertyGroup):
@@ -117,6 +131,17 @@ class PCASegSettings(bpy.types.PropertyGroup):
     has_result: BoolProperty(options={"HIDDEN"})
     parts: CollectionProperty(type=PCASegPart)
     active_part: IntProperty(name="Active Part", options={"HIDDEN"})
+    # Move Cut's slider: the active part's cut_offset; moving it re-cuts live.
+    cut_offset: FloatProperty(
+        name="Cut", get=_get_cut_offset, set=_set_cut_offset, soft_min=-2.0, soft_max=2.0,
+        step=5, precision=2, options=set(),
+        description="Slide the active part's border along the part, in radii of the ring "
+        "where it meets its parent: + towards the tip, - into the parent (re-cut live)")
+    # The note of a Move Cut shown live but not yet written to every output ("": none).
+    cut_pending: StringProperty(options={"HIDDEN"})
+    # Changes whenever a result is written or cleared (what a live Move Cut keeps is
+    # valid as long as it does not).
+    result_stamp: IntProperty(options={"HIDDEN"})
     explained_variance: FloatVectorProperty(size=4, options={"HIDDEN"})
     seconds: FloatProperty(options={"HIDDEN"})
     report: StringProperty(options={"HIDDEN"})

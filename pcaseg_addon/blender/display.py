@@ -87,17 +87,18 @@ def corner_colours(obj, mode, corners=None):
         n = int(labels.max(initial=0)) + 1
         palette = np.array([results.part_colour(k) for k in range(n)])
         corner_label = labels[corner_face]
-        # A vertex whose faces belong to more than one part is on a border; the band
-        # grows from there ring by ring (vertex -> its faces -> their vertices).
-        low = np.full(len(mesh.vertices), n, np.int64)
-        high = np.full(len(mesh.vertices), -1, np.int64)
-        np.minimum.at(low, corner_vertex, corner_label)
-        np.maximum.at(high, corner_vertex, corner_label)
-        band = low != high
+        # A vertex whose faces belong to more than one part is on a border: its corners'
+        # labels are not all equal, i.e. count * sum(l^2) > sum(l)^2 (whole numbers, so
+        # exact; bincount, not the far slower minimum.at/maximum.at: Move Cut redraws
+        # this live). The band grows from there ring by ring (vertex -> faces -> vertices).
+        nv = len(mesh.vertices)
+        count = np.bincount(corner_vertex, minlength=nv).astype(np.float64)
+        total = np.bincount(corner_vertex, corner_label, minlength=nv)
+        square = np.bincount(corner_vertex, corner_label.astype(np.float64) ** 2, minlength=nv)
+        band = count * square > total * total
         rings = int(round(BORDER_RINGS_PER_100 * np.sqrt(len(mesh.polygons)) / 100))
         for _ in range(rings):
-            touched = np.zeros(len(mesh.polygons), bool)
-            np.logical_or.at(touched, corner_face, band[corner_vertex])
+            touched = np.bincount(corner_face, band[corner_vertex], len(mesh.polygons)) > 0
             band[corner_vertex[touched[corner_face]]] = True
         colours = palette[corner_label]
         colours[band[corner_vertex], :3] *= BORDER_DARKNESS

@@ -5,10 +5,13 @@ What an edit does not change stays: the analysis attributes, the plots, the para
 the names of the parts that survive (and their joints when their faces did not move).
 """
 
+import time
+from dataclasses import dataclass
 from types import SimpleNamespace
 
 import bpy
 import numpy as np
+from bpy.app.handlers import persistent
 
 from . import display, mesh_data, results, run
 
@@ -84,8 +87,12 @@ def write_tree(obj, before, tree, note, active=None):
     with mesh_data.object_mode(obj):
         arrays = mesh_data.read_object(obj)
         old = {p.label: p for p in state.parts}
-        joints = _joints(before, tree, old)
+        same = _unchanged(before, tree)
+        joints = _joints(tree, old, same)
         expanded = [old[o].expanded if o in old else True for o in tree.origin.tolist()]
+        # A border keeps its Move Cut offset while nothing else moved its faces.
+        offsets = [old[o].cut_offset if o in old and kept else 0.0
+                   for o, kept in zip(tree.origin.tolist(), same)]
         result = SimpleNamespace(
             labels=tree.labels.astype(np.int32), leaves=tree.leaves.astype(np.int32),
             parent=tree.parent, level=tree.level, joints=joints, names=list(tree.names),
@@ -96,29 +103,35 @@ def write_tree(obj, before, tree, note, active=None):
             messages=state.report.splitlines() + [BY_HAND + note])
         edits = state.hand_edits
         run.write_result(obj, result, arrays, outputs, keep=KEPT)
-        for part, flag in zip(state.parts, expanded):
-            part.expanded = flag
+        for part, flag, offset in zip(state.parts, expanded, offsets):
+            part.expanded, part.cut_offset = flag, offset
         state.hand_edits = edits + 1
         if active is not None and 0 <= active < len(state.parts):
             state.active_part = active
 
 
-def _joints(before, tree, old):
+def _unchanged(before, tree):
+    """(n,) for each node of `tree`: the same subtree faces as the node it was in `before`."""
+    from ..core import editing
+
+    return [0 <= o < len(before.parent) and np.array_equal(
+        editing.subtree_faces(tree, n), editing.subtree_faces(before, o))
+        for n, o in enumerate(tree.origin.tolist())]
+
+
+def _joints(tree, old, same):
     """The joints of the nodes whose faces did not change (the others are measured again
     by whoever needs them: the armature)."""
-    from ..core import editing
     from ..core.part_tree import Joint
 
     joints = []
     for n in range(1, len(tree.parent)):
         o = int(tree.origin[n])
         part = old.get(o)
-        if o <= 0 or part is None or part.joint_radius <= 0:
+        if o <= 0 or part is None or part.joint_radius <= 0 or not same[n]:
             continue
-        same = np.array_equal(editing.subtree_faces(tree, n), editing.subtree_faces(before, o))
-        if same:
-            joints.append(Joint(n, int(tree.parent[n]), np.array(part.joint_centre),
-                                np.array(part.joint_normal), part.joint_radius))
+        joints.append(Joint(n, int(tree.parent[n]), np.array(part.joint_centre),
+                            np.array(part.joint_normal), part.joint_radius))
     return joints
 
 
@@ -178,6 +191,7 @@ def apply_edit(operator, obj, change):
     from ..core import MeshError
 
     try:
+        finish_cut(obj)  # a live Move Cut first
         with mesh_data.object_mode(obj):
             before = read_tree(obj)
             tree, note, active = change(before)
@@ -187,3 +201,149 @@ def apply_edit(operator, obj, change):
         return {"CANCELLED"}
     operator.report({"INFO"}, note)
     return {"FINISHED"}
+
+
+# --- Move Cut, live ---------------------------------------------------------------------
+# Move Cut's slider (obj.pcaseg.cut_offset) and its modal drag take the same steps: each
+# one writes the cheap outputs (preview) and notes the cut in cut_pending; finish_cut
+# writes every output. The slider has no "released" event, so a live cut is finished
+# SETTLE_SECONDS after its last step, or sooner by whatever comes first: another edit,
+# undo or redo (a slider's undo step holds the state at release), saving the file.
+SETTLE_SECONDS = 0.3
+
+
+@dataclass
+class Slide:
+    """What the steps of one live cut share: the tree and the rings at the press."""
+
+    key: tuple  # (result_stamp, node, faces): valid while these stay
+    tree: object
+    ring: object
+    corners: tuple  # display.topology
+    start: float  # the part's cut_offset at the press
+    joint_radius: float
+
+
+_slides = {}  # object name -> Slide
+_settle_due = {}  # object name -> time.monotonic() at which to finish its cut
+
+
+def _key(obj, node):
+    return obj.pcaseg.result_stamp, node, len(obj.data.polygons)
+
+
+def _slide(obj, node):
+    from ..core import editing
+
+    slide = _slides.get(obj.name_full)
+    if slide is not None and slide.key == _key(obj, node):
+        return slide
+    finish_cut(obj)  # another part's live cut first
+    tree = read_tree(obj)
+    ring = editing.rings(surface(obj), tree, node)
+    part = obj.pcaseg.parts[node]
+    slide = Slide(_key(obj, node), tree, ring, display.topology(obj.data), part.cut_offset,
+                  part.joint_radius)
+    _slides[obj.name_full] = slide
+    return slide
+
+
+def slide_cut(obj, node, offset):
+    """One step of a live Move Cut (Object Mode): node's border at `offset` ring radii from
+    where it was before Move Cut moved it (its cut_offset), the cheap outputs written.
+    Raises MeshError where the part would vanish (the step is not taken)."""
+    from ..core import MeshError, editing
+
+    slide = _slide(obj, node)
+    moved = float(offset) - slide.start
+    leaves = editing.cut_leaves(slide.tree, slide.ring, moved)
+    if not editing.in_subtree(slide.tree.parent, node)[leaves].any():
+        raise MeshError(f"That would leave nothing of {slide.tree.names[node]}; use Merge "
+                        "Parts to remove it.")
+    preview(obj, leaves, slide.tree, slide.corners)
+    state = obj.pcaseg
+    part = state.parts[node]
+    part.cut_offset = offset
+    # A moved border's joint is measured again when every output is written.
+    part.joint_radius = slide.joint_radius if moved == 0 else 0.0
+    state.cut_pending = f"moved the cut of {part.name} by {moved:+.2f} radii" if moved else ""
+
+
+def finish_cut(obj):
+    """Write a live Move Cut to every output (as any hand edit: write_tree); True if there
+    was one."""
+    from ..core import editing
+
+    _slides.pop(obj.name_full, None)
+    _settle_due.pop(obj.name_full, None)
+    state = obj.pcaseg
+    if not state.cut_pending or not state.has_result:
+        return False
+    with mesh_data.object_mode(obj):
+        tree = read_tree(obj)
+        active = active_node(obj)
+        write_tree(obj, tree, editing.tidy(tree.leaves, tree.parent, tree.names),
+                   state.cut_pending, active)
+    return True
+
+
+def slide_cut_of_active_part(obj, offset):
+    """The slider's step (PCASegSettings.cut_offset): the active part's border live."""
+    from ..core import MeshError
+
+    state = obj.pcaseg
+    i = state.active_part
+    if obj.mode == "EDIT" or why_not_editable(obj) or not 0 < i < len(state.parts):
+        return
+    try:
+        slide_cut(obj, state.parts[i].label, offset)
+    except MeshError:
+        return  # the slider stops where the part still has faces
+    finish_later(obj)
+
+
+def finish_later(obj):
+    _settle_due[obj.name_full] = time.monotonic() + SETTLE_SECONDS
+    if not bpy.app.timers.is_registered(_settle):
+        bpy.app.timers.register(_settle, first_interval=SETTLE_SECONDS)
+
+
+def _settle():
+    now = time.monotonic()
+    for name, due in list(_settle_due.items()):
+        if due <= now:
+            obj = bpy.data.objects.get(name)
+            if obj is None or obj.mode == "EDIT":
+                _settle_due.pop(name, None)
+                continue
+            finish_cut(obj)
+    return max(min(_settle_due.values()) - now, 0.01) if _settle_due else None
+
+
+@persistent
+def _finish_all(*_args):
+    """After undo, redo or loading (the state may be a live cut's) and before saving."""
+    _slides.clear()
+    _settle_due.clear()
+    for obj in bpy.data.objects:
+        if obj.type == "MESH" and obj.pcaseg.cut_pending and obj.mode != "EDIT":
+            finish_cut(obj)
+
+
+_HANDLERS = ("undo_post", "redo_post", "load_post", "save_pre")
+
+
+def register():
+    for name in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(_finish_all)
+
+
+def unregister():
+    for name in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        if _finish_all in handlers:
+            handlers.remove(_finish_all)
+    if bpy.app.timers.is_registered(_settle):
+        bpy.app.timers.unregister(_settle)
+    _slides.clear()
+    _settle_due.clear()

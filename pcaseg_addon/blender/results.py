@@ -434,6 +434,8 @@ def clear(obj, keep=()):
     state.parts.clear()
     state.has_result = False
     state.hand_edits = 0
+    state.cut_pending = ""
+    state.result_stamp += 1
     state.wrote_face_sets = False
     state.report = ""
     state.explained_variance = (0.0, 0.0, 0.0, 0.0)

@@ -331,25 +331,11 @@ def rings(surface, tree, node):
     return Rings(node, position, float(radius), inside, outside)
 
 
-def move_cut(tree, ring, offset):
-    """The tree with node ring.node's border moved by `offset` ring radii along the node:
-    + towards its tip (its faces nearer the border go to the parent), - into the parent
-    (the parent's faces that near go to the node)."""
-    shift = float(offset) * ring.radius
-    leaves = tree.leaves.copy()
-    node, up = ring.node, int(tree.parent[ring.node])
-    pos = ring.position
-    with np.errstate(invalid="ignore"):
-        if shift >= 0:
-            leaves[ring.inside & (pos < shift)] = up
-        else:
-            leaves[ring.outside & (pos > shift)] = node
-    return tidy(leaves, tree.parent, tree.names, tree.origin)
-
-
 def cut_leaves(tree, ring, offset):
-    """move_cut's leaves without renumbering: the cheap step of a live slider. The
-    numbering can change only when a node loses all its faces; callers tidy at the end."""
+    """The leaves with node ring.node's border moved by `offset` ring radii along the node:
+    + towards its tip (its faces nearer the border go to the parent), - into the parent
+    (the parent's faces that near go to the node). Not renumbered: the cheap step of a
+    live slider (the numbering can change only when a node loses all its faces)."""
     shift = float(offset) * ring.radius
     leaves = tree.leaves.copy()
     with np.errstate(invalid="ignore"):
@@ -358,6 +344,11 @@ def cut_leaves(tree, ring, offset):
         else:
             leaves[ring.outside & (ring.position > shift)] = ring.node
     return leaves
+
+
+def move_cut(tree, ring, offset):
+    """cut_leaves as a tidy tree."""
+    return tidy(cut_leaves(tree, ring, offset), tree.parent, tree.names, tree.origin)
 
 
 # --- split ----------------------------------------------------------------------------

@@ -1,7 +1,6 @@
 import bpy
-import numpy as np
 
-from ..blender import display, edits, mesh_data, run
+from ..blender import edits, mesh_data, run
 
 # Offset per pixel of mouse movement, in ring radii (a 200-pixel drag: one radius).
 PER_PIXEL = 1.0 / 200.0
@@ -25,31 +24,27 @@ class PCASEG_OT_move_cut(bpy.types.Operator):
     def poll(cls, context):
         return run.allowed(cls, edits.why_not_editable(context.active_object))
 
-    def _prepare(self, obj):
-        from ..core import editing
-
-        self._node = edits.active_node(obj, self.part)
-        self._tree = edits.read_tree(obj)
-        self._ring = editing.rings(edits.surface(obj), self._tree, self._node)
-        self._corners = display.topology(obj.data)
-
     def execute(self, context):
-        from ..core import MeshError, editing
+        # The same steps as the panel's Cut slider: one live step, then every output.
+        from ..core import MeshError
 
         obj = context.active_object
         node = edits.active_node(obj, self.part)
-        offset = self.offset
-
-        def change(tree):
-            ring = editing.rings(edits.surface(obj), tree, node)
-            new = editing.move_cut(tree, ring, offset)
-            if node not in new.origin.tolist():
-                raise MeshError(f"That would leave nothing of {tree.names[node]}; use Merge "
-                                "Parts to remove it.")
-            note = f"moved the cut of {tree.names[node]} by {offset:+.2f} radii"
-            return new, note, int(np.flatnonzero(new.origin == node)[0])
-
-        return edits.apply_edit(self, obj, change)
+        try:
+            with mesh_data.object_mode(obj):
+                if node == 0:
+                    raise MeshError("Choose a part in the list: the body has no border of its own.")
+                edits.finish_cut(obj)
+                start = obj.pcaseg.parts[node].cut_offset
+                edits.slide_cut(obj, node, start + self.offset)
+                note = obj.pcaseg.cut_pending
+                if not edits.finish_cut(obj):
+                    return {"CANCELLED"}
+        except MeshError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        self.report({"INFO"}, note)
+        return {"FINISHED"}
 
     def invoke(self, context, event):
         from ..core import MeshError
@@ -57,34 +52,42 @@ class PCASEG_OT_move_cut(bpy.types.Operator):
         if context.window is None or bpy.app.background:
             return self.execute(context)
         obj = context.active_object
-        try:
-            with mesh_data.object_mode(obj):
-                self._prepare(obj)
-        except MeshError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        self._x, self._start = event.mouse_x, self.offset
-        self._obj = obj
+        self._node = edits.active_node(obj, self.part)
         self._editing = obj.mode == "EDIT"
         if self._editing:
             bpy.ops.object.mode_set(mode="OBJECT")  # the live cut writes the mesh directly
+        try:
+            if self._node == 0:
+                raise MeshError("Choose a part in the list: the body has no border of its own.")
+            edits.finish_cut(obj)
+            self._start = obj.pcaseg.parts[self._node].cut_offset
+            edits.slide_cut(obj, self._node, self._start)  # the press: rings measured
+        except MeshError as exc:
+            self.report({"ERROR"}, str(exc))
+            if self._editing:
+                bpy.ops.object.mode_set(mode="EDIT")
+            return {"CANCELLED"}
+        self._x, self._obj = event.mouse_x, obj
+        self._name = obj.pcaseg.parts[self._node].name
         context.window_manager.modal_handler_add(self)
         self._update(context)
         return {"RUNNING_MODAL"}
 
     def _update(self, context):
-        from ..core import editing
+        from ..core import MeshError
 
-        leaves = editing.cut_leaves(self._tree, self._ring, self.offset)
-        edits.preview(self._obj, leaves, self._tree, self._corners)
+        try:
+            edits.slide_cut(self._obj, self._node, self._start + self.offset)
+        except MeshError:
+            pass  # no further: the border stays at the last step that left the part faces
         context.area.header_text_set(
-            f"Move Cut of {self._tree.names[self._node]}: {self.offset:+.2f} radii   "
+            f"Move Cut of {self._name}: {self.offset:+.2f} radii   "
             "(drag; click or Enter: confirm, right-click or Esc: cancel)")
 
     def modal(self, context, event):
         if event.type == "MOUSEMOVE":
             step = PER_PIXEL * (0.1 if event.shift else 1.0)
-            self.offset = self._start + (event.mouse_x - self._x) * step
+            self.offset = (event.mouse_x - self._x) * step
             self._update(context)
         elif event.type in {"LEFTMOUSE", "RET", "NUMPAD_ENTER"} and event.value == "PRESS":
             return self._end(context, True)
@@ -94,12 +97,12 @@ class PCASEG_OT_move_cut(bpy.types.Operator):
 
     def _end(self, context, confirm):
         context.area.header_text_set(None)
-        edits.preview(self._obj, self._tree.leaves, self._tree)  # as it was
         try:
             if not confirm:
+                edits.slide_cut(self._obj, self._node, self._start)  # as it was
                 return {"CANCELLED"}
-            result = self.execute(context)
-            return result
+            self.offset = self._obj.pcaseg.parts[self._node].cut_offset - self._start
+            return {"FINISHED"} if edits.finish_cut(self._obj) else {"CANCELLED"}
         finally:
             if self._editing:
                 bpy.ops.object.mode_set(mode="EDIT")

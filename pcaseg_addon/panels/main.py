@@ -145,6 +145,10 @@ class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):
         if 0 <= settings.active_part < len(settings.parts):
             part = settings.parts[settings.active_part]
             layout.label(text=f"{part.name}: {part.n_faces:,} faces")
+            if part.label > 0:  # Move Cut as a slider: the border follows it live
+                row = layout.row()
+                row.enabled = context.active_object.mode != "EDIT"
+                row.prop(settings, "cut_offset", slider=True, text=f"Cut of {part.name}")
         layout.prop(settings, "display")
         row = layout.row(align=True)
         node = settings.parts[settings.active_part].label \

@@ -447,3 +447,101 @@ def test_assign_smooths_the_border_only_where_it_changed(addon):
                                       np.array([p.vertices[:] for p in obj.data.polygons]))
     jagged = [evaluator.border_jaggedness((x == part).astype(np.int64))[0] for x in (raw, leaves)]
     assert jagged[1] < jagged[0], jagged
+
+
+# --- Move Cut's slider --------------------------------------------------------------------
+
+def slide(obj, node, *values):
+    """Drag the results list's Cut slider of node through values (each a live step), as
+    the panel does: the active row, then the property."""
+    obj.pcaseg.active_part = node
+    for value in values:
+        obj.pcaseg.cut_offset = value
+        assert obj.pcaseg.parts[node].cut_offset == pytest.approx(value)
+
+
+def test_the_cut_slider_recuts_live_and_every_output_follows(addon):
+    from pcaseg_addon.blender import edits
+
+    obj = decomposed()
+    node, leaves = limb_node(obj, 0, 1)
+    slide(obj, node, 0.3, 0.6, 0.9, 1.2)
+    # Live: the cheap outputs follow at once, the rest when the slide settles.
+    _, live = limb_node(obj, 0, 1)
+    assert (live != leaves).any() and obj.pcaseg.cut_pending and obj.pcaseg.hand_edits == 0
+    assert edits.finish_cut(obj)  # (the timer's call, SETTLE_SECONDS after the last step)
+    check_consistent(obj)
+    assert obj.pcaseg.hand_edits == 1 and not obj.pcaseg.cut_pending
+    assert obj.pcaseg.cut_offset == pytest.approx(1.2)
+    # The same as Move Cut by 1.2 radii (the operator takes the same steps).
+    obj.select_set(False)  # (Decompose acts on every selected mesh)
+    other = decomposed()
+    assert bpy.ops.pcaseg.move_cut(part=node, offset=1.2) == {"FINISHED"}
+    assert np.array_equal(face_values(other.data, "pcaseg_leaf"), face_values(obj.data, "pcaseg_leaf"))
+    assert other.pcaseg.parts[node].cut_offset == pytest.approx(1.2)
+    # Back to 0: the border is where Decompose put it.
+    other.select_set(False)
+    obj.select_set(True)
+    bpy.context.view_layer.objects.active = obj
+    slide(obj, node, 0.5, 0.0)
+    assert edits.finish_cut(obj)
+    check_consistent(obj)
+    assert np.array_equal(face_values(obj.data, "pcaseg_leaf"), leaves)
+
+
+def test_the_cut_slider_stops_before_the_part_vanishes(addon):
+    obj = decomposed()
+    node, _ = limb_node(obj, 0, 1)
+    slide(obj, node, 2.0)
+    obj.pcaseg.cut_offset = 50.0  # beyond the tip: refused, the slider stays
+    assert obj.pcaseg.cut_offset == pytest.approx(2.0)
+    obj.pcaseg.active_part = 0
+    obj.pcaseg.cut_offset = 1.0  # the body has no border: nothing happens
+    assert obj.pcaseg.cut_offset == 0.0
+
+
+def test_undo_of_a_slide_restores_and_redo_finishes_it(addon):
+    obj = decomposed()
+    name = obj.name
+    node, _ = limb_node(obj, 0, 1)
+    bpy.ops.ed.undo_push(message="Decompose")
+    before = snapshot(obj), [(p.name, p.n_faces, p.cut_offset) for p in obj.pcaseg.parts]
+    slide(obj, node, 0.4, 0.8, -0.6)
+    bpy.ops.ed.undo_push(message="Cut")  # what releasing the slider pushes: the live state
+    bpy.ops.ed.undo()
+    obj = bpy.data.objects[name]
+    assert (snapshot(obj), [(p.name, p.n_faces, p.cut_offset) for p in obj.pcaseg.parts]) == before
+    bpy.ops.ed.redo()  # the live state comes back, and is finished at once
+    obj = bpy.data.objects[name]
+    assert not obj.pcaseg.cut_pending and obj.pcaseg.hand_edits == 1
+    check_consistent(obj)
+    assert obj.pcaseg.parts[node].cut_offset == pytest.approx(-0.6)
+
+
+def test_the_cut_slider_after_other_edits_decompose_and_clear(addon):
+    from pcaseg_addon.blender import edits
+
+    obj = decomposed()
+    node, _ = limb_node(obj, 0, 1)
+    slide(obj, node, 0.5)
+    others = [p.label for p in obj.pcaseg.parts if p.label not in (0, node)]
+    # Another edit finishes the live cut first; the untouched border keeps its offset.
+    assert bpy.ops.pcaseg.merge_parts(parts=f"{others[0]} {others[1]}") == {"FINISHED"}
+    check_consistent(obj)
+    assert obj.pcaseg.hand_edits == 2 and "moved the cut" in obj.pcaseg.report
+    node, _ = limb_node(obj, 0, 1)
+    assert obj.pcaseg.parts[node].cut_offset == pytest.approx(0.5)
+    assert all(p.cut_offset == 0 for p in obj.pcaseg.parts if p.label != node)
+    # Sliding on goes on from there.
+    slide(obj, node, 0.8)
+    assert edits.finish_cut(obj)
+    check_consistent(obj)
+    assert bpy.ops.pcaseg.redecompose_part(part=0, depth=1) == {"FINISHED"}
+    node, _ = limb_node(obj, 0, 1)
+    assert obj.pcaseg.parts[node].cut_offset == pytest.approx(0.8)  # its faces did not move
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    assert all(p.cut_offset == 0 for p in obj.pcaseg.parts)
+    slide(obj, node, 0.3)
+    assert bpy.ops.pcaseg.clear() == {"FINISHED"}
+    assert obj.pcaseg.cut_offset == 0.0 and not obj.pcaseg.cut_pending
+    assert not edits.finish_cut(obj)
