@@ -3,11 +3,11 @@
     .venv/bin/python -m bench.move_cut [MESH] [--steps 40] [--part 1] [--json OUT.json]
 
 MESH defaults to ../shared/data/paper/feline.off ($PCASEG_SHARED_DATA) (99,732 faces). It is
-decomposed once (depth 1); then, as the operator's modal loop does, the rings of the part
-are measured once (the press) and the slider steps from -1 to +1 ring radii: each step
-is editing.cut_leaves (the core) plus edits.preview (the part and leaf attributes,
-material indices, face sets; with the Parts display on, its colours too), and at the end
-the confirming rewrite of every output. Prints the
+decomposed once (depth 1); then, as the Cut slider and the modal drag do, the rings of
+the part are measured once (the press) and the border steps from -1 to +1 ring radii:
+each step is edits.slide_cut, i.e. editing.cut_leaves (the core) plus edits.preview (the
+part and leaf attributes, material indices, face sets; with the Parts display on, its
+colours too), and at the end finish_cut writes every output. Prints the
 median and worst step and the machine's load average. Numbers, not a test: the machine
 is shared and noisy. The target (issue 17): a step within 0.2 s.
 """
@@ -38,8 +38,7 @@ def main(argv=None):
 
     import pcaseg_addon
     from bench.meshes import import_object
-    from pcaseg_addon.blender import display, edits, run
-    from pcaseg_addon.core import editing
+    from pcaseg_addon.blender import edits, run
 
     obj = import_object(args.mesh)
     pcaseg_addon.register()
@@ -49,40 +48,37 @@ def main(argv=None):
     run.decompose_object(obj)
     decompose_s = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    tree = edits.read_tree(obj)
-    ring = editing.rings(edits.surface(obj), tree, args.part)
-    corners = display.topology(obj.data)
-    press_s = time.perf_counter() - t0
+    # The steps of the Cut slider and of the modal drag alike: edits.slide_cut; the first
+    # is the press (the rings measured), the last is written to every output (finish_cut).
+    node = args.part
     offsets = [-1.0 + 2.0 * i / (args.steps - 1) for i in range(args.steps)]
     timings = {}
     for shown in ("OFF", "PARTS"):  # the viewport's Parts colours follow the cut too
         obj.pcaseg.display = shown
-        core, write = [], []
+        t0 = time.perf_counter()
+        edits.slide_cut(obj, node, 0.0)
+        press_s = time.perf_counter() - t0
+        steps = []
         for offset in offsets:
             t0 = time.perf_counter()
-            leaves = editing.cut_leaves(tree, ring, offset)
-            t1 = time.perf_counter()
-            edits.preview(obj, leaves, tree, corners)
-            core.append(t1 - t0)
-            write.append(time.perf_counter() - t1)
-        timings[shown] = core, write
-    edits.preview(obj, tree.leaves, tree)
-    t0 = time.perf_counter()
-    final = editing.move_cut(tree, editing.rings(edits.surface(obj), tree, args.part), 0.5)
-    edits.write_tree(obj, tree, final, "moved the cut by +0.50 radii")
-    confirm_s = time.perf_counter() - t0
+            edits.slide_cut(obj, node, offset)
+            steps.append(time.perf_counter() - t0)
+        edits.slide_cut(obj, node, 0.5)
+        t0 = time.perf_counter()
+        assert edits.finish_cut(obj)
+        timings[shown] = press_s, steps, time.perf_counter() - t0
+        edits.slide_cut(obj, node, 0.0)  # back, for the next run
+        edits.finish_cut(obj)
 
     out = dict(mesh=Path(args.mesh).name, faces=len(obj.data.polygons), steps=args.steps,
                blender=bpy.app.version_string, load_average=os.getloadavg(),
-               decompose_s=round(decompose_s, 2), press_s=round(press_s, 3))
-    for shown, (core, write) in timings.items():
-        step = [a + b for a, b in zip(core, write)]
+               decompose_s=round(decompose_s, 2))
+    for shown, (press_s, steps, finish_s) in timings.items():
         key = "display_" + shown.lower()
-        out[key + "_step_median_s"] = round(statistics.median(step), 4)
-        out[key + "_step_max_s"] = round(max(step), 4)
-        out[key + "_core_median_s"] = round(statistics.median(core), 4)
-    out["confirm_s"] = round(confirm_s, 3)
+        out[key + "_press_s"] = round(press_s, 3)
+        out[key + "_step_median_s"] = round(statistics.median(steps), 4)
+        out[key + "_step_max_s"] = round(max(steps), 4)
+        out[key + "_finish_s"] = round(finish_s, 3)
     for key, value in out.items():
         print(f"{key:28s} {value}")
     if args.json:

@@ -101,6 +101,9 @@ class PCASegPart(bpy.types.PropertyGroup):
     joint_radius: FloatProperty(name="Joint Radius", min=0.0)
     colour: FloatVectorProperty(name="Colour", subtype="COLOR", size=4, min=0.0, max=1.0,
                                 description="Viewport colour of the part's material")
+    # Which of the palette's colours (results.part_colour): a hand edit keeps each
+    # surviving part's, though the nodes are numbered anew.
+    colour_index: IntProperty(options={"HIDDEN"})
     n_faces: IntProperty(name="Faces")
     area_fraction: FloatProperty(name="Area", subtype="FACTOR", description="Share of the surface area")
     # What was actually created (Blender may have added ".001" to avoid a user's name).

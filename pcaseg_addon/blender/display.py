@@ -53,10 +53,19 @@ def _face_attribute(mesh, name, dtype):
     return np.zeros(len(mesh.polygons), dtype)
 
 
+def _colour_indices(obj, n):
+    """The palette index of nodes 0..n-1 (the parts' colour_index)."""
+    index = list(range(n))
+    for p in obj.pcaseg.parts:
+        if p.label < n:
+            index[p.label] = p.colour_index
+    return index
+
+
 def _parts_legend(obj, n):
     names = {p.label: p.name for p in obj.pcaseg.parts}
-    return dict(title="Parts", swatches=[(names.get(k, f"Part {k}"), plots.srgb_colour(k))
-                                         for k in range(n)])
+    return dict(title="Parts", swatches=[(names.get(k, f"Part {k}"), plots.srgb_colour(c))
+                                         for k, c in enumerate(_colour_indices(obj, n))])
 
 
 def part_renamed(obj):
@@ -85,7 +94,8 @@ def corner_colours(obj, mode, corners=None):
             else results.PART_ATTRIBUTE
         labels = _face_attribute(mesh, name, np.int32)
         n = int(labels.max(initial=0)) + 1
-        palette = np.array([results.part_colour(k) for k in range(n)])
+        palette = np.array([results.part_colour(k) for k in _colour_indices(obj, n)],
+                           np.float32)
         corner_label = labels[corner_face]
         # A vertex whose faces belong to more than one part is on a border: its corners'
         # labels are not all equal, i.e. count * sum(l^2) > sum(l)^2 (whole numbers, so
@@ -98,7 +108,8 @@ def corner_colours(obj, mode, corners=None):
         band = count * square > total * total
         rings = int(round(BORDER_RINGS_PER_100 * np.sqrt(len(mesh.polygons)) / 100))
         for _ in range(rings):
-            touched = np.bincount(corner_face, band[corner_vertex], len(mesh.polygons)) > 0
+            touched = np.zeros(len(mesh.polygons), bool)
+            touched[corner_face[band[corner_vertex]]] = True
             band[corner_vertex[touched[corner_face]]] = True
         colours = palette[corner_label]
         colours[band[corner_vertex], :3] *= BORDER_DARKNESS
@@ -155,7 +166,7 @@ def apply(obj, context=None, corners=None):
             attr = mesh.attributes.get(DISPLAY_ATTRIBUTE)
             if attr is None:
                 attr = mesh.color_attributes.new(DISPLAY_ATTRIBUTE, "FLOAT_COLOR", "CORNER")
-            attr.data.foreach_set("color", colours.astype(np.float32).ravel())
+            attr.data.foreach_set("color", np.ascontiguousarray(colours, np.float32).ravel())
             mesh.color_attributes.active_color = attr
         active.restore()
         mesh.update()

@@ -90,13 +90,17 @@ def write_tree(obj, before, tree, note, active=None):
         same = _unchanged(before, tree)
         joints = _joints(tree, old, same)
         expanded = [old[o].expanded if o in old else True for o in tree.origin.tolist()]
+        # The surviving parts keep their colours; a new one takes the first free colour.
+        colours = [old[o].colour_index if o in old else -1 for o in tree.origin.tolist()]
+        free = (c for c in range(1, 2 * len(colours) + 1) if c not in colours)
+        colours = [c if c >= 0 else next(free) for c in colours]
         # A border keeps its Move Cut offset while nothing else moved its faces.
         offsets = [old[o].cut_offset if o in old and kept else 0.0
                    for o, kept in zip(tree.origin.tolist(), same)]
         result = SimpleNamespace(
             labels=tree.labels.astype(np.int32), leaves=tree.leaves.astype(np.int32),
             parent=tree.parent, level=tree.level, joints=joints, names=list(tree.names),
-            n_parts=tree.n_parts, face_area=face_geometry(arrays)[0],
+            n_parts=tree.n_parts, face_area=face_geometry(arrays)[0], colour_index=colours,
             parameters=dict(blend_width=state.blend_width),
             explained_variance_ratio=np.array(state.explained_variance),
             stage_seconds=dict(edit=state.seconds),
@@ -149,7 +153,7 @@ def preview(obj, leaves, tree, corners=None):
     labels = level_one(tree.parent)[leaves].astype(np.int32)
     mesh.attributes[results.PART_ATTRIBUTE].data.foreach_set("value", labels)
     if results.PREV_MATERIAL in mesh.attributes:
-        mesh.polygons.foreach_set("material_index", leaves + state.n_user_slots)
+        results.set_material_indices(mesh, leaves + state.n_user_slots)
     if state.wrote_face_sets and results.FACE_SET in mesh.attributes:
         mesh.attributes[results.FACE_SET].data.foreach_set("value", leaves + 1)
     if state.display == "PARTS":
@@ -209,7 +213,7 @@ def apply_edit(operator, obj, change):
 # writes every output. The slider has no "released" event, so a live cut is finished
 # SETTLE_SECONDS after its last step, or sooner by whatever comes first: another edit,
 # undo or redo (a slider's undo step holds the state at release), saving the file.
-SETTLE_SECONDS = 0.3
+SETTLE_SECONDS = 1.0
 
 
 @dataclass

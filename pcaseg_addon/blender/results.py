@@ -180,6 +180,8 @@ def write(obj, result, arrays, outputs, keep=()):
             faces[parent[n]] += faces[n]
             area_of[parent[n]] += area_of[n]
     total = area.sum() or 1.0
+    colour_index = getattr(result, "colour_index", None)
+    colour_index = range(n_nodes) if colour_index is None else colour_index
     state.parts.clear()
     for n in range(n_nodes):
         part = state.parts.add()
@@ -188,7 +190,8 @@ def write(obj, result, arrays, outputs, keep=()):
         part.level = int(level[n])
         part["name"] = names[n]  # item assignment: no rename callback yet
         part.applied_name = names[n]
-        part.colour = part_colour(n)
+        part.colour_index = int(colour_index[n])
+        part.colour = part_colour(part.colour_index)
         part.n_faces = int(faces[n])
         part.area_fraction = float(min(area_of[n] / total, 1.0))
     for joint in joints:
@@ -304,7 +307,8 @@ def _write_face_maps(obj, state, labels):
 
 
 def _material(name, label):
-    """PCASeg's material for a part name and colour, shared by every object that uses it."""
+    """PCASeg's material for a part name and colour (`label`: part_colour's), shared by
+    every object that uses it."""
     full = MATERIAL_PREFIX + name
     mat = bpy.data.materials.get(full)
     if mat is not None and mat.library is None and mat.get(MATERIAL_MARK) == label:
@@ -328,8 +332,8 @@ def _write_materials(obj, state, labels):
     _write(mesh, PREV_MATERIAL, "INT", previous)
     state.n_user_slots = len(mesh.materials)
     for part in state.parts:
-        mesh.materials.append(_material(part.name, part.label))
-    _set_material_indices(mesh, (labels + state.n_user_slots).astype(np.int32))
+        mesh.materials.append(_material(part.name, part.colour_index))
+    set_material_indices(mesh, (labels + state.n_user_slots).astype(np.int32))
 
 
 def _material_indices(mesh):
@@ -344,7 +348,9 @@ def _material_indices(mesh):
     return previous
 
 
-def _set_material_indices(mesh, values):
+def set_material_indices(mesh, values):
+    """(Through the attribute where Blender has one: Move Cut's live step writes them; the
+    polygons' foreach_set took 21 ms of a 100k-face step.)"""
     if bpy.app.version >= (4, 0, 0):
         attr = mesh.attributes.get("material_index") or mesh.attributes.new(
             "material_index", "INT", "FACE")
@@ -386,7 +392,7 @@ def rename_part(obj, part):
     slot = obj.pcaseg.n_user_slots + part.label
     if PREV_MATERIAL in mesh.attributes and slot < len(mesh.materials) and _is_own(mesh.materials[slot]):
         old = mesh.materials[slot]
-        mesh.materials[slot] = _material(new, part.label)
+        mesh.materials[slot] = _material(new, part.colour_index)
         if old.users == 0:
             bpy.data.materials.remove(old)
     part["name"] = new
@@ -471,7 +477,7 @@ def _clear_materials(obj, state):
     for index in reversed(range(state.n_user_slots, len(mesh.materials))):
         if _is_own(mesh.materials[index]):
             removed.append(mesh.materials.pop(index=index))
-    _set_material_indices(mesh, previous)
+    set_material_indices(mesh, previous)
     if not state.had_material_index:
         _remove(mesh, "material_index")
     _remove(mesh, PREV_MATERIAL)

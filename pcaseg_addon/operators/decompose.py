@@ -44,6 +44,13 @@ class PCASEG_OT_decompose(bpy.types.Operator):
         job.start().wait()
         return self._finish(job, skipped, context)
 
+    def draw(self, context):
+        """The question before hand edits are dropped (Blender before 4.1: a dialog)."""
+        question = getattr(self, "_question", "")
+        if question:
+            self.layout.label(text="Decompose Again?", icon="ERROR")
+            self.layout.label(text=question)
+
     def invoke(self, context, event):
         """The button: run on a worker thread with progress; Esc cancels."""
         if bpy.app.background or context.window is None:  # no event loop to drive a modal
@@ -53,11 +60,12 @@ class PCASEG_OT_decompose(bpy.types.Operator):
         if edited:
             # Ask first; confirmed, it runs to the end without the worker thread.
             wm = context.window_manager
-            if bpy.app.version < (4, 1, 0):  # no title or message before 4.1
-                return wm.invoke_confirm(self, event)
+            question = f"The hand edits of {', '.join(edited)} will be lost"
+            if bpy.app.version < (4, 1, 0):  # invoke_confirm has no title or message yet
+                self._question = question
+                return wm.invoke_props_dialog(self, width=360)
             return wm.invoke_confirm(self, event, title="Decompose Again?", icon="WARNING",
-                                     confirm_text="Decompose",
-                                     message=f"The hand edits of {', '.join(edited)} will be lost")
+                                     confirm_text="Decompose", message=question)
         try:
             self._job = run.Job(objects).start()
         except Exception as exc:

@@ -545,3 +545,27 @@ def test_the_cut_slider_after_other_edits_decompose_and_clear(addon):
     assert bpy.ops.pcaseg.clear() == {"FINISHED"}
     assert obj.pcaseg.cut_offset == 0.0 and not obj.pcaseg.cut_pending
     assert not edits.finish_cut(obj)
+
+
+def test_edits_keep_the_colours_of_the_parts_they_leave(addon):
+    obj = decomposed()
+    obj.pcaseg.display = "PARTS"
+    colours = {p.name: tuple(p.colour) for p in obj.pcaseg.parts}
+    op_merge_two(obj)  # Part 2 goes: Parts 3 and 4 are nodes 2 and 3 now
+    check_consistent(obj)
+    for p in obj.pcaseg.parts:
+        assert tuple(p.colour) == colours[p.name], p.name
+        assert tuple(bpy.data.materials["PCASeg " + p.name].diffuse_color) == pytest.approx(
+            colours[p.name])
+    op_split_cursor(obj)
+    new = obj.pcaseg.parts[obj.pcaseg.active_part]
+    assert new.name not in colours
+    assert tuple(new.colour) not in [tuple(p.colour) for p in obj.pcaseg.parts if p != new]
+    # The viewport's Parts colours follow the parts' own.
+    from pcaseg_addon.blender import display, mesh_data, results
+
+    shown, _ = display.corner_colours(obj, "PARTS")
+    leaves = face_values(obj.data, "pcaseg_leaf")[mesh_data.loop_faces(obj.data)]
+    for p in obj.pcaseg.parts:
+        mine = shown[leaves == p.label]
+        assert np.abs(mine - np.array(results.part_colour(p.colour_index))).min(axis=0).max() < 1e-6

@@ -773,6 +773,43 @@ def edit_move_cut(obj, win, area, region):
     return False
 
 
+def edit_cut_slider(obj, win, area, region):
+    """The results list's Cut slider of Part 3, set step by step as dragging it does (a
+    live re-cut each), a screenshot while live; the undo step its release pushes (a live
+    state) undone and redone; then every output written once the slide settles."""
+    phase = state.setdefault("slider", 0)
+    row = _row(obj, 3)
+    if phase == 0:
+        obj.pcaseg.active_part = row
+        state["slider_leaves"] = _centres(obj, 3)[2].tolist()
+        bpy.ops.ed.undo_push(message="Before the slide")
+        scroll_sidebar(view3d()[3], "WHEELDOWNMOUSE", notches=8)  # the list and the slider
+    elif phase <= 4:
+        obj.pcaseg.cut_offset = -0.2 * phase  # into the body
+    elif phase == 5:
+        _edit_shot("cut-slider-live")
+        status["cut_slider_live"] = bool(obj.pcaseg.cut_pending)
+        bpy.ops.ed.undo_push(message="Cut of Part 3")  # what the slider's release pushes
+    elif phase == 6:
+        bpy.ops.ed.undo()
+    elif phase == 7:
+        obj = bpy.data.objects[state["obj"]]
+        status["cut_slider_undone"] = (not obj.pcaseg.cut_pending and
+                                       _centres(obj, 3)[2].tolist() == state["slider_leaves"])
+        bpy.ops.ed.redo()  # the live state back: finished at once (edits' redo_post)
+    elif not bpy.data.objects[state["obj"]].pcaseg.cut_pending:
+        obj = bpy.data.objects[state["obj"]]
+        status["cut_slider_offset"] = round(obj.pcaseg.parts[row].cut_offset, 3)
+        note("Cut slider: live %s, undone %s, offset %s after redo" % (
+            status["cut_slider_live"], status["cut_slider_undone"], status["cut_slider_offset"]))
+        return True
+    elif phase > 40:
+        note("Cut slider: the live cut was never finished")
+        return True
+    state["slider"] = phase + 1
+    return False
+
+
 def edit_assign(obj, win, area, region):
     """In Edit Mode: select the body's faces around Part 3's border, screenshot, Assign to
     Part (Part 3 active)."""
@@ -856,7 +893,8 @@ def do_ask_before_decompose():
 
 
 EDITS = [("merge", edit_merge), ("split", edit_split), ("move-cut", edit_move_cut),
-         ("assign", edit_assign), ("redecompose", edit_redecompose)]
+         ("cut-slider", edit_cut_slider), ("assign", edit_assign),
+         ("redecompose", edit_redecompose)]
 
 
 def do_edit():

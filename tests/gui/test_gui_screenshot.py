@@ -128,8 +128,11 @@ def test_sidebar_decompose_screenshot(gui_out, blender_binary):
     assert status["f3_decompose"], "F3 search for 'decompose' did not find and run Decompose"
     assert status["f3_clear_in_edit_mode"], "F3 in Edit Mode did not find Clear Decomposition"
     # Each hand edit, pressed as its button does, left the outputs agreeing.
-    assert sorted(status["edits"]) == sorted(["merge", "split", "move-cut", "assign",
-                                              "redecompose"]), status["edits"]
+    assert sorted(status["edits"]) == sorted(["merge", "split", "move-cut", "cut-slider",
+                                              "assign", "redecompose"]), status["edits"]
+    # The Cut slider re-cut live, its undo step undone and redone, finished after redo.
+    assert status["cut_slider_live"] and status["cut_slider_undone"]
+    assert status["cut_slider_offset"] == -0.8, status
     assert all(e["ok"] for e in status["edits"].values()), status["edits"]
     for path in status["edit_screenshots"].values():
         assert Path(path).exists(), path
