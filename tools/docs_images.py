@@ -14,8 +14,8 @@ PNGs in docs/images/:
 - pca-plot.png: the PCA plot image Decompose makes;
 - status-finished.png, status-cancelled.png: the status bar after Decompose and after Esc;
 - edit-1-assign.png, edit-2-move-cut.png, edit-3-redecompose.png: fixing a result by hand
-  (faces selected in Edit Mode with the edit tools in the sidebar, Move Cut while it is
-  dragged, the result after Re-decompose Part).
+  (faces selected in Edit Mode with the edit tools in the sidebar, the Cut slider of a
+  part while it moves, the result after Re-decompose Part).
 """
 
 import argparse
@@ -70,9 +70,9 @@ def main(argv=None):
     _save(_load(gui / "pca-plot.png"), out / "pca-plot.png")
     for name in ("status-finished.png", "status-cancelled.png"):
         _save(_load(gui / name), out / name)
-    # The hand edits: the creature and the sidebar (the header for Move Cut's live text).
+    # The hand edits: the creature and the sidebar (with the Cut slider under the list).
     for shot, name, top, left in (("edit-assign-selected.png", "edit-1-assign.png", 60, 380),
-                                  ("edit-move-cut-live.png", "edit-2-move-cut.png", 0, 0),
+                                  ("edit-cut-slider-live.png", "edit-2-move-cut.png", 60, 380),
                                   ("edit-redecompose.png", "edit-3-redecompose.png", 60, 380)):
         view = _load(gui / shot)
         _save(np.concatenate([view[top:720, left:960], view[top:720, -222:-22]], axis=1),

@@ -224,6 +224,7 @@ class Slide:
     tree: object
     ring: object
     corners: tuple  # display.topology
+    area: np.ndarray  # (m,) face areas
     start: float  # the part's cut_offset at the press
     joint_radius: float
 
@@ -243,11 +244,11 @@ def _slide(obj, node):
     if slide is not None and slide.key == _key(obj, node):
         return slide
     finish_cut(obj)  # another part's live cut first
-    tree = read_tree(obj)
-    ring = editing.rings(surface(obj), tree, node)
+    tree, shape = read_tree(obj), surface(obj)
+    ring = editing.rings(shape, tree, node)
     part = obj.pcaseg.parts[node]
-    slide = Slide(_key(obj, node), tree, ring, display.topology(obj.data), part.cut_offset,
-                  part.joint_radius)
+    slide = Slide(_key(obj, node), tree, ring, display.topology(obj.data), shape.area,
+                  part.cut_offset, part.joint_radius)
     _slides[obj.name_full] = slide
     return slide
 
@@ -268,6 +269,14 @@ def slide_cut(obj, node, offset):
     state = obj.pcaseg
     part = state.parts[node]
     part.cut_offset = offset
+    # The list's figures that change: the part's (with its sub-parts), the body's own.
+    total = slide.area.sum() or 1.0
+    changed = [(part, editing.in_subtree(slide.tree.parent, node)[leaves])]
+    if slide.tree.parent[node] == 0:
+        changed.append((state.parts[0], leaves == 0))
+    for item, faces in changed:
+        item.n_faces = int(faces.sum())
+        item.area_fraction = float(min(slide.area[faces].sum() / total, 1.0))
     # A moved border's joint is measured again when every output is written.
     part.joint_radius = slide.joint_radius if moved == 0 else 0.0
     state.cut_pending = f"moved the cut of {part.name} by {moved:+.2f} radii" if moved else ""
