@@ -783,6 +783,7 @@ def edit_cut_slider(obj, win, area, region):
         obj.pcaseg.active_part = row
         state["slider_leaves"] = _centres(obj, 3)[2].tolist()
         bpy.ops.ed.undo_push(message="Before the slide")
+        scroll_sidebar(view3d()[3], "WHEELUPMOUSE", notches=30)  # from the top:
         scroll_sidebar(view3d()[3], "WHEELDOWNMOUSE", notches=8)  # the list and the slider
     elif phase <= 4:
         obj.pcaseg.cut_offset = -0.2 * phase  # into the body
@@ -807,6 +808,84 @@ def edit_cut_slider(obj, win, area, region):
         note("Cut slider: the live cut was never finished")
         return True
     state["slider"] = phase + 1
+    return False
+
+
+def _button_path(win, area, ui):
+    """The data path of the button under the mouse ('' if none): Blender's own Copy Data
+    Path, the one hit test a script has."""
+    wm = bpy.context.window_manager
+    wm.clipboard = ""
+    try:
+        with override(win, area, ui):
+            bpy.ops.ui.copy_data_path_button()
+    except RuntimeError:
+        return ""
+    return wm.clipboard
+
+
+def edit_cut_slider_drag(obj, win, area, region):
+    """The Cut slider dragged with the mouse, as a user does: found under the list (the
+    mouse moved over it until Copy Data Path names pcaseg.cut_offset), pressed, dragged
+    left over four ticks (each a live re-cut), released. Then one undo must bring back
+    the state before the drag: Blender pushes one undo step per drag, at the release."""
+    ui = view3d()[3]
+    phase = state.setdefault("drag_slider", 0)
+    found = state.get("slider_at")
+    if phase == 0:
+        state["drag_before"] = (_centres(obj, 3)[2].tolist(),
+                                round(obj.pcaseg.cut_offset, 3), obj.pcaseg.hand_edits)
+        bpy.ops.ed.undo_push(message="Before the drag")
+        # Where the slider showed in edit-cut-slider-live.png (the same scroll), then near.
+        x, y = area.x + 1195, area.y + area.height - 555
+        state["slider_tries"] = [(x, y + d) for d in (0, -8, 8, -16, 16, -24, 24, -32, 32)]
+    elif found is None and phase % 2 == 1:
+        if not state["slider_tries"]:
+            status["slider_drag"] = dict(found=False)
+            note("Cut slider drag: the slider was not found under the mouse")
+            return True
+        x, y = state["slider_tries"].pop(0)
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+        state["slider_try"] = (x, y)
+    elif found is None:
+        path = _button_path(win, area, ui)
+        if path.endswith("cut_offset"):
+            state["slider_at"] = state["slider_try"]
+            state["drag_phase0"] = phase
+    else:
+        x, y = found
+        k = phase - state["drag_phase0"]
+        if k == 1:
+            win.event_simulate(type="LEFTMOUSE", value="PRESS", x=x, y=y)
+        elif k <= 6:
+            # (What the events of the tick before did: the first move starts the drag.)
+            status.setdefault("slider_drag_live", []).append(
+                (bool(obj.pcaseg.cut_pending), round(obj.pcaseg.cut_offset, 3)))
+            if k <= 5:
+                win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x - 25 * k, y=y)
+            else:
+                win.event_simulate(type="LEFTMOUSE", value="RELEASE", x=x - 125, y=y)
+        elif k == 7:
+            _edit_shot("cut-slider-drag")
+            state["drag_after"] = round(obj.pcaseg.cut_offset, 3)
+        elif k == 8:
+            with override(win, area, region):
+                bpy.ops.ed.undo()
+        elif k == 9:
+            obj = bpy.data.objects[state["obj"]]
+            now = (_centres(obj, 3)[2].tolist(), round(obj.pcaseg.cut_offset, 3),
+                   obj.pcaseg.hand_edits)
+            status["slider_drag"] = dict(found=True, before=state["drag_before"][1],
+                                         after=state["drag_after"],
+                                         one_undo_restores=now == state["drag_before"])
+            with override(win, area, region):
+                bpy.ops.ed.redo()
+        elif not bpy.data.objects[state["obj"]].pcaseg.cut_pending:
+            obj = bpy.data.objects[state["obj"]]
+            status["slider_drag"]["after_redo"] = round(obj.pcaseg.cut_offset, 3)
+            note("Cut slider drag: %s" % status["slider_drag"])
+            return True
+    state["drag_slider"] = phase + 1
     return False
 
 
@@ -893,8 +972,8 @@ def do_ask_before_decompose():
 
 
 EDITS = [("merge", edit_merge), ("split", edit_split), ("move-cut", edit_move_cut),
-         ("cut-slider", edit_cut_slider), ("assign", edit_assign),
-         ("redecompose", edit_redecompose)]
+         ("assign", edit_assign), ("redecompose", edit_redecompose),
+         ("cut-slider", edit_cut_slider), ("cut-slider-drag", edit_cut_slider_drag)]
 
 
 def do_edit():

@@ -129,10 +129,18 @@ def test_sidebar_decompose_screenshot(gui_out, blender_binary):
     assert status["f3_clear_in_edit_mode"], "F3 in Edit Mode did not find Clear Decomposition"
     # Each hand edit, pressed as its button does, left the outputs agreeing.
     assert sorted(status["edits"]) == sorted(["merge", "split", "move-cut", "cut-slider",
-                                              "assign", "redecompose"]), status["edits"]
+                                              "cut-slider-drag", "assign", "redecompose"]), \
+        status["edits"]
     # The Cut slider re-cut live, its undo step undone and redone, finished after redo.
     assert status["cut_slider_live"] and status["cut_slider_undone"]
     assert status["cut_slider_offset"] == -0.8, status
+    # Dragged with the mouse: live at every step, one undo step for the whole drag.
+    drag = status["slider_drag"]
+    assert drag["found"] and drag["after"] < drag["before"], drag
+    live = status["slider_drag_live"]  # (live cut pending, slider value) each tick
+    assert all(pending for pending, _ in live[2:]), live
+    assert all(a > b for (_, a), (_, b) in zip(live[1:], live[2:])), live  # re-cut each
+    assert drag["one_undo_restores"] and drag["after_redo"] == drag["after"], drag
     assert all(e["ok"] for e in status["edits"].values()), status["edits"]
     for path in status["edit_screenshots"].values():
         assert Path(path).exists(), path
