@@ -182,8 +182,19 @@ def op_redecompose(obj):
     assert bpy.ops.pcaseg.redecompose_part(part=0, depth=1) == {"FINISHED"}
 
 
+def op_slider(obj):
+    """The Cut slider dragged (three live steps), then settled (the timer's call)."""
+    from pcaseg_addon.blender import edits
+
+    node, _ = limb_node(obj, 0, 1)
+    obj.pcaseg.active_part = node
+    for value in (0.3, 0.7, 1.1):
+        obj.pcaseg.cut_offset = value
+    assert edits.finish_cut(obj)
+
+
 OPERATIONS = [op_merge_into_parent, op_merge_two, op_assign, op_assign_new, op_split_cursor,
-              op_split_edges, op_move_out, op_move_in, op_redecompose]
+              op_split_edges, op_move_out, op_move_in, op_slider, op_redecompose]
 IDS = [f.__name__[3:] for f in OPERATIONS]
 
 
@@ -569,3 +580,19 @@ def test_edits_keep_the_colours_of_the_parts_they_leave(addon):
     for p in obj.pcaseg.parts:
         mine = shown[leaves == p.label]
         assert np.abs(mine - np.array(results.part_colour(p.colour_index))).min(axis=0).max() < 1e-6
+
+
+def test_clear_during_a_live_slide_restores_the_mesh_bit_for_bit(addon):
+    obj = limbs_object()
+    obj.pcaseg.depth = 1
+    decorate(obj)
+    bpy.ops.object.mode_set(mode="EDIT")  # (a round trip drops unused UV selection layers)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    before = snapshot(obj)
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    obj.pcaseg.display = "PARTS"
+    node, _ = limb_node(obj, 0, 1)
+    slide(obj, node, 0.5, -0.5)
+    assert obj.pcaseg.cut_pending
+    assert bpy.ops.pcaseg.clear() == {"FINISHED"}
+    assert snapshot(obj) == before
