@@ -76,10 +76,11 @@ def written_outputs(obj):
     return out
 
 
-def write_tree(obj, before, tree, note, active=None):
+def write_tree(obj, before, tree, note, active=None, again=False):
     """Write the edited `tree` (core editing.Tree, made from `before`) onto obj: every
     output again through run.write_result, the report with `note` added. `active`: the
-    node to make the list's active row (a node of the new tree)."""
+    node to make the list's active row (a node of the new tree). `again`: the last edit
+    went on (its note replaced by `note`, still one hand edit)."""
     from ..core.mesh import face_geometry
 
     state = obj.pcaseg
@@ -104,8 +105,8 @@ def write_tree(obj, before, tree, note, active=None):
             parameters=dict(blend_width=state.blend_width),
             explained_variance_ratio=np.array(state.explained_variance),
             stage_seconds=dict(edit=state.seconds),
-            messages=state.report.splitlines() + [BY_HAND + note])
-        edits = state.hand_edits
+            messages=state.report.splitlines()[:-1 if again else None] + [BY_HAND + note])
+        edits = state.hand_edits - (1 if again else 0)
         run.write_result(obj, result, arrays, outputs, keep=KEPT)
         for part, flag, offset in zip(state.parts, expanded, offsets):
             part.expanded, part.cut_offset = flag, offset
@@ -279,7 +280,11 @@ def slide_cut(obj, node, offset):
         item.area_fraction = float(min(slide.area[faces].sum() / total, 1.0))
     # A moved border's joint is measured again when every output is written.
     part.joint_radius = slide.joint_radius if moved == 0 else 0.0
-    state.cut_pending = f"moved the cut of {part.name} by {moved:+.2f} radii" if moved else ""
+    state.cut_pending = _cut_note(part.name, moved) if moved else ""
+
+
+def _cut_note(name, moved):
+    return f"moved the cut of {name} by {moved:+.2f} radii"
 
 
 def finish_cut(obj):
@@ -292,11 +297,25 @@ def finish_cut(obj):
     state = obj.pcaseg
     if not state.cut_pending or not state.has_result:
         return False
+    note, again = state.cut_pending, False
+    # Sliding the same border on (a slider dragged again, or paused for longer than
+    # SETTLE_SECONDS) is the same hand edit: one note with the whole way it moved.
+    name, moved = note[len("moved the cut of "):].rsplit(" by ", 1)
+    last = state.report.splitlines()[-1:] or [""]
+    head = BY_HAND + f"moved the cut of {name} by "
+    if state.hand_edits and last[0].startswith(head) and last[0].endswith(" radii"):
+        try:
+            earlier = float(last[0][len(head):-len(" radii")])
+        except ValueError:
+            earlier = None
+        if earlier is not None:
+            note = _cut_note(name, earlier + float(moved.split()[0]))
+            again = True
     with mesh_data.object_mode(obj):
         tree = read_tree(obj)
         active = active_node(obj)
-        write_tree(obj, tree, editing.tidy(tree.leaves, tree.parent, tree.names),
-                   state.cut_pending, active)
+        write_tree(obj, tree, editing.tidy(tree.leaves, tree.parent, tree.names), note,
+                   active, again)
     return True
 
 

@@ -487,9 +487,11 @@ def test_the_cut_slider_recuts_live_and_every_output_follows(addon):
     # The same as Move Cut by 1.2 radii (the operator takes the same steps).
     obj.select_set(False)  # (Decompose acts on every selected mesh)
     other = decomposed()
-    assert bpy.ops.pcaseg.move_cut(part=node, offset=1.2) == {"FINISHED"}
-    assert np.array_equal(face_values(other.data, "pcaseg_leaf"), face_values(obj.data, "pcaseg_leaf"))
-    assert other.pcaseg.parts[node].cut_offset == pytest.approx(1.2)
+    twin, _ = limb_node(other, 0, 1)  # (bpy 4.2 may number the second one's limbs apart)
+    assert bpy.ops.pcaseg.move_cut(part=twin, offset=1.2) == {"FINISHED"}
+    assert np.array_equal(face_values(other.data, "pcaseg_leaf") == twin,
+                          face_values(obj.data, "pcaseg_leaf") == node)
+    assert other.pcaseg.parts[twin].cut_offset == pytest.approx(1.2)
     # Back to 0: the border is where Decompose put it.
     other.select_set(False)
     obj.select_set(True)
@@ -596,3 +598,18 @@ def test_clear_during_a_live_slide_restores_the_mesh_bit_for_bit(addon):
     assert obj.pcaseg.cut_pending
     assert bpy.ops.pcaseg.clear() == {"FINISHED"}
     assert snapshot(obj) == before
+
+
+def test_sliding_the_same_border_on_is_one_hand_edit(addon):
+    from pcaseg_addon.blender import edits
+
+    obj = decomposed()
+    node, _ = limb_node(obj, 0, 1)
+    slide(obj, node, 0.4)
+    assert edits.finish_cut(obj)  # (a pause longer than SETTLE_SECONDS)
+    slide(obj, node, 0.9)
+    assert edits.finish_cut(obj)
+    name = obj.pcaseg.parts[node].name
+    assert obj.pcaseg.hand_edits == 1
+    assert obj.pcaseg.report.splitlines()[-1] == f"By hand: moved the cut of {name} by +0.90 radii"
+    check_consistent(obj)

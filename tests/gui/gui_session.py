@@ -825,7 +825,7 @@ def _button_path(win, area, ui):
 
 
 def edit_cut_slider_drag(obj, win, area, region):
-    """The Cut slider dragged with the mouse, as a user does: found under the list (the
+    """Part 2's Cut slider dragged with the mouse, as a user does: found under the list (the
     mouse moved over it until Copy Data Path names pcaseg.cut_offset), pressed, dragged
     left over four ticks (each a live re-cut), released. Then one undo must bring back
     the state before the drag: Blender pushes one undo step per drag, at the release."""
@@ -833,7 +833,8 @@ def edit_cut_slider_drag(obj, win, area, region):
     phase = state.setdefault("drag_slider", 0)
     found = state.get("slider_at")
     if phase == 0:
-        state["drag_before"] = (_centres(obj, 3)[2].tolist(),
+        obj.pcaseg.active_part = _row(obj, 2)  # (another part: Part 3's slide goes on)
+        state["drag_before"] = (_centres(obj, 2)[2].tolist(),
                                 round(obj.pcaseg.cut_offset, 3), obj.pcaseg.hand_edits)
         bpy.ops.ed.undo_push(message="Before the drag")
         # Where the slider showed in edit-cut-slider-live.png (the same scroll), then near.
@@ -855,6 +856,9 @@ def edit_cut_slider_drag(obj, win, area, region):
     else:
         x, y = found
         k = phase - state["drag_phase0"]
+        live = bpy.data.objects[state["obj"]].pcaseg
+        status.setdefault("slider_drag_trace", []).append(
+            (k, live.hand_edits, bool(live.cut_pending), round(live.cut_offset, 3)))
         if k == 1:
             win.event_simulate(type="LEFTMOUSE", value="PRESS", x=x, y=y)
         elif k <= 6:
@@ -865,6 +869,7 @@ def edit_cut_slider_drag(obj, win, area, region):
                 win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x - 25 * k, y=y)
             else:
                 win.event_simulate(type="LEFTMOUSE", value="RELEASE", x=x - 125, y=y)
+                win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=max(ui.x - 300, 10), y=y)
         elif k == 7:
             _edit_shot("cut-slider-drag")
             state["drag_after"] = round(obj.pcaseg.cut_offset, 3)
@@ -873,7 +878,7 @@ def edit_cut_slider_drag(obj, win, area, region):
                 bpy.ops.ed.undo()
         elif k == 9:
             obj = bpy.data.objects[state["obj"]]
-            now = (_centres(obj, 3)[2].tolist(), round(obj.pcaseg.cut_offset, 3),
+            now = (_centres(obj, 2)[2].tolist(), round(obj.pcaseg.cut_offset, 3),
                    obj.pcaseg.hand_edits)
             status["slider_drag"] = dict(found=True, before=state["drag_before"][1],
                                          after=state["drag_after"],
