@@ -217,8 +217,9 @@ def smooth_new_borders(surface, before, after, node):
             # A chain between fixed ends (where the untouched border or another part
             # begins), with a band alike on both sides.
             local = boundary.clean_open_borders(local, g, mesh.vertices, surface.centroid,
-                                                surface.normal, surface.area, pairs={(1, 2)},
-                                                reach=SMOOTH_BAND * step)
+                                                surface.normal, surface.area,
+                                                costs=(surface.cost, surface.length),
+                                                pairs={(1, 2)}, reach=SMOOTH_BAND * step)
         after[local == 1] = node
         after[local == 2] = owner
     return after
