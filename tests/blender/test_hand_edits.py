@@ -473,9 +473,12 @@ def slide(obj, node, *values):
 
 def test_the_cut_slider_recuts_live_and_every_output_follows(addon):
     from pcaseg_addon.blender import edits
+    from pcaseg_addon.core import editing
 
     obj = decomposed()
     node, leaves = limb_node(obj, 0, 1)
+    tree = edits.read_tree(obj)
+    expected = editing.move_cut(tree, editing.rings(edits.surface(obj), tree, node), 1.2)
     slide(obj, node, 0.3, 0.6, 0.9, 1.2)
     # Live: the cheap outputs follow at once, the rest when the slide settles.
     _, live = limb_node(obj, 0, 1)
@@ -484,22 +487,14 @@ def test_the_cut_slider_recuts_live_and_every_output_follows(addon):
     check_consistent(obj)
     assert obj.pcaseg.hand_edits == 1 and not obj.pcaseg.cut_pending
     assert obj.pcaseg.cut_offset == pytest.approx(1.2)
-    # The same as Move Cut by 1.2 radii (the operator takes the same steps).
-    obj.select_set(False)  # (Decompose acts on every selected mesh)
-    other = decomposed()
-    twin, _ = limb_node(other, 0, 1)  # (bpy 4.2 may number the second one's limbs apart)
-    assert bpy.ops.pcaseg.move_cut(part=twin, offset=1.2) == {"FINISHED"}
-    assert np.array_equal(face_values(other.data, "pcaseg_leaf") == twin,
-                          face_values(obj.data, "pcaseg_leaf") == node)
-    assert other.pcaseg.parts[twin].cut_offset == pytest.approx(1.2)
-    # Back to 0: the border is where Decompose put it.
-    other.select_set(False)
-    obj.select_set(True)
-    bpy.context.view_layer.objects.active = obj
-    slide(obj, node, 0.5, 0.0)
-    assert edits.finish_cut(obj)
+    # The core's cut of the border by 1.2 radii from where Decompose put it.
+    assert np.array_equal(face_values(obj.data, "pcaseg_leaf"), expected.leaves)
+    # Move Cut takes the same steps: back by 1.2, the border is where Decompose put it.
+    assert bpy.ops.pcaseg.move_cut(part=node, offset=-1.2) == {"FINISHED"}
     check_consistent(obj)
+    assert obj.pcaseg.cut_offset == pytest.approx(0.0)
     assert np.array_equal(face_values(obj.data, "pcaseg_leaf"), leaves)
+    assert obj.pcaseg.hand_edits == 1  # (the same border slid on: one hand edit)
 
 
 def test_the_cut_slider_stops_before_the_part_vanishes(addon):
