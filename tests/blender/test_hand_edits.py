@@ -182,8 +182,19 @@ def op_redecompose(obj):
     assert bpy.ops.pcaseg.redecompose_part(part=0, depth=1) == {"FINISHED"}
 
 
+def op_slider(obj):
+    """The Cut slider dragged (three live steps), then settled (the timer's call)."""
+    from pcaseg_addon.blender import edits
+
+    node, _ = limb_node(obj, 0, 1)
+    obj.pcaseg.active_part = node
+    for value in (0.3, 0.7, 1.1):
+        obj.pcaseg.cut_offset = value
+    assert edits.finish_cut(obj)
+
+
 OPERATIONS = [op_merge_into_parent, op_merge_two, op_assign, op_assign_new, op_split_cursor,
-              op_split_edges, op_move_out, op_move_in, op_redecompose]
+              op_split_edges, op_move_out, op_move_in, op_slider, op_redecompose]
 IDS = [f.__name__[3:] for f in OPERATIONS]
 
 
@@ -408,3 +419,192 @@ def test_creature_edits_agree(addon):
     assert bpy.ops.pcaseg.redecompose_part(part=0, depth=1) == {"FINISHED"}
     check_consistent(obj)
     assert len(obj.pcaseg.parts) == n and obj.pcaseg.hand_edits == 3
+
+
+def test_assign_smooths_the_border_only_where_it_changed(addon):
+    """The selection's saw-toothed outline is redrawn by the automatic clean-up near the
+    edit (as core editing.assign does on the same arrays); faces farther away keep their
+    part bit for bit."""
+    from bench.metrics import SegmentationEvaluator
+    from pcaseg_addon.blender import edits
+    from pcaseg_addon.core import editing
+
+    obj = creature_object(resolution=32)
+    obj.pcaseg.depth = 1
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    tree, surface = edits.read_tree(obj), edits.surface(obj)
+    part = 1
+    inside = tree.leaves == part
+    border = surface.touching(inside, tree.leaves == 0)
+    centre = surface.centroid[np.flatnonzero(border)[0]]
+    ball = np.linalg.norm(surface.centroid - centre, axis=1) < 0.5 * np.sqrt(
+        surface.area[inside].sum() / np.pi)
+    select_faces(obj, ball & (tree.leaves == 0))
+    bpy.ops.object.mode_set(mode="EDIT")  # (Edit Mode may add faces whose corners all are)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    faces = edits.selected_faces(obj)
+    bpy.ops.object.mode_set(mode="EDIT")
+    obj.pcaseg.active_part = part
+    assert bpy.ops.pcaseg.assign_to_part() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    check_consistent(obj)
+    leaves = face_values(obj.data, "pcaseg_leaf")
+    assert np.array_equal(leaves, editing.assign(tree, faces, part, surface=surface).leaves)
+    raw = editing.assign(tree, faces, part).leaves
+    far = ~editing.near_faces(surface, faces,
+                              editing.SMOOTH_REACH * np.median(surface.graph.weight))
+    assert np.array_equal(leaves[far], raw[far]) and not np.array_equal(leaves, raw)
+    evaluator = SegmentationEvaluator(surface.mesh.vertices,
+                                      np.array([p.vertices[:] for p in obj.data.polygons]))
+    jagged = [evaluator.border_jaggedness((x == part).astype(np.int64))[0] for x in (raw, leaves)]
+    assert jagged[1] < jagged[0], jagged
+
+
+# --- Move Cut's slider --------------------------------------------------------------------
+
+def slide(obj, node, *values):
+    """Drag the results list's Cut slider of node through values (each a live step), as
+    the panel does: the active row, then the property."""
+    obj.pcaseg.active_part = node
+    for value in values:
+        obj.pcaseg.cut_offset = value
+        assert obj.pcaseg.parts[node].cut_offset == pytest.approx(value)
+
+
+def test_the_cut_slider_recuts_live_and_every_output_follows(addon):
+    from pcaseg_addon.blender import edits
+    from pcaseg_addon.core import editing
+
+    obj = decomposed()
+    node, leaves = limb_node(obj, 0, 1)
+    tree = edits.read_tree(obj)
+    expected = editing.move_cut(tree, editing.rings(edits.surface(obj), tree, node), 1.2)
+    slide(obj, node, 0.3, 0.6, 0.9, 1.2)
+    # Live: the cheap outputs follow at once, the rest when the slide settles.
+    _, live = limb_node(obj, 0, 1)
+    assert (live != leaves).any() and obj.pcaseg.cut_pending and obj.pcaseg.hand_edits == 0
+    assert edits.finish_cut(obj)  # (the timer's call, SETTLE_SECONDS after the last step)
+    check_consistent(obj)
+    assert obj.pcaseg.hand_edits == 1 and not obj.pcaseg.cut_pending
+    assert obj.pcaseg.cut_offset == pytest.approx(1.2)
+    # The core's cut of the border by 1.2 radii from where Decompose put it.
+    assert np.array_equal(face_values(obj.data, "pcaseg_leaf"), expected.leaves)
+    # Move Cut takes the same steps: back by 1.2, the border is where Decompose put it.
+    assert bpy.ops.pcaseg.move_cut(part=node, offset=-1.2) == {"FINISHED"}
+    check_consistent(obj)
+    assert obj.pcaseg.cut_offset == pytest.approx(0.0)
+    assert np.array_equal(face_values(obj.data, "pcaseg_leaf"), leaves)
+    assert obj.pcaseg.hand_edits == 1  # (the same border slid on: one hand edit)
+
+
+def test_the_cut_slider_stops_before_the_part_vanishes(addon):
+    obj = decomposed()
+    node, _ = limb_node(obj, 0, 1)
+    slide(obj, node, 2.0)
+    obj.pcaseg.cut_offset = 50.0  # beyond the tip: refused, the slider stays
+    assert obj.pcaseg.cut_offset == pytest.approx(2.0)
+    obj.pcaseg.active_part = 0
+    obj.pcaseg.cut_offset = 1.0  # the body has no border: nothing happens
+    assert obj.pcaseg.cut_offset == 0.0
+
+
+def test_undo_of_a_slide_restores_and_redo_finishes_it(addon):
+    obj = decomposed()
+    name = obj.name
+    node, _ = limb_node(obj, 0, 1)
+    bpy.ops.ed.undo_push(message="Decompose")
+    before = snapshot(obj), [(p.name, p.n_faces, p.cut_offset) for p in obj.pcaseg.parts]
+    slide(obj, node, 0.4, 0.8, -0.6)
+    bpy.ops.ed.undo_push(message="Cut")  # what releasing the slider pushes: the live state
+    bpy.ops.ed.undo()
+    obj = bpy.data.objects[name]
+    assert (snapshot(obj), [(p.name, p.n_faces, p.cut_offset) for p in obj.pcaseg.parts]) == before
+    bpy.ops.ed.redo()  # the live state comes back, and is finished at once
+    obj = bpy.data.objects[name]
+    assert not obj.pcaseg.cut_pending and obj.pcaseg.hand_edits == 1
+    check_consistent(obj)
+    assert obj.pcaseg.parts[node].cut_offset == pytest.approx(-0.6)
+
+
+def test_the_cut_slider_after_other_edits_decompose_and_clear(addon):
+    from pcaseg_addon.blender import edits
+
+    obj = decomposed()
+    node, _ = limb_node(obj, 0, 1)
+    slide(obj, node, 0.5)
+    others = [p.label for p in obj.pcaseg.parts if p.label not in (0, node)]
+    # Another edit finishes the live cut first; the untouched border keeps its offset.
+    assert bpy.ops.pcaseg.merge_parts(parts=f"{others[0]} {others[1]}") == {"FINISHED"}
+    check_consistent(obj)
+    assert obj.pcaseg.hand_edits == 2 and "moved the cut" in obj.pcaseg.report
+    node, _ = limb_node(obj, 0, 1)
+    assert obj.pcaseg.parts[node].cut_offset == pytest.approx(0.5)
+    assert all(p.cut_offset == 0 for p in obj.pcaseg.parts if p.label != node)
+    # Sliding on goes on from there.
+    slide(obj, node, 0.8)
+    assert edits.finish_cut(obj)
+    check_consistent(obj)
+    assert bpy.ops.pcaseg.redecompose_part(part=0, depth=1) == {"FINISHED"}
+    node, _ = limb_node(obj, 0, 1)
+    assert obj.pcaseg.parts[node].cut_offset == pytest.approx(0.8)  # its faces did not move
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    assert all(p.cut_offset == 0 for p in obj.pcaseg.parts)
+    slide(obj, node, 0.3)
+    assert bpy.ops.pcaseg.clear() == {"FINISHED"}
+    assert obj.pcaseg.cut_offset == 0.0 and not obj.pcaseg.cut_pending
+    assert not edits.finish_cut(obj)
+
+
+def test_edits_keep_the_colours_of_the_parts_they_leave(addon):
+    obj = decomposed()
+    obj.pcaseg.display = "PARTS"
+    colours = {p.name: tuple(p.colour) for p in obj.pcaseg.parts}
+    op_merge_two(obj)  # Part 2 goes: Parts 3 and 4 are nodes 2 and 3 now
+    check_consistent(obj)
+    for p in obj.pcaseg.parts:
+        assert tuple(p.colour) == colours[p.name], p.name
+        assert tuple(bpy.data.materials["PCASeg " + p.name].diffuse_color) == pytest.approx(
+            colours[p.name])
+    op_split_cursor(obj)
+    new = obj.pcaseg.parts[obj.pcaseg.active_part]
+    assert new.name not in colours
+    assert tuple(new.colour) not in [tuple(p.colour) for p in obj.pcaseg.parts if p != new]
+    # The viewport's Parts colours follow the parts' own.
+    from pcaseg_addon.blender import display, mesh_data, results
+
+    shown, _ = display.corner_colours(obj, "PARTS")
+    leaves = face_values(obj.data, "pcaseg_leaf")[mesh_data.loop_faces(obj.data)]
+    for p in obj.pcaseg.parts:
+        mine = shown[leaves == p.label]
+        assert np.abs(mine - np.array(results.part_colour(p.colour_index))).min(axis=0).max() < 1e-6
+
+
+def test_clear_during_a_live_slide_restores_the_mesh_bit_for_bit(addon):
+    obj = limbs_object()
+    obj.pcaseg.depth = 1
+    decorate(obj)
+    bpy.ops.object.mode_set(mode="EDIT")  # (a round trip drops unused UV selection layers)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    before = snapshot(obj)
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    obj.pcaseg.display = "PARTS"
+    node, _ = limb_node(obj, 0, 1)
+    slide(obj, node, 0.5, -0.5)
+    assert obj.pcaseg.cut_pending
+    assert bpy.ops.pcaseg.clear() == {"FINISHED"}
+    assert snapshot(obj) == before
+
+
+def test_sliding_the_same_border_on_is_one_hand_edit(addon):
+    from pcaseg_addon.blender import edits
+
+    obj = decomposed()
+    node, _ = limb_node(obj, 0, 1)
+    slide(obj, node, 0.4)
+    assert edits.finish_cut(obj)  # (a pause longer than SETTLE_SECONDS)
+    slide(obj, node, 0.9)
+    assert edits.finish_cut(obj)
+    name = obj.pcaseg.parts[node].name
+    assert obj.pcaseg.hand_edits == 1
+    assert obj.pcaseg.report.splitlines()[-1] == f"By hand: moved the cut of {name} by +0.90 radii"
+    check_consistent(obj)

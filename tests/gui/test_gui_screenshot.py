@@ -128,8 +128,21 @@ def test_sidebar_decompose_screenshot(gui_out, blender_binary):
     assert status["f3_decompose"], "F3 search for 'decompose' did not find and run Decompose"
     assert status["f3_clear_in_edit_mode"], "F3 in Edit Mode did not find Clear Decomposition"
     # Each hand edit, pressed as its button does, left the outputs agreeing.
-    assert sorted(status["edits"]) == sorted(["merge", "split", "move-cut", "assign",
-                                              "redecompose"]), status["edits"]
+    assert sorted(status["edits"]) == sorted(["merge", "split", "move-cut", "cut-slider",
+                                              "cut-slider-drag", "assign", "redecompose"]), \
+        status["edits"]
+    # The Cut slider re-cut live, its undo step undone and redone, finished after redo.
+    assert status["cut_slider_live"] and status["cut_slider_undone"]
+    assert status["cut_slider_offset"] == -0.8, status
+    # Dragged with the mouse: live at every step, one undo step for the whole drag.
+    drag = status["slider_drag"]
+    assert drag["found"] and drag["after"] < drag["before"], drag
+    live = status["slider_drag_live"]  # (live cut pending, slider value) each tick
+    assert all(pending for pending, _ in live[2:]), live
+    # (Blender's drag starts past a threshold: the first moves change the value little.)
+    assert all(a >= b for (_, a), (_, b) in zip(live, live[1:])), live
+    assert live[-3][1] > live[-2][1] > live[-1][1], live  # a re-cut at each move
+    assert drag["one_undo_restores"] and drag["after_redo"] == drag["after"], drag
     assert all(e["ok"] for e in status["edits"].values()), status["edits"]
     for path in status["edit_screenshots"].values():
         assert Path(path).exists(), path
