@@ -110,19 +110,33 @@ class PCASEG_UL_parts(bpy.types.UIList):
         split.label(text=f"{100 * item.area_fraction:.1f}%")
 
     def filter_items(self, context, data, propname):
-        """Hide the sub-parts of folded nodes (and, with a name filter, non-matching ones)."""
+        """Hide the sub-parts of folded nodes (and, with a name filter, non-matching ones);
+        each node's sub-parts are shown right under it."""
         parts = getattr(data, propname)
         shown = [True] * len(parts)
+        children = [[] for _ in parts]
         for i, part in enumerate(parts):  # parents come before their children
             p = part.parent
             if 0 < p < len(parts):
                 shown[i] = shown[p] and parts[p].expanded
+                children[p].append(i)
         flags = [self.bitflag_filter_item if s else 0 for s in shown]
         if self.filter_name:
             by_name = bpy.types.UI_UL_list.filter_items_by_name(
                 self.filter_name, self.bitflag_filter_item, parts, "name")
             flags = [f & n for f, n in zip(flags, by_name)]
-        return flags, []
+        # Nodes are numbered level by level (the level-1 parts first, as in the part
+        # attribute); the list shows them depth first, Part 1.1 under Part 1.
+        roots = [i for i, part in enumerate(parts) if not 0 < part.parent < len(parts)]
+        order, stack = [], roots[::-1]
+        while stack:
+            i = stack.pop()
+            order.append(i)
+            stack.extend(children[i][::-1])
+        new_index = [0] * len(parts)
+        for position, i in enumerate(order):
+            new_index[i] = position
+        return flags, new_index
 
 
 class PCASEG_PT_results(_PCASegPanel, bpy.types.Panel):

@@ -147,8 +147,15 @@ def test_results_list_folds_sub_parts(tree):
         bitflag_filter_item = 1 << 30
 
     parts = tree.pcaseg.parts
-    flags, order = PCASEG_UL_parts.filter_items(Stub(), bpy.context, tree.pcaseg, "parts")
-    assert all(flags) and order == []
+    flags, new_index = PCASEG_UL_parts.filter_items(Stub(), bpy.context, tree.pcaseg, "parts")
+    assert all(flags)
+    # Depth first: every node right under its parent or under an earlier sibling's subtree.
+    shown = sorted(range(len(parts)), key=new_index.__getitem__)
+    assert shown[0] == 0 and sorted(new_index) == list(range(len(parts)))
+    for above, below in zip(shown, shown[1:]):
+        p = parts[below]
+        assert p.parent == above or p.parent <= 0 or _ancestor(parts, parts[above], p.parent)
+    assert any(p.level > 1 for p in parts)
     split = next(p for p in parts if p.level == 1 and any(q.parent == p.label for q in parts))
     split.expanded = False
     flags, _ = PCASEG_UL_parts.filter_items(Stub(), bpy.context, tree.pcaseg, "parts")
