@@ -82,7 +82,7 @@ class _Graph:
         n = len(vertices)
         self.matrix = sp.csr_matrix((np.r_[self.length, self.length], (np.r_[a, b], np.r_[b, a])),
                                     shape=(n, n))
-        self.face_area, _, _ = face_geometry(mesh)
+        self.face_area, self.face_centroid, _ = face_geometry(mesh)
         self.corner_face = mesh.corner_face
         self.corner_vertex = corner_vertex
 
@@ -472,14 +472,15 @@ def _mirror_plane(graph, vertex_node, iterations=4, sample=4000):
     points = graph.vertices[vertex_node >= 0]
     if len(points) < 10 or not len(graph.length) or graph.face_area.sum() <= 0:
         return None
-    mesh = PolygonMesh(graph.vertices, graph.corner_vertex,
-                       np.r_[0, np.cumsum(np.bincount(graph.corner_face))])
-    area, centroid, _ = face_geometry(mesh)
+    area, centroid = graph.face_area, graph.face_centroid
     centre = area @ centroid / area.sum()
     rel = centroid - centre
     axes = np.linalg.eigh((rel * area[:, None]).T @ rel)[1]
     probe = points[::max(1, len(points) // sample)]
-    tree = cKDTree(points)
+    # A mirror image far from the surface (the wrong principal planes) visits much of the
+    # tree; without shrinking each node's box to its points, and split at the middle, the
+    # tree answers the same 3-5 times faster (0.26 s of 15 lookups at 300k faces, not 1.2).
+    tree = cKDTree(points, balanced_tree=False, compact_nodes=False)
     edge = float(graph.length.mean())
 
     def score(n, d):
