@@ -479,7 +479,7 @@ def _mirror_plane(graph, vertex_node, iterations=4, sample=4000):
     probe = points[::max(1, len(points) // sample)]
     # A mirror image far from the surface (the wrong principal planes) visits much of the
     # tree; without shrinking each node's box to its points, and split at the middle, the
-    # tree answers the same 3-5 times faster (0.26 s of 15 lookups at 300k faces, not 1.2).
+    # tree answers the same 3-5 times faster (its 15 lookups at 300k faces: 0.3 s, not 1.1).
     tree = cKDTree(points, balanced_tree=False, compact_nodes=False)
     edge = float(graph.length.mean())
 
