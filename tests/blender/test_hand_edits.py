@@ -274,8 +274,8 @@ def test_undo_restores_the_state_before(addon, operation):
     assert obj.pcaseg.hand_edits == 0
 
 
-@pytest.mark.parametrize("operation", OPERATIONS, ids=IDS)
-def test_clear_after_edits_restores_the_mesh_bit_for_bit(addon, operation):
+def decomposed_with_user_data():
+    """The limbs with the user's own data on them, decomposed; and their snapshot before."""
     obj = limbs_object()
     obj.pcaseg.depth = 1
     decorate(obj)
@@ -283,6 +283,12 @@ def test_clear_after_edits_restores_the_mesh_bit_for_bit(addon, operation):
     bpy.ops.object.mode_set(mode="OBJECT")
     before = snapshot(obj)
     assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    return obj, before
+
+
+@pytest.mark.parametrize("operation", OPERATIONS, ids=IDS)
+def test_clear_after_edits_restores_the_mesh_bit_for_bit(addon, operation):
+    obj, before = decomposed_with_user_data()
     operation(obj)
     check_consistent(obj)
     bpy.ops.object.mode_set(mode="OBJECT")
@@ -580,13 +586,7 @@ def test_edits_keep_the_colours_of_the_parts_they_leave(addon):
 
 
 def test_clear_during_a_live_slide_restores_the_mesh_bit_for_bit(addon):
-    obj = limbs_object()
-    obj.pcaseg.depth = 1
-    decorate(obj)
-    bpy.ops.object.mode_set(mode="EDIT")  # (a round trip drops unused UV selection layers)
-    bpy.ops.object.mode_set(mode="OBJECT")
-    before = snapshot(obj)
-    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    obj, before = decomposed_with_user_data()
     obj.pcaseg.display = "PARTS"
     node, _ = limb_node(obj, 0, 1)
     slide(obj, node, 0.5, -0.5)
