@@ -49,7 +49,7 @@ def edge_cut_costs(graph, vertices, centroid, normal, tick=None):
     """Cost of cutting along the mesh edge shared by each dual edge: its length, made
     cheaper where the two faces meet in a concave crease."""
     tick = tick or _no_tick
-    length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+    length = graph.edge_length(vertices)
     tick()
     na, nb = normal[graph.face_a], normal[graph.face_b]
     tick()

@@ -26,6 +26,10 @@ class DualGraph:
     def components(self):
         return csgraph.connected_components(self.matrix, directed=False)
 
+    def edge_length(self, vertices):
+        """(d,) length of the mesh edge each dual edge crosses, with these vertices."""
+        return np.linalg.norm(vertices[self.vertex_a] - vertices[self.vertex_b], axis=1)
+
 
 def _no_tick():
     pass

@@ -325,7 +325,7 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
     tracker.beat()
     mid = 0.5 * (vertices[graph.vertex_a] + vertices[graph.vertex_b])
     tracker.beat()
-    length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+    length = graph.edge_length(vertices)
     tracker.beat()
     fingers = []
     if depth >= 2:
@@ -378,7 +378,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         if params["cut"] == "neck":
             # A region that spilled into the body (its border is long for its area) is cut
             # back to its neck; regions that already look like limbs are left alone.
-            length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+            length = graph.edge_length(vertices)
             tracker.beat()
             limit = params["max_border_ratio"] or np.inf
             left = area_orig[~np.any(hoods, axis=0)].sum() if hoods else area_orig.sum()
@@ -526,7 +526,7 @@ def drop_unattached_parts(labels, graph, vertices, area, max_ratio):
     above max_ratio). A limb joins the body through a neck (a cylinder of length l and
     radius r scores 2*pi*r/l, a head under 1), while the rim of a cup, a table top's
     corner or a wide shallow bump scores far higher (a flat disc 4*pi)."""
-    length = np.linalg.norm(vertices[graph.vertex_a] - vertices[graph.vertex_b], axis=1)
+    length = graph.edge_length(vertices)
     la, lb = labels[graph.face_a], labels[graph.face_b]
     k = int(labels.max())
     differs = la != lb
