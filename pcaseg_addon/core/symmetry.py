@@ -52,9 +52,10 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     centre = w @ centroid
     rel = centroid - centre
     _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
-    tree = quietly(tick, cKDTree, centroid)
+    # Unshrunk nodes split at the middle: built 1.3x faster, the same answers (as for the
+    # rig's mirror plane, where far lookups got 3-5x faster).
+    tree = quietly(tick, cKDTree, centroid, balanced_tree=False, compact_nodes=False)
     query = functools.partial(nearest_in_chunks, tree, workers=workers, tick=tick)
-    spacing = np.maximum(query(centroid, k=2)[0][:, 1], 1e-300)
     planes = [np.r_[normal, normal @ centre] for normal in axes.T]
 
     # Looking up mirror images that lie far from the surface is slow (0.7-1.1 s a plane on
@@ -62,13 +63,17 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     # planes first. Only planes within SAMPLE_MARGIN of the best sampled mean gap are looked
     # up in full (a mirror plane's gap is about the spacing, the others' many times it),
     # and none is when each of those fails the test on the sample by SAMPLE_MARGIN.
+    # The spacing of the sample first: an asymmetric mesh stops here, before every face's
+    # (1.1M faces: 2 s) is looked up.
     sample = np.arange(0, len(centroid), max(1, len(centroid) // SAMPLE_FACES))
-    sampled = [_mirror_gap(query, centroid[sample], w[sample], spacing[sample], plane)
+    sample_spacing = _spacing(query, centroid[sample])
+    sampled = [_mirror_gap(query, centroid[sample], w[sample], sample_spacing, plane)
                for plane in planes]
     best_mean = min(mean for mean, _ in sampled)
     near = [i for i, (mean, _) in enumerate(sampled) if mean <= SAMPLE_MARGIN * best_mean]
     if all(sampled[i][1] > SAMPLE_MARGIN * tolerance for i in near):
         return None, None
+    spacing = _spacing(query, centroid)
 
     # In full, each face's mirror image is first looked up only within the tolerance (a
     # bounded query is fast however far the image lies), which decides the test; the
@@ -100,6 +105,11 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     if not passes[best]:
         return None, None
     return planes[best], nearest[best]
+
+
+def _spacing(query, points):
+    """Each point's distance to the nearest other centroid (not below 1e-300)."""
+    return np.maximum(query(points, k=2)[0][:, 1], 1e-300)
 
 
 def _mirror_gap(query, points, weight, spacing, plane):
