@@ -137,7 +137,12 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
         return
     radius = length[border].sum() / (2 * np.pi)
     movable = (labels == part) | (labels == 0)
-    sub = graph.restricted(movable)
+    keep = movable[fa] & movable[fb]
+    sub = sp.csr_matrix(
+        (np.r_[graph.weight[keep], graph.weight[keep]],
+         (np.r_[fa[keep], fb[keep]], np.r_[fb[keep], fa[keep]])),
+        shape=(m, m),
+    )
     seeds = np.unique(np.r_[fa[border], fb[border]])
     reach = band_width * radius
     tick()
@@ -208,8 +213,6 @@ def _shortest_loop(sheets, sources, nv, tick=_no_tick):
     Each Dijkstra from a source a also bounds every other source's loop from below,
     d(s, s') >= |d(a, s') - d(a, s)| (triangle inequality), so only the sources whose bound
     does not exceed the best loop so far are searched from: typically a tenth of them.
-    Each search after the first stops at the best loop so far (a longer loop is of no
-    use); a node it did not reach is then at least that far, which still bounds.
     """
     n = len(sources)
     loop = np.full(n, np.inf)
@@ -218,9 +221,8 @@ def _shortest_loop(sheets, sources, nv, tick=_no_tick):
     best_len, preds = np.inf, {}
     i = n // 2
     while True:
-        limit = best_len * (1 + 1e-9)
         d, p = csgraph.dijkstra(sheets, directed=True, indices=int(sources[i]),
-                                return_predecessors=True, limit=limit)
+                                return_predecessors=True)
         tick()
         done[i] = True
         loop[i] = d[sources[i] + nv]
@@ -228,8 +230,6 @@ def _shortest_loop(sheets, sources, nv, tick=_no_tick):
             best_len, preds = loop[i], {i: p}
         elif loop[i] == best_len:
             preds[i] = p
-        if np.isfinite(limit):
-            d = np.minimum(d, limit)  # beyond the limit: at least the limit away
         with np.errstate(invalid="ignore"):
             lower = np.abs(d[sources + nv] - d[sources])
         lower[np.isnan(lower)] = 0.0  # both unreachable from here: no bound
@@ -258,8 +258,11 @@ def _edges_along(a, b, step_a, step_b, n):
 
 
 def _face_subgraph(graph, mask, m, blocked=None):
-    """The dual edges between faces in `mask`, but the `blocked` ones (for components)."""
-    return graph.restricted(mask, None if blocked is None else ~blocked)
+    keep = mask[graph.face_a] & mask[graph.face_b]
+    if blocked is not None:
+        keep &= ~blocked
+    a, b = graph.face_a[keep], graph.face_b[keep]
+    return sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(m, m)).tocsr()
 
 
 def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
@@ -277,7 +280,12 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
     start = int(starts.min())
     walkable = band | outside
     walkable[start] = True
-    seam_graph = graph.restricted(walkable, usable)
+    seam_edges = usable & walkable[fa] & walkable[fb]
+    seam_graph = sp.csr_matrix(
+        (np.r_[graph.weight[seam_edges], graph.weight[seam_edges]],
+         (np.r_[fa[seam_edges], fb[seam_edges]], np.r_[fb[seam_edges], fa[seam_edges]])),
+        shape=(m, m),
+    )
     tick()
     dist, pred = csgraph.dijkstra(seam_graph, directed=True, indices=start,
                                   return_predecessors=True)
@@ -415,7 +423,10 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     a_label, b_label = labels[fa[edges[0]]], labels[fb[edges[0]]]
     low, high = min(a_label, b_label), max(a_label, b_label)
     movable = (labels == low) | (labels == high)
-    sub = graph.restricted(movable)
+    keep = movable[fa] & movable[fb]
+    sub = sp.csr_matrix(
+        (np.r_[graph.weight[keep], graph.weight[keep]],
+         (np.r_[fa[keep], fb[keep]], np.r_[fb[keep], fa[keep]])), shape=(m, m))
     tick()
     if reach is None:
         reach = CHAIN_BAND * band_width * length[edges].sum() / (2 * np.pi)

@@ -38,47 +38,6 @@ class DualGraph:
         self._edge_length = (vertices, length)
         return length
 
-    def restricted(self, faces=None, edges=None, weight=None):
-        """The (m, m) adjacency of the dual edges whose two faces are both in `faces` (a
-        boolean mask) and which are in `edges` (a boolean mask over dual edges), weighted by
-        `weight` (per dual edge; default the graph's own weights).
-
-        The same matrix as sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a]))) over
-        those edges, entry for entry (so Dijkstra's ties go the same way), taken from the
-        graph's matrix in O(edges) instead of sorting them again (at 1M faces 0.1-0.2 s a
-        matrix, a dozen matrices a decomposition)."""
-        matrix = self.matrix
-        keep = np.ones(len(matrix.indices), bool)
-        if faces is not None:
-            keep &= np.repeat(faces, np.diff(matrix.indptr))
-            keep &= faces[matrix.indices]
-        entry_edge = self._entry_edge()
-        if edges is not None:
-            keep &= edges[entry_edge]
-        counts = np.r_[0, np.cumsum(keep)]
-        indptr = counts[matrix.indptr].astype(matrix.indptr.dtype)
-        indices = matrix.indices[keep]
-        data = matrix.data[keep] if weight is None else np.asarray(weight)[entry_edge[keep]]
-        out = sp.csr_matrix((data, indices, indptr), shape=matrix.shape)
-        out.has_sorted_indices = True
-        return out
-
-    def _entry_edge(self):
-        """For every stored entry of `matrix`, the dual edge it stands for."""
-        cached = self.__dict__.get("_entry_edges")
-        if cached is None:
-            d = len(self.face_a)
-            ids = np.arange(d, dtype=np.int64)
-            # Built as the matrix was (pairs are unique), so its entries line up with it.
-            order = sp.csr_matrix((np.r_[ids, ids] + 1, (np.r_[self.face_a, self.face_b],
-                                                         np.r_[self.face_b, self.face_a])),
-                                  shape=self.matrix.shape)
-            if (len(order.indices) != len(self.matrix.indices)
-                    or not np.array_equal(order.indices, self.matrix.indices)):
-                raise ValueError("the dual graph's matrix does not match its edges")
-            cached = self._entry_edges = order.data - 1
-        return cached
-
 
 def _no_tick():
     pass

@@ -279,7 +279,11 @@ class Surface:
 
     def restricted(self, mask):
         """Symmetric weighted face adjacency with only edges inside mask."""
-        return self.graph.restricted(mask)
+        g = self.graph
+        keep = mask[g.face_a] & mask[g.face_b]
+        a, b, w = g.face_a[keep], g.face_b[keep], g.weight[keep]
+        m = self.n_faces
+        return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(m, m))
 
     def touching(self, a, b):
         """(m,) faces in mask a that share an edge with a face in mask b."""

@@ -94,7 +94,8 @@ def merge_tree(face_a, face_b, c1, tick=None):
     by_level = np.argsort(saddle_rank, kind="stable")
     ea, eb, saddle_rank = ea[by_level], eb[by_level], saddle_rank[by_level]
     tick()
-    order_desc = np.argsort(rank)  # face of each rank
+    order_desc = np.empty_like(rank)  # face of each rank: rank is a permutation
+    order_desc[rank] = np.arange(len(rank))
     tick()
     saddle = c1[order_desc[saddle_rank]] if len(saddle_rank) else np.zeros(0)
 

@@ -104,10 +104,7 @@ def test_shortest_loop_is_the_argmin_over_every_source():
         got, length, pred = boundary._shortest_loop(sheets, sources, nv)
         assert got == best and (length == loop[best] or not np.isfinite(loop[best]))
         if np.isfinite(loop[best]):
-            # The search stopped at the best loop: the same tree up to its length (many
-            # exact ties here, so Dijkstra's tie-breaks are checked too).
-            near = d[best] <= loop[best]
-            assert np.array_equal(pred[near], p[best][near])
+            assert np.array_equal(pred, p[best])
 
 
 def _graph(c):
