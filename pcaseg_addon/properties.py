@@ -140,8 +140,12 @@ class PCASegSettings(bpy.types.PropertyGroup):
         step=5, precision=2, options=set(),
         description="Slide the active part's border along the part, in radii of the ring "
         "where it meets its parent: + towards the tip, - into the parent (re-cut live)")
-    # The note of a Move Cut shown live but not yet written to every output ("": none).
-    cut_pending: StringProperty(options={"HIDDEN"})
+    # A live Move Cut: the radii it has moved cut_part's border, not yet written to every
+    # output (0: none); cut_moved: how far the last written Move Cut moved it in all (a
+    # border slid on is one hand edit, its note the whole way).
+    cut_pending: FloatProperty(options={"HIDDEN"})
+    cut_part: StringProperty(options={"HIDDEN"})
+    cut_moved: FloatProperty(options={"HIDDEN"})
     # Changes whenever a result is written or cleared (what a live Move Cut keeps is
     # valid as long as it does not).
     result_stamp: IntProperty(options={"HIDDEN"})

@@ -280,10 +280,10 @@ def slide_cut(obj, node, offset):
         item.area_fraction = float(min(slide.area[faces].sum() / total, 1.0))
     # A moved border's joint is measured again when every output is written.
     part.joint_radius = slide.joint_radius if moved == 0 else 0.0
-    state.cut_pending = _cut_note(part.name, moved) if moved else ""
+    state.cut_pending, state.cut_part = moved, part.name
 
 
-def _cut_note(name, moved):
+def cut_note(name, moved):
     return f"moved the cut of {name} by {moved:+.2f} radii"
 
 
@@ -297,25 +297,19 @@ def finish_cut(obj):
     state = obj.pcaseg
     if not state.cut_pending or not state.has_result:
         return False
-    note, again = state.cut_pending, False
     # Sliding the same border on (a slider dragged again, or paused for longer than
-    # SETTLE_SECONDS) is the same hand edit: one note with the whole way it moved.
-    name, moved = note[len("moved the cut of "):].rsplit(" by ", 1)
+    # SETTLE_SECONDS) is the same hand edit: one note with the whole way it moved. It is,
+    # if the report still ends with the note of the last Move Cut, which was of this part.
+    name, moved = state.cut_part, state.cut_pending
     last = state.report.splitlines()[-1:] or [""]
-    head = BY_HAND + f"moved the cut of {name} by "
-    if state.hand_edits and last[0].startswith(head) and last[0].endswith(" radii"):
-        try:
-            earlier = float(last[0][len(head):-len(" radii")])
-        except ValueError:
-            earlier = None
-        if earlier is not None:
-            note = _cut_note(name, earlier + float(moved.split()[0]))
-            again = True
+    again = bool(state.hand_edits) and last[0] == BY_HAND + cut_note(name, state.cut_moved)
+    total = moved + (state.cut_moved if again else 0.0)
     with mesh_data.object_mode(obj):
         tree = read_tree(obj)
         active = active_node(obj)
-        write_tree(obj, tree, editing.tidy(tree.leaves, tree.parent, tree.names), note,
-                   active, again)
+        write_tree(obj, tree, editing.tidy(tree.leaves, tree.parent, tree.names),
+                   cut_note(name, total), active, again)
+    state.cut_pending, state.cut_moved = 0.0, total
     return True
 
 

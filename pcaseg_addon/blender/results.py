@@ -440,7 +440,8 @@ def clear(obj, keep=()):
     state.parts.clear()
     state.has_result = False
     state.hand_edits = 0
-    state.cut_pending = ""
+    state.cut_pending = state.cut_moved = 0.0
+    state.cut_part = ""
     state.result_stamp += 1
     state.wrote_face_sets = False
     state.report = ""

@@ -37,7 +37,7 @@ class PCASEG_OT_move_cut(bpy.types.Operator):
                 edits.finish_cut(obj)
                 start = obj.pcaseg.parts[node].cut_offset
                 edits.slide_cut(obj, node, start + self.offset)
-                note = obj.pcaseg.cut_pending
+                note = edits.cut_note(obj.pcaseg.cut_part, obj.pcaseg.cut_pending)
                 if not edits.finish_cut(obj):
                     return {"CANCELLED"}
         except MeshError as exc:

@@ -110,6 +110,9 @@ def test_sidebar_decompose_screenshot(gui_out, blender_binary):
             rc = "timeout after %d s" % TIMEOUT
     log_text = log_path.read_text(encoding="utf-8", errors="replace")
     print(log_text)
+    crash = profile / "tmp" / "blender.crash.txt"
+    if crash.exists():  # Blender's own backtrace: the only clue to a crash on a CI machine
+        print("---- %s ----\n%s" % (crash, crash.read_text(encoding="utf-8", errors="replace")))
     print("GUI session: %.1f s, output in %s" % (time.time() - t0, gui_out))
 
     errors = [m.group(0) for m in PYTHON_ERROR.finditer(log_text)]
