@@ -6,7 +6,7 @@ it are no faster than one, and a thread that waits on it cannot report progress 
 So the patch graph's two multi-source Dijkstras, its scale row and the parts' border
 clean-ups (Cores.map, Cores.start) run in workers. numpy's sorts, scipy's sparse products
 and cKDTree do release the GIL, so the smoothing (beside the edge sort) and the mirror
-test (beside the protrusion) run on threads (Cores.beside), and one long sort or matrix
+test (beside the labelling) run on threads (Cores.beside), and one long sort or matrix
 build runs on a thread while the caller reports (quietly).
 
 Workers are forked from the caller (concurrent.futures' ProcessPoolExecutor with the

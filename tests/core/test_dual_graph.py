@@ -37,3 +37,13 @@ def test_a_flipped_face_is_inconsistent_and_orient_normals_turns_it_outwards():
     outward = np.einsum("ij,ij->i", oriented, centroid)
     assert np.all(outward > 0)
     np.testing.assert_allclose(-oriented[1], normal[1])
+
+
+def test_edge_lengths_are_kept_for_the_same_vertices_only():
+    graph, *_ = _graph(TETRA_F)
+    mesh, _ = prepare_mesh(TETRA_V, TETRA_F)
+    length = graph.edge_length(mesh.vertices)
+    np.testing.assert_allclose(length, np.sqrt(8.0))  # every edge of this tetrahedron
+    assert graph.edge_length(mesh.vertices) is length and not length.flags.writeable
+    bigger = graph.edge_length(2.0 * mesh.vertices)
+    np.testing.assert_allclose(bigger, 2.0 * np.sqrt(8.0))
