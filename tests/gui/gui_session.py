@@ -27,6 +27,7 @@ Any Python error is printed with its traceback (the test fails on it) and
 recorded in status.json; a watchdog quits after --timeout seconds.
 """
 
+import faulthandler
 import json
 import os
 import shutil
@@ -36,6 +37,9 @@ import time
 import traceback
 
 import bpy
+
+# On a crash, Python's stack of every thread (the Job's worker too) beside Blender's own.
+faulthandler.enable(all_threads=True)
 
 ARGS = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 

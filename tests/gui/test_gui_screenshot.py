@@ -99,22 +99,20 @@ def test_sidebar_decompose_screenshot(gui_out, blender_binary):
         "--python-exit-code", "1", "--python", str(SESSION),
         "--", "--out", str(gui_out), "--module", ADDON_SRC.name, "--timeout", str(TIMEOUT - 60),
     ]
-    log_path = gui_out / "blender.log"
-    t0 = time.time()
-    with open(log_path, "w") as log:
-        try:
-            proc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
-                                  stdin=subprocess.DEVNULL, timeout=TIMEOUT, cwd=str(gui_out))
-            rc = proc.returncode
-        except subprocess.TimeoutExpired:
-            rc = "timeout after %d s" % TIMEOUT
-    log_text = log_path.read_text(encoding="utf-8", errors="replace")
-    print(log_text)
-    crash = profile / "tmp" / "blender.crash.txt"
-    if crash.exists():  # Blender's own backtrace: the only clue to a crash on a CI machine
-        print("---- %s ----\n%s" % (crash, crash.read_text(encoding="utf-8", errors="replace")))
-    print("GUI session: %.1f s, output in %s" % (time.time() - t0, gui_out))
+    rc, log_text = _run_session(cmd, env, gui_out, profile)
+    if rc in (139, -11):
+        # Debian's Blender 3.4 under Xvfb has crashed (SIGSEGV) once in this session on a
+        # CI machine, at a step that passed on every run since (12 whole sessions, 30 cycles
+        # of that step alone): the backtrace is printed and kept, and the session runs once
+        # more. A crash that comes back fails the test.
+        kept = gui_out / "blender-crash-first-run.log"
+        kept.write_text(log_text, encoding="utf-8")
+        print("GUI session: Blender crashed (exit %s), log kept in %s; running it once more"
+              % (rc, kept))
+        (gui_out / "status.json").unlink(missing_ok=True)
+        rc, log_text = _run_session(cmd, env, gui_out, profile)
 
+    log_path = gui_out / "blender.log"
     errors = [m.group(0) for m in PYTHON_ERROR.finditer(log_text)]
     status_path = gui_out / "status.json"
     status = json.loads(status_path.read_text()) if status_path.exists() else {}
@@ -190,3 +188,24 @@ def test_error_pattern_catches_python_errors():
         assert PYTHON_ERROR.search(line), line
     for line in ignored:
         assert not PYTHON_ERROR.search(line), line
+
+
+def _run_session(cmd, env, gui_out, profile):
+    """Run the GUI session; (exit code, log). Blender's own backtrace is added to the log."""
+    log_path = gui_out / "blender.log"
+    crash = profile / "tmp" / "blender.crash.txt"
+    crash.unlink(missing_ok=True)
+    t0 = time.time()
+    with open(log_path, "w") as log:
+        try:
+            proc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                  stdin=subprocess.DEVNULL, timeout=TIMEOUT, cwd=str(gui_out))
+            rc = proc.returncode
+        except subprocess.TimeoutExpired:
+            rc = "timeout after %d s" % TIMEOUT
+    log_text = log_path.read_text(encoding="utf-8", errors="replace")
+    if crash.exists():  # the only clue to a crash on a CI machine
+        log_text += "\n---- %s ----\n%s" % (crash, crash.read_text(encoding="utf-8", errors="replace"))
+    print(log_text)
+    print("GUI session: %.1f s, exit %s, output in %s" % (time.time() - t0, rc, gui_out))
+    return rc, log_text
