@@ -21,6 +21,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
+from .cores import quietly
 
 # Band half-width, in units of the part's radius at its border.
 DEFAULT_BAND_WIDTH = PRESETS["default"]["band_width"]
@@ -49,9 +50,11 @@ def edge_cut_costs(graph, vertices, centroid, normal, tick=None):
     """Cost of cutting along the mesh edge shared by each dual edge: its length, made
     cheaper where the two faces meet in a concave crease."""
     tick = tick or _no_tick
-    length = graph.edge_length(vertices)
+    length = graph.edge_length(vertices, tick)
     tick()
-    na, nb = normal[graph.face_a], normal[graph.face_b]
+    na = normal[graph.face_a]
+    tick()
+    nb = normal[graph.face_b]
     tick()
     bend = np.clip(1.0 - np.einsum("ij,ij->i", na, nb), 0.0, 2.0)
     tick()
@@ -316,7 +319,8 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
     rows = np.r_[la, b0, la + nv, b1]
     cols = np.r_[b0, la, b1, la + nv]
     tick()
-    sheets = sp.csr_matrix((np.r_[w, w, w, w], (rows, cols)), shape=(2 * nv, 2 * nv))
+    sheets = quietly(None if tick is _no_tick else tick, sp.csr_matrix, (np.r_[w, w, w, w], (rows, cols)),
+                     shape=(2 * nv, 2 * nv))
     tick()
     sources = np.unique(np.r_[la[flips], lb[flips]])
     if not len(sources):

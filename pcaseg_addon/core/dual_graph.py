@@ -26,14 +26,19 @@ class DualGraph:
     def components(self):
         return csgraph.connected_components(self.matrix, directed=False)
 
-    def edge_length(self, vertices):
+    def edge_length(self, vertices, tick=None):
         """(d,) length of the mesh edge each dual edge crosses, with these vertices (kept
         for the last vertices asked about: the clean-up, the neck cut, the unattached-part
         test and the part tree all ask with the mesh's own)."""
         cached = self.__dict__.get("_edge_length")
         if cached is not None and cached[0] is vertices:
             return cached[1]
-        length = np.linalg.norm(vertices[self.vertex_a] - vertices[self.vertex_b], axis=1)
+        tick = tick or _no_tick
+        step = vertices[self.vertex_a]
+        tick()
+        step -= vertices[self.vertex_b]
+        tick()
+        length = np.linalg.norm(step, axis=1)
         length.flags.writeable = False
         self._edge_length = (vertices, length)
         return length
@@ -53,18 +58,24 @@ def face_edge_pairs(mesh, tick=None):
     a, b = cv, cv[mesh.corner_next]
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     key = lo * np.int64(len(mesh.vertices)) + hi
-    order = np.argsort(key, kind="stable")
-    if tick is not None:
-        tick()
+    if tick is None:
+        order = np.argsort(key, kind="stable")
+    else:  # one long sort: on a thread, while the caller reports
+        from .cores import quietly
+
+        order = quietly(tick, np.argsort, key, kind="stable")
+    tick = tick or _no_tick
+    tick()
     key_sorted = key[order]
+    tick()
     sizes = mesh.face_size
     if len(sizes) and np.all(sizes == sizes[0]):
         face_sorted = order // int(sizes[0])  # the corner's face, without repeating
     else:
         face_sorted = mesh.corner_face[order]
+    tick()
     group_start = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
-    if tick is not None:
-        tick()
+    tick()
     group_size = np.diff(np.r_[group_start, len(key_sorted)])
     n_boundary = int((group_size == 1).sum())
     n_nonmanifold = int((group_size > 2).sum())
@@ -80,13 +91,16 @@ def face_edge_pairs(mesh, tick=None):
         first = np.repeat(np.arange(len(key_sorted)), later)
         offset = np.arange(len(first)) - np.repeat(np.cumsum(later) - later, later)
         second = first + 1 + offset
-    if tick is not None:
-        tick()
+    tick()
     fa, fb = face_sorted[first], face_sorted[second]
     keep = fa != fb
-    first, second, fa, fb = first[keep], second[keep], fa[keep], fb[keep]
+    if not keep.all():
+        first, second, fa, fb = first[keep], second[keep], fa[keep], fb[keep]
+    tick()
     c1, c2 = order[first], order[second]
+    tick()
     consistent = (a[c1] == lo[c1]) != (a[c2] == lo[c2])
+    tick()
     return fa, fb, lo[c1], hi[c1], consistent, n_boundary, n_nonmanifold
 
 
@@ -123,12 +137,23 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     fa, fb, va, vb, weight = fa[first], fb[first], va[first], vb[first], weight[first]
     consistent = consistent[first]
     tick()
-    # (Built on a thread while the caller reports, it raised the peak at 1M faces by 47 MB:
-    # the thread's own malloc arena.)
-    matrix = sp.csr_matrix(
-        (np.r_[weight, weight], (np.r_[fa, fb], np.r_[fb, fa])), shape=(m, m)
-    )
+    matrix = _symmetric_matrix(lo[first], hi[first], weight, m, tick)
     return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
+
+
+def _symmetric_matrix(lo, hi, weight, m, tick):
+    """The (m, m) CSR matrix with `weight` at (lo, hi) and (hi, lo), for pairs sorted by
+    (lo, hi) without repeats: the same arrays as csr_matrix((w, (rows, cols))) (sorted
+    rows, no duplicates), in linear passes with a tick between them instead of one sort
+    of every entry (0.9 s at 1M faces without a sign of life)."""
+    indptr = np.zeros(m + 1, np.int64)
+    np.cumsum(np.bincount(lo, minlength=m), out=indptr[1:])
+    index = sp._sputils.get_index_dtype(maxval=max(m, 2 * len(weight)))
+    upper = sp.csr_matrix((weight, hi.astype(index), indptr.astype(index)), shape=(m, m))
+    tick()
+    lower = upper.T.tocsr()  # a counting pass: each row's columns come out in order
+    tick()
+    return upper + lower  # a merge of sorted rows; no entry is in both
 
 
 def orient_normals(graph, normal, centroid, area, tick=None):
@@ -151,12 +176,16 @@ def orient_normals(graph, normal, centroid, area, tick=None):
     # Whether the tree edge to the parent is inconsistent, by looking the edge up.
     lo, hi = np.minimum(graph.face_a, graph.face_b), np.maximum(graph.face_a, graph.face_b)
     key = lo * np.int64(m) + hi
+    tick()
     order = None if np.all(key[1:] > key[:-1]) else np.argsort(key, kind="stable")
     sorted_key = key if order is None else key[order]
+    tick()
     child = np.flatnonzero(parent != np.arange(m))
     wanted = np.minimum(child, parent[child]) * np.int64(m) + np.maximum(child, parent[child])
+    tick()
     at = np.searchsorted(sorted_key, wanted)
     edge = at if order is None else order[at]
+    tick()
     parity = np.zeros(m, bool)
     parity[child] = ~graph.consistent[edge]
     while True:

@@ -161,6 +161,7 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
 
     # Drop repeated consecutive corners (a-a-b-c), then faces left with fewer than 3 corners.
     corner_face = _corner_face(face_start)
+    tick()
     keep_corner = corners != corners[_corner_next(face_start)]
     tick()
     kept_sizes = np.bincount(corner_face[keep_corner], minlength=m)
@@ -178,11 +179,12 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     new_start = np.concatenate([[0], np.cumsum(kept_sizes[valid])]).astype(np.int64)
     kept = corners[keep_corner]
     tick()
-    mesh = PolygonMesh(unique_pos, canonical_rotation(kept, new_start), new_start, messages)
+    mesh = PolygonMesh(unique_pos, canonical_rotation(kept, new_start, tick), new_start, messages)
+    tick()
     return mesh, valid
 
 
-def canonical_rotation(corner_vertex, face_start):
+def canonical_rotation(corner_vertex, face_start, tick=None):
     """Each face's corners rotated to start at its lowest vertex index (the welded vertices
     are numbered by position), so that float sums over a face do not depend on which corner
     the input happened to list first: on a mirror-symmetric mesh those last-bit
@@ -195,7 +197,12 @@ def canonical_rotation(corner_vertex, face_start):
         # All faces alike (triangles): a roll of each row, the same corners as below.
         rows = corner_vertex.reshape(-1, k)
         first = np.argmin(rows, axis=1)  # the earliest lowest corner
-        return np.take_along_axis(rows, (first[:, None] + np.arange(k)) % k, 1).ravel()
+        if tick is not None:
+            tick()
+        first = (first[:, None] + np.arange(k)) % k
+        if tick is not None:
+            tick()
+        return np.take_along_axis(rows, first, 1).ravel()
     face_of = np.repeat(np.arange(len(sizes)), sizes)
     lowest = np.minimum.reduceat(corner_vertex, face_start[:-1])
     pos = np.arange(len(corner_vertex)) - face_start[face_of]
@@ -268,10 +275,13 @@ def unique_rows(points, tick=None):
         from .cores import quietly
 
         order = quietly(tick, np.lexsort, points.T[::-1])
+    tick = tick or (lambda: None)
     ordered = points[order]
+    tick()
     new = np.ones(len(points), bool)
     if len(points) > 1:
         np.any(ordered[1:] != ordered[:-1], axis=1, out=new[1:])
+    tick()
     inverse = np.empty(len(points), np.int64)
     inverse[order] = np.cumsum(new) - 1
     return ordered[new], inverse

@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
-from .cores import Cores
+from .cores import Cores, quietly
 
 DEFAULT_BASE_PATCHES = PRESETS["default"]["n_base"]
 # Up to this many faces, geodesics run on the dual graph itself (the PSB models, up to
@@ -162,14 +162,19 @@ class PatchGraph:
         return out / len(self.cells)
 
 
-def _shortest_per_pair(a, b, length, n):
-    """For each distinct (a, b), the shortest length: (a, b, length), sorted by (a, b)."""
+def _shortest_per_pair(a, b, length, n, tick=None):
+    """For each distinct (a, b), the shortest length: (a, b, length), sorted by (a, b);
+    `tick()` between the steps (the sort on a thread while the caller ticks)."""
     pair = a * np.int64(n) + b
-    order = np.argsort(pair, kind="stable")
+    order = quietly(tick, np.argsort, pair, kind="stable")
+    tick = tick or (lambda: None)
     ordered = pair[order]
+    tick()
     start = np.flatnonzero(np.r_[True, ordered[1:] != ordered[:-1]]) if len(order) else order
+    tick()
     first = order[start]
     shortest = np.minimum.reduceat(length[order], start) if len(order) else length[:0]
+    tick()
     return a[first], b[first], shortest
 
 
@@ -243,6 +248,7 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     seeds = []
     done = [0.0]  # the share of the building done: reported again by tick()
     tick = (lambda: None) if progress is None else (lambda: progress(done[0]))
+    reports = None if progress is None else tick
     for g in range(grids):
         tick()
         seeds.append(_grid_seeds(frame, side, g, area, centroid, tick))
@@ -258,10 +264,13 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
         node_of_seed[seed] = offset + np.arange(len(seed))
         cell = node_of_seed[source]
         cu, cv = cell[u], cell[v]
-        cross = cu < cv
-        parts.append(_shortest_per_pair(cu[cross], cv[cross],
-                                         dist[u[cross]] + coo.data[cross] + dist[v[cross]],
-                                         offset + len(seed)))
+        tick()
+        cross = np.flatnonzero(cu < cv)
+        tick()
+        length = dist[u[cross]] + coo.data[cross] + dist[v[cross]]
+        tick()
+        parts.append(_shortest_per_pair(cu[cross], cv[cross], length, offset + len(seed),
+                                         reports))
         cells.append(cell)
         dists.append(dist)
         offset += len(seed)
@@ -271,7 +280,7 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     edges = [(a, b) for a, b, _ in parts]
     for g in range(grids):
         for h in range(g + 1, grids):
-            parts.append(_shortest_per_pair(cells[g], cells[h], dists[g] + dists[h], c))
+            parts.append(_shortest_per_pair(cells[g], cells[h], dists[g] + dists[h], c, reports))
             done[0] = grids / (grids + 1)
             tick()
     a = np.concatenate([p[0] for p in parts])
