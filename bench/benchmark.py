@@ -129,23 +129,44 @@ def peak_mb():
 
 # --- workers (run in a subprocess each) ----------------------------------------------------
 
+# Frames of the progress machinery itself, skipped when naming where a report came from.
+_PLUMBING = {"report", "beat", "tick", "result", "<lambda>", "quietly", "seen"}
+
+
+def _reporter():
+    """Where in the add-on a progress report came from: 'file:line function' of the first
+    frames outside the progress plumbing (innermost first)."""
+    frame, names = sys._getframe(2), []
+    while frame is not None and len(names) < 2:
+        code = frame.f_code
+        if "pcaseg_addon" in code.co_filename and code.co_name not in _PLUMBING:
+            names.append(f"{Path(code.co_filename).name}:{frame.f_lineno} {code.co_name}")
+        frame = frame.f_back
+    return " < ".join(names) or "?"
+
+
 def _timed(vertices, faces, **kwargs):
-    """(seconds, result, longest gap between progress reports, peak MB) of one decompose()."""
+    """(seconds, result, longest gap between progress reports, peak MB, where the longest
+    gap began and ended) of one decompose()."""
     from pcaseg_addon.core import decompose
 
     resettable = reset_peak()
-    last = [0.0, 0.0]  # the last report's time, the longest gap so far
+    # The last report's time and place, the longest gap so far and its two places.
+    last = dict(time=0.0, at="start", gap=0.0, where=("start", "start"))
 
     def progress(fraction, stage):
         now = time.perf_counter()
-        last[1] = max(last[1], now - last[0])
-        last[0] = now
+        at = f"[{stage}] {_reporter()}"
+        if now - last["time"] > last["gap"]:
+            last.update(gap=now - last["time"], where=(last["at"], at))
+        last.update(time=now, at=at)
 
-    t0 = last[0] = time.perf_counter()
+    t0 = last["time"] = time.perf_counter()
     result = decompose(vertices, faces, progress=progress, **kwargs)
     wall = time.perf_counter() - t0
-    gap = max(last[1], time.perf_counter() - last[0])
-    return wall, result, gap, peak_mb() if resettable else None
+    if time.perf_counter() - last["time"] > last["gap"]:
+        last.update(gap=time.perf_counter() - last["time"], where=(last["at"], "end"))
+    return wall, result, last["gap"], peak_mb() if resettable else None, last["where"]
 
 
 def core_worker(name, repeat, exact, exact_limit, samples, depth=1, cores=(1, 0)):
@@ -162,19 +183,20 @@ def core_worker(name, repeat, exact, exact_limit, samples, depth=1, cores=(1, 0)
         n = n or available()
         runs = []
         for _ in range(repeat):
-            wall, result, gap, peak = _timed(vertices, faces, depth=1, cores=n)
+            wall, result, gap, peak, where = _timed(vertices, faces, depth=1, cores=n)
             stages = dict(result.stage_seconds)
             stages["prepare"] = max(wall - sum(stages.values()), 0.0)
             runs.append(dict(total=wall, stages=stages, parts=result.n_parts, gap=gap,
-                             peak_mb=peak))
+                             peak_mb=peak, gap_where=where))
             labels.setdefault(n, []).append(result.labels)
             del result
         best = dict(min(runs, key=lambda r: r["total"]))
-        best["gap"] = max(r["gap"] for r in runs)
+        longest = max(runs, key=lambda r: r["gap"])
+        best["gap"], best["gap_where"] = longest["gap"], longest["gap_where"]
         best["peak_mb"] = max(r["peak_mb"] or 0 for r in runs)
         best["all_totals"] = [r["total"] for r in runs]
         if depth > 1:
-            wall, result, gap, peak = _timed(vertices, faces, depth=depth, cores=n)
+            wall, result, gap, peak, _ = _timed(vertices, faces, depth=depth, cores=n)
             labels[n].append(result.leaves)
             t0 = time.perf_counter()
             rig = build_rig(vertices, faces, result.leaves, result.parent, result.joints)
@@ -327,6 +349,13 @@ def print_core(rows):
               f"{one['peak_mb']:>6.0f}/{every['peak_mb']:<6.0f} "
               f"{one['gap']:>9.2f}/{every['gap']:<9.2f} {every['parts']:>5} "
               f"{'yes' if r['same_labels'] else 'NO':>11}")
+    print()
+    print("The longest gap between progress reports: from the report before it to the one after")
+    for r in ok:
+        for n, run in sorted(((int(k), v) for k, v in r["runs"].items())):
+            before, after = run.get("gap_where", ("?", "?"))
+            print(f"{r['size']:>5} {n} core{'s' if n > 1 else ' '} {run['gap']:5.2f} s  {before}\n"
+                  f"{'':>20}-> {after}")
     print()
     print("Seconds per stage (all cores; prep: wall time outside the named stages)")
     print(f"{'size':>5} {'faces':>9} " + " ".join(f"{short.get(s, s):>6}" for s in STAGES[:-1])

@@ -56,7 +56,9 @@ def edge_cut_costs(graph, vertices, centroid, normal, tick=None):
     tick()
     nb = normal[graph.face_b]
     tick()
-    bend = np.clip(1.0 - np.einsum("ij,ij->i", na, nb), 0.0, 2.0)
+    bend = np.einsum("ij,ij->i", na, nb)
+    tick()
+    bend = np.clip(1.0 - bend, 0.0, 2.0)
     tick()
     towards_b = centroid[graph.face_b] - centroid[graph.face_a]
     tick()

@@ -115,9 +115,13 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick()
     mid = 0.5 * (vertices[va] + vertices[vb])
     tick()
-    weight = np.linalg.norm(centroid[fa] - mid, axis=1)
+    weight = centroid[fa] - mid
     tick()
-    weight += np.linalg.norm(mid - centroid[fb], axis=1)
+    weight = np.linalg.norm(weight, axis=1)
+    tick()
+    mid -= centroid[fb]
+    tick()
+    weight += np.linalg.norm(mid, axis=1)
     tick()
     # Relative to the mesh's own scale, so that a tiny mesh keeps its geometry.
     scale = float(np.max(weight)) if len(weight) else 0.0
@@ -196,6 +200,7 @@ def orient_normals(graph, normal, centroid, area, tick=None):
             break
         parent = grand
     oriented = np.where(parity[:, None], -normal, normal)
+    tick()
     # Outwards: a closed surface's signed volume sum(c . n * area) / 3 is then positive.
     if np.einsum("ij,ij,i->", centroid - centroid.mean(0), oriented, area) < 0:
         oriented = -oriented

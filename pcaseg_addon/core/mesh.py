@@ -162,7 +162,11 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     # Drop repeated consecutive corners (a-a-b-c), then faces left with fewer than 3 corners.
     corner_face = _corner_face(face_start)
     tick()
-    keep_corner = corners != corners[_corner_next(face_start)]
+    keep_corner = _corner_next(face_start)
+    tick()
+    keep_corner = corners[keep_corner]
+    tick()
+    keep_corner = corners != keep_corner
     tick()
     kept_sizes = np.bincount(corner_face[keep_corner], minlength=m)
     valid = kept_sizes >= 3

@@ -188,7 +188,8 @@ def _grid_seeds(frame, side, g, area, centroid, tick=None):
     box -= box.min(0)
     span = box.max(0) + 1
     key = (box[:, 0] * span[1] + box[:, 1]) * span[2] + box[:, 2]
-    _, box_of = np.unique(key, return_inverse=True)
+    _, box_of = quietly(tick, np.unique, key, return_inverse=True)
+    tick = tick or (lambda: None)
     box_of = np.asarray(box_of).ravel()
     tick()
     n_box = int(box_of.max()) + 1
@@ -251,7 +252,7 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     reports = None if progress is None else tick
     for g in range(grids):
         tick()
-        seeds.append(_grid_seeds(frame, side, g, area, centroid, tick))
+        seeds.append(_grid_seeds(frame, side, g, area, centroid, reports))
     tick()
     # The grids' multi-source Dijkstras, side by side on `cores`.
     voronoi = (cores or Cores()).map(_voronoi, [(matrix, seed) for seed in seeds], size=m)

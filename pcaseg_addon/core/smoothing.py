@@ -27,7 +27,11 @@ def smooth_vertices(mesh, delta, iterations, progress=None):
     v = np.array(mesh.vertices, dtype=np.float64, copy=True)
     if iterations <= 0 or delta == 0:
         return v
+    if progress is not None:
+        progress(0.0)
     w = umbrella_operator(mesh)
+    if progress is not None:
+        progress(0.0)
     # v + delta*(W v - v) = (1-delta) v + delta W v, applied as one sparse operator.
     step = (1.0 - delta) * sp.identity(w.shape[0], format="csr") + delta * w
     if progress is not None:
