@@ -60,7 +60,9 @@ def edge_cut_costs(graph, vertices, centroid, normal, tick=None):
     tick()
     bend = np.clip(1.0 - bend, 0.0, 2.0)
     tick()
-    towards_b = centroid[graph.face_b] - centroid[graph.face_a]
+    towards_b = centroid[graph.face_b]
+    tick()
+    towards_b -= centroid[graph.face_a]
     tick()
     concave = np.einsum("ij,ij->i", towards_b, na) > 0
     return np.maximum(length / (1.0 + CONCAVITY_DISCOUNT * bend * concave), 1e-15), length

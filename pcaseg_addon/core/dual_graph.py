@@ -6,6 +6,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
+from .cores import quietly
+
 # csgraph drops explicit zeros, which would silently disconnect faces at zero-length edges;
 # zero-length dual edges get this share of the longest one.
 MIN_EDGE_WEIGHT = 1e-12
@@ -54,15 +56,17 @@ def face_edge_pairs(mesh, tick=None):
 
     On a non-manifold edge (three or more faces) every pair of its faces is connected.
     """
+    tick_now = tick or _no_tick
     cv = mesh.corner_vertex
     a, b = cv, cv[mesh.corner_next]
+    tick_now()
     lo, hi = np.minimum(a, b), np.maximum(a, b)
+    tick_now()
     key = lo * np.int64(len(mesh.vertices)) + hi
+    tick_now()
     if tick is None:
         order = np.argsort(key, kind="stable")
     else:  # one long sort: on a thread, while the caller reports
-        from .cores import quietly
-
         order = quietly(tick, np.argsort, key, kind="stable")
     tick = tick or _no_tick
     tick()
@@ -101,7 +105,9 @@ def face_edge_pairs(mesh, tick=None):
     tick()
     consistent = (a[c1] == lo[c1]) != (a[c2] == lo[c2])
     tick()
-    return fa, fb, lo[c1], hi[c1], consistent, n_boundary, n_nonmanifold
+    lo, hi = lo[c1], hi[c1]
+    tick()
+    return fa, fb, lo, hi, consistent, n_boundary, n_nonmanifold
 
 
 def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
@@ -119,7 +125,10 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick()
     weight = np.linalg.norm(weight, axis=1)
     tick()
-    mid -= centroid[fb]
+    far = centroid[fb]
+    tick()
+    mid -= far
+    del far
     tick()
     weight += np.linalg.norm(mid, axis=1)
     tick()
@@ -128,18 +137,22 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     weight = np.maximum(weight, MIN_EDGE_WEIGHT * scale if scale > 0 else MIN_EDGE_WEIGHT)
     # Two faces sharing two edges would get their weights summed by scipy: keep the shorter.
     lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
+    tick()
     m = mesh.n_faces
     pair = lo * np.int64(m) + hi
-    order = np.argsort(pair, kind="stable")
+    order = quietly(None if tick is _no_tick else tick, np.argsort, pair, kind="stable")
     tick()
     pair_key = pair[order]
+    tick()
     if len(order) > 1 and np.any(pair_key[1:] == pair_key[:-1]):
         # Rare (faces sharing two edges): order each pair's copies by weight too.
         order = np.lexsort((weight, pair))
         pair_key = pair[order]
     first = order[np.r_[True, pair_key[1:] != pair_key[:-1]]] if len(order) else order
-    fa, fb, va, vb, weight = fa[first], fb[first], va[first], vb[first], weight[first]
-    consistent = consistent[first]
+    tick()
+    fa, fb, va, vb = fa[first], fb[first], va[first], vb[first]
+    tick()
+    weight, consistent = weight[first], consistent[first]
     tick()
     matrix = _symmetric_matrix(lo[first], hi[first], weight, m, tick)
     return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
@@ -157,7 +170,8 @@ def _symmetric_matrix(lo, hi, weight, m, tick):
     tick()
     lower = upper.T.tocsr()  # a counting pass: each row's columns come out in order
     tick()
-    return upper + lower  # a merge of sorted rows; no entry is in both
+    # A merge of sorted rows (no entry is in both), on a thread while the caller ticks.
+    return quietly(None if tick is _no_tick else tick, upper.__add__, lower)
 
 
 def orient_normals(graph, normal, centroid, area, tick=None):

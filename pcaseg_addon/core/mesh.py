@@ -188,6 +188,10 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     return mesh, valid
 
 
+# Faces rotated at a time between two ticks (about 0.1 s at 2M faces on a loaded machine).
+ROTATION_CHUNK = 1 << 18
+
+
 def canonical_rotation(corner_vertex, face_start, tick=None):
     """Each face's corners rotated to start at its lowest vertex index (the welded vertices
     are numbered by position), so that float sums over a face do not depend on which corner
@@ -201,12 +205,14 @@ def canonical_rotation(corner_vertex, face_start, tick=None):
         # All faces alike (triangles): a roll of each row, the same corners as below.
         rows = corner_vertex.reshape(-1, k)
         first = np.argmin(rows, axis=1)  # the earliest lowest corner
-        if tick is not None:
+        if tick is None:
+            return np.take_along_axis(rows, (first[:, None] + np.arange(k)) % k, 1).ravel()
+        out = np.empty_like(rows)
+        for at in range(0, len(rows), ROTATION_CHUNK):  # in chunks, with a sign of life
             tick()
-        first = (first[:, None] + np.arange(k)) % k
-        if tick is not None:
-            tick()
-        return np.take_along_axis(rows, first, 1).ravel()
+            part = slice(at, at + ROTATION_CHUNK)
+            out[part] = np.take_along_axis(rows[part], (first[part, None] + np.arange(k)) % k, 1)
+        return out.ravel()
     face_of = np.repeat(np.arange(len(sizes)), sizes)
     lowest = np.minimum.reduceat(corner_vertex, face_start[:-1])
     pos = np.arange(len(corner_vertex)) - face_start[face_of]

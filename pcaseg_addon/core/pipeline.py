@@ -325,9 +325,13 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
         return out[0]
 
     tracker.beat()
-    mid = 0.5 * (vertices[graph.vertex_a] + vertices[graph.vertex_b])
+    mid = vertices[graph.vertex_a]
     tracker.beat()
-    length = graph.edge_length(vertices)
+    mid += vertices[graph.vertex_b]
+    tracker.beat()
+    mid *= 0.5
+    tracker.beat()
+    length = graph.edge_length(vertices, tracker.beat)
     tracker.beat()
     fingers = []
     if depth >= 2:
@@ -381,7 +385,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         if params["cut"] == "neck":
             # A region that spilled into the body (its border is long for its area) is cut
             # back to its neck; regions that already look like limbs are left alone.
-            length = graph.edge_length(vertices)
+            length = graph.edge_length(vertices, tracker.beat)
             tracker.beat()
             limit = params["max_border_ratio"] or np.inf
             left = area_orig[~np.any(hoods, axis=0)].sum() if hoods else area_orig.sum()

@@ -3,18 +3,20 @@
 import numpy as np
 import scipy.sparse as sp
 
+from .cores import quietly
 from .mesh import unique_edges
 
 
-def umbrella_operator(mesh):
-    """Sparse row-stochastic matrix W with (W v)_i = mean of the neighbours of vertex i."""
-    edges = unique_edges(mesh)
+def umbrella_operator(mesh, tick=None):
+    """Sparse row-stochastic matrix W with (W v)_i = mean of the neighbours of vertex i.
+    With `tick`, its two sorts run on a thread while the caller calls tick()."""
+    edges = quietly(tick, unique_edges, mesh)
     n = len(mesh.vertices)
     rows = np.concatenate([edges[:, 0], edges[:, 1]])
     cols = np.concatenate([edges[:, 1], edges[:, 0]])
     degree = np.bincount(rows, minlength=n).astype(np.float64)
     weight = 1.0 / degree[rows]
-    return sp.csr_matrix((weight, (rows, cols)), shape=(n, n))
+    return quietly(tick, sp.csr_matrix, (weight, (rows, cols)), shape=(n, n))
 
 
 def smooth_vertices(mesh, delta, iterations, progress=None):
@@ -29,7 +31,7 @@ def smooth_vertices(mesh, delta, iterations, progress=None):
         return v
     if progress is not None:
         progress(0.0)
-    w = umbrella_operator(mesh)
+    w = umbrella_operator(mesh, None if progress is None else (lambda: progress(0.0)))
     if progress is not None:
         progress(0.0)
     # v + delta*(W v - v) = (1-delta) v + delta W v, applied as one sparse operator.
