@@ -38,7 +38,9 @@ def read_tree(obj):
     leaves = results.face_values(obj.data, results.LEAF_ATTRIBUTE).astype(np.int64)
     parent = np.array([p.parent for p in parts], np.int64)
     parent[0] = -1
-    return editing.Tree(leaves, parent, [p.name for p in parts], np.arange(len(parts)))
+    level = np.array([p.level for p in parts], np.int64)
+    return editing.Tree(leaves, parent, [p.name for p in parts], np.arange(len(parts)),
+                        editing.body_pieces(parent, level))
 
 
 def surface(obj):
@@ -151,7 +153,7 @@ def preview(obj, leaves, tree, corners=None):
 
     leaves = np.asarray(leaves, np.int32)
     mesh.attributes[results.LEAF_ATTRIBUTE].data.foreach_set("value", leaves)
-    labels = level_one(tree.parent)[leaves].astype(np.int32)
+    labels = level_one(tree.parent, tree.pieces())[leaves].astype(np.int32)
     mesh.attributes[results.PART_ATTRIBUTE].data.foreach_set("value", labels)
     if results.PREV_MATERIAL in mesh.attributes:
         results.set_material_indices(mesh, leaves + state.n_user_slots)
@@ -314,7 +316,8 @@ def finish_cut(obj):
     with mesh_data.object_mode(obj):
         tree = read_tree(obj)
         active = active_node(obj)
-        write_tree(obj, tree, editing.tidy(tree.leaves, tree.parent, tree.names), note,
+        write_tree(obj, tree, editing.tidy(tree.leaves, tree.parent, tree.names,
+                                             body_piece=tree.pieces()), note,
                    active, again)
     return True
 

@@ -60,7 +60,7 @@ def tree_of(result):
 
     parent = np.asarray(result.parent, np.int64)
     # A hand-edited tree (blender/edits.py) brings the parts' own names.
-    names = list(getattr(result, "names", None) or part_tree.node_names(parent))
+    names = list(getattr(result, "names", None) or part_tree.node_names(parent, result.level))
     return (np.asarray(result.leaves, np.int32), parent, np.asarray(result.level, np.int64),
             names, list(result.joints))
 

@@ -7,6 +7,10 @@ level-1 label of a face is what pcaseg_part holds), then the deeper nodes, paren
 children, empty nodes gone, each surviving node with its name. The Blender layer writes
 the result through the same code as Decompose.
 
+The body may have pieces of its own below it (the part tree's waists, ``body_piece``):
+children of node 0 at level 2, numbered after the level-1 parts, their faces body (0) in
+the level-1 labels.
+
 Cuts move along rings of equal geodesic distance from a part's border (``Rings``), the
 same construction the part tree uses for its joints; a split made at a point is snapped
 to the shortest closed loop nearby by the automatic clean-up (boundary.py).
@@ -30,33 +34,53 @@ class Tree:
     names: list  # (n,) str
     # (n,) the node each node was before the edit (-1: new); its joint and user data follow.
     origin: np.ndarray = field(default=None)
+    # (n,) True for the body's pieces (children of the body below level 1); None: none.
+    body_piece: np.ndarray = field(default=None)
+
+    def pieces(self, n=None):
+        """body_piece as a (n,) array (default: one per node), False for nodes past it."""
+        n = len(self.parent) if n is None else n
+        out = np.zeros(n, bool)
+        if self.body_piece is not None:
+            given = np.asarray(self.body_piece, bool)[:n]
+            out[:len(given)] = given
+        return out
 
     @property
     def level(self):
-        return levels(self.parent)
+        return levels(self.parent, self.pieces())
 
     @property
     def labels(self):
         """(m,) the level-1 part of every face (0: the body), as pcaseg_part holds it."""
-        return level_one(self.parent)[self.leaves]
+        return level_one(self.parent, self.pieces())[self.leaves]
 
     @property
     def n_parts(self):
-        return int(np.count_nonzero(self.parent == 0))
+        return int(np.count_nonzero((self.parent == 0) & ~self.pieces()))
 
 
-def levels(parent):
+def body_pieces(parent, level):
+    """(n,) True for the body's pieces: children of the body deeper than level 1."""
+    return (np.asarray(parent) == 0) & (np.asarray(level) > 1)
+
+
+def levels(parent, body_piece=None):
+    """(n,) each node's level: its parent's plus one, 2 for the body's pieces."""
     level = np.zeros(len(parent), np.int64)
     for n in range(1, len(parent)):
         level[n] = level[parent[n]] + 1
+        if body_piece is not None and body_piece[n] and parent[n] == 0:
+            level[n] = 2
     return level
 
 
-def level_one(parent):
-    """(n,) the level-1 ancestor of every node (0 for the body)."""
+def level_one(parent, body_piece=None):
+    """(n,) the level-1 ancestor of every node (0 for the body and its pieces)."""
     top = np.zeros(len(parent), np.int64)
     for n in range(1, len(parent)):
-        top[n] = n if parent[n] == 0 else top[parent[n]]
+        piece = body_piece is not None and body_piece[n]
+        top[n] = (0 if piece else n) if parent[n] == 0 else top[parent[n]]
     return top
 
 
@@ -76,13 +100,15 @@ def subtree_faces(tree, node):
     return in_subtree(tree.parent, node)[tree.leaves]
 
 
-def tidy(leaves, parent, names, origin=None):
+def tidy(leaves, parent, names, origin=None, body_piece=None):
     """The tree renumbered as the module docstring says. `origin` (n,) says which node
-    each was before the edit (default: itself); nodes with no face in their subtree go."""
+    each was before the edit (default: itself); nodes with no face in their subtree go.
+    `body_piece` (n,): the body's pieces (a node no longer below the body is none)."""
     leaves = np.asarray(leaves, np.int64)
     parent = np.asarray(parent, np.int64)
     n = len(parent)
     origin = np.arange(n) if origin is None else np.asarray(origin, np.int64)
+    piece = np.zeros(n, bool) if body_piece is None else np.asarray(body_piece, bool) & (parent == 0)
     # Parents may have moved after their children (a re-parented node): order by depth.
     depth = np.zeros(n, np.int64)
     for _ in range(n):
@@ -96,14 +122,27 @@ def tidy(leaves, parent, names, origin=None):
             used[parent[node]] = True
     used[0] = True
     # By level, keeping the old order within a level (as part_tree numbers its nodes):
-    # parents come before their children, the level-1 parts are 1..K.
+    # parents come before their children, the level-1 parts are 1..K (the body's pieces,
+    # and so their children, a level deeper than their place below the body).
+    level = depth + _below_piece(parent, piece, depth)
     keep = np.flatnonzero(used)
-    order = keep[np.lexsort((keep, depth[keep]))]
+    order = keep[np.lexsort((keep, level[keep]))]
     new_of = np.full(n, -1, np.int64)
     new_of[order] = np.arange(len(order))
     new_parent = np.where(parent[order] >= 0, new_of[np.maximum(parent[order], 0)], -1)
     new_parent[0] = -1
-    return Tree(new_of[leaves], new_parent, [names[i] for i in order], origin[order])
+    piece = piece[order]
+    return Tree(new_of[leaves], new_parent, [names[i] for i in order], origin[order],
+                piece if piece.any() else None)
+
+
+def _below_piece(parent, piece, depth):
+    """(n,) 1 for the body's pieces and their descendants, else 0."""
+    below = piece.astype(np.int64)
+    for node in np.argsort(depth, kind="stable"):  # parents before children
+        if parent[node] > 0 and below[parent[node]]:
+            below[node] = 1
+    return below
 
 
 def _fresh_name(names, parent):
@@ -143,7 +182,7 @@ def merge(tree, nodes):
     moved = gone[np.maximum(parent, 0)] & (parent >= 0)
     parent[moved] = target
     parent[gone] = 0  # empty now: tidy drops them
-    return tidy(leaves, parent, tree.names, tree.origin)
+    return tidy(leaves, parent, tree.names, tree.origin, tree.pieces() & ~moved)
 
 
 def assign(tree, faces, node=None, surface=None):
@@ -163,7 +202,7 @@ def assign(tree, faces, node=None, surface=None):
     leaves[faces] = node
     if surface is not None:
         leaves = smooth_new_borders(surface, tree.leaves, leaves, node)
-    return tidy(leaves, parent, names, origin)
+    return tidy(leaves, parent, names, origin, tree.pieces(len(parent)))
 
 
 # A hand edit's border is redrawn in a band SMOOTH_BAND face steps (the median dual edge)
@@ -349,7 +388,8 @@ def cut_leaves(tree, ring, offset):
 
 def move_cut(tree, ring, offset):
     """cut_leaves as a tidy tree."""
-    return tidy(cut_leaves(tree, ring, offset), tree.parent, tree.names, tree.origin)
+    return tidy(cut_leaves(tree, ring, offset), tree.parent, tree.names, tree.origin,
+                tree.pieces())
 
 
 # --- split ----------------------------------------------------------------------------
@@ -425,7 +465,7 @@ def _split(surface, tree, node, tip):
         if to_tip > to_rest:
             parent[c] = child
     leaves[tip] = child
-    return tidy(leaves, parent, names, origin)
+    return tidy(leaves, parent, names, origin, tree.pieces(len(parent)))
 
 
 # --- re-decompose ---------------------------------------------------------------------
@@ -458,7 +498,11 @@ def graft(tree, node, faces, sub_leaves, sub_parent):
     for j in range(1, k):
         names.append(_fresh_name(names, int(new_of[sub_parent[j]])))
     leaves[faces] = new_of[sub_leaves]
-    return tidy(leaves, parent, names, origin)
+    # (The old descendants of the node, put below the body to be dropped, are no pieces.)
+    return tidy(leaves, parent, names, origin,
+                tree.pieces(len(parent)) & ~np.r_[in_subtree(tree.parent, node) if node
+                                                   else np.zeros(len(tree.parent), bool),
+                                                   np.zeros(k - 1, bool)])
 
 
 def redecompose(vertices, faces, face_sizes, tree, node, progress=None, **params):
@@ -482,8 +526,11 @@ def redecompose(vertices, faces, face_sizes, tree, node, progress=None, **params
     surface = Surface(vertices, corner_vertex, np.diff(face_start))
     border = surface.touching(mask, ~mask)[mask]
     area = np.asarray(result.face_area)
+    # The sub-result's body pieces stay the node's own faces (its body).
+    piece = body_pieces(parent, result.level)
+    leaves[piece[leaves]] = 0
     top = level_one(parent)[leaves]
-    for part in np.flatnonzero(parent == 0):
+    for part in np.flatnonzero((parent == 0) & ~piece):
         faces_of = top == part
         if area[faces_of].sum() < MIN_SUBPART_SHARE * area.sum() or border[faces_of].any():
             leaves[faces_of] = 0

@@ -26,6 +26,12 @@ depth is then refined once, and its children in turn:
   node's widest ring (the tip of a plain tube is cut off by a whole cross-section, a finger
   of a palm by a fraction of it).
 
+- **The body at its waists** (depth >= 2): where the body is a chain of tubes (an ant's
+  head and thorax), the same profile from one end of its longest geodesic path splits it
+  at every narrowing (BODY_TUBE_RATIO, BODY_NARROWING, BODY_MIN_SHARE); the body keeps its
+  largest piece, the others are level-2 nodes below it (BODY_PIECE_LEVEL: level 1 is the
+  paper's parts, `labels` unchanged), numbered after the level-1 parts.
+
 Thresholds were set on the PSB development models (Hand 181-184, Human 1-4, Fourleg,
 Armadillo, Teddy, Ant, Octopus) and the articulated creatures of bench/articulated.py;
 `python -m bench.evaluate --depth N` and `python -m bench.articulated` measure them.
@@ -110,6 +116,31 @@ MIN_SUBPART_SHARE = 0.02
 # (Against the median ring instead, the PSB leaves lose 0.002: Glasses' and Teddy's
 # wide-based sub-parts go.)
 SUBPART_NECK_RATIO = 0.6
+# The body (at depth >= 2) is split only where it is a chain of tubes (an ant's head and
+# thorax when level 1 made the abdomen a part): the length L of its longest geodesic path
+# must be long for its area A, L^2 / A >= BODY_TUBE_RATIO (a sphere: 0.79; a cylinder of
+# radius R: L / (2 pi R)), and a ring of equal geodesic distance from one end of that
+# path must be narrower than the body on both sides by BODY_NARROWING (the limbs' joint
+# finder and threshold). Measured L^2 / A: PSB Ant 82-84 2.18-2.35, Teddy 161 1.11,
+# Human 1 1.47, Hand 181 1.45, the quad cube with four limbs of the Blender tests 1.13
+# (with a ratio in ring radii instead, 4 of them, its 180-face body read 6-8 radii long
+# and was split). On the PSB development models only Ant 82-84 are split (head from
+# thorax; leaves 0.016, 0.079, 0.020 against 0.077, 0.120, 0.057); the PSB hands' palm
+# and wrist have no ring even 10% narrower than both sides.
+BODY_TUBE_RATIO = 1.8
+BODY_NARROWING = 0.15
+# A piece beyond a waist is a node only with this share of the body's area (the ants'
+# head and thorax: 30-45%; a thin band of a body, traced from one point along itself,
+# narrows and bends every few faces: slivers).
+BODY_MIN_SHARE = 0.1
+# Bends (the centre line's corners) are no body joints: with them a cup's and a table's body
+# split and a hand's palm bends at the thumb (PSB development subset of 34: leaves 0.171
+# against 0.154; Cup 0.420, Table 0.398, Hand 0.170 against 0.127, 0.128, 0.142).
+BODY_KINDS = ("narrowing",)
+# The body's pieces hang below it at level 2, not 1: level 1 is what `labels` holds (the
+# paper's parts, depth 1 unchanged), and a piece of the body refines the body as a
+# segment refines a limb. They are not refined further.
+BODY_PIECE_LEVEL = 2
 # Protrusion inside a node with fewer base patches than level 1 (a sub-part only has to
 # stand out from its node; 32 keeps mu within 1-3%).
 TREE_BASE_PATCHES = 32
@@ -155,8 +186,8 @@ class Joint:
     centre: np.ndarray
     normal: np.ndarray
     radius: float
-    # How the node was found: "part" (level 1), "sub-part", "narrowing", "widening" or
-    # "bend".
+    # How the node was found: "part" (level 1), "sub-part", "narrowing", "widening",
+    # "bend", "length", "finger" or "waist" (a piece of the body).
     kind: str = "part"
 
     def __getitem__(self, key):
@@ -252,6 +283,12 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     for finger in premade:
         _hang_finger(surface, leaves, parent, level, finger, depth, not_border)
     grow([f for f in premade if level[f] < depth])
+    if depth >= 2:
+        for mask in _split_body(surface, leaves):
+            leaves[mask] = len(parent)
+            kinds.append("waist")
+            parent.append(0)
+            level.append(BODY_PIECE_LEVEL)
     # Parents before their children, level by level (already so without fingers).
     order = np.argsort(np.array(level), kind="stable")
     new_id = np.empty(len(order), np.int64)
@@ -265,6 +302,71 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         tick()
         joints.append(_joint(surface, leaves, parent, n, kinds[n]))
     return PartTree(leaves, parent, level, joints, np.asarray(labels, np.int64))
+
+
+def _split_body(surface, leaves):
+    """Face masks of the pieces of the body beyond its waists (possibly none): the body
+    keeps its largest piece."""
+    own = leaves == 0
+    idx = np.flatnonzero(own)
+    if len(idx) < MIN_NODE_FACES:
+        return []
+    sub = surface.matrix[idx][:, idx]
+    comp = csgraph.connected_components(sub, directed=False)[1]
+    main = comp == np.argmax(np.bincount(comp))
+    # One end of the body's longest geodesic path (two sweeps).
+    seed = int(np.flatnonzero(main)[0])
+    d = csgraph.dijkstra(sub, indices=seed)
+    d[~np.isfinite(d)] = -1
+    end = int(np.argmax(d))
+    border = np.zeros(len(idx), bool)
+    border[end] = True
+    profile = _profile(surface, sub, idx, border)
+    if profile is None:
+        return []
+    length = len(profile.perimeter) * profile.width
+    if length ** 2 < BODY_TUBE_RATIO * float(surface.area[idx].sum()):
+        return []
+    found = [i for i, kind in joint_candidates(profile, narrowing=BODY_NARROWING)
+             if kind in BODY_KINDS]
+    if not found:
+        return []
+    c, r, w = profile.centre, profile.radius, profile.width
+    n = len(c)
+    piece = np.zeros(len(idx), np.int64)
+    for i in found:
+        a = max(1, int(round(BEND_REACH * r[i] / w)))
+        direction = c[min(n - 1, i + a)] - c[max(0, i - a)]
+        norm = np.linalg.norm(direction)
+        if norm <= 0:
+            continue
+        level = (i + 0.5) * w
+        band = np.abs(profile.distance - level) <= r[i]
+        side = (surface.centroid[idx] - c[i]) @ (direction / norm) > 0
+        piece += np.where(band, side, profile.distance > level)
+    piece[~main] = -1
+    area = surface.area[idx]
+    pieces = []
+    for k in range(1, int(piece.max()) + 1):
+        inside = piece == k
+        if not inside.any():
+            continue
+        part = _components(sub, inside)
+        sizes = np.bincount(part[inside], area[inside])
+        keep = inside & (part == int(np.argmax(sizes)))
+        pieces.append(keep)
+    pieces.append(piece == 0)
+    pieces = [q for q in pieces if area[q].sum() >= BODY_MIN_SHARE * area.sum()]
+    if len(pieces) < 2:
+        return []
+    # The body keeps its largest piece.
+    pieces.sort(key=lambda q: -float(area[q].sum()))
+    out = []
+    for q in pieces[1:]:
+        mask = np.zeros(len(leaves), bool)
+        mask[idx[q]] = True
+        out.append(mask)
+    return out
 
 
 def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
@@ -418,15 +520,17 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
     return out
 
 
-def node_names(parent):
-    """'Body', 'Part 2', 'Part 2.1', 'Part 2.1.1': a node's number among its siblings
-    (in node order) appended to its parent's name."""
+def node_names(parent, level=None):
+    """'Body', 'Part 2', 'Part 2.1', 'Part 2.1.1', 'Body.1': a node's number among its
+    siblings (in node order) appended to its parent's name; the level-1 parts are 'Part N',
+    the body's pieces (below the body, deeper than level 1) 'Body.N'."""
     names = ["Body"]
     count = {}
     for n in range(1, len(parent)):
         p = int(parent[n])
-        count[p] = count.get(p, 0) + 1
-        names.append(f"Part {count[p]}" if p == 0 else f"{names[p]}.{count[p]}")
+        key = (p, p == 0 and level is not None and level[n] > 1)
+        count[key] = count.get(key, 0) + 1
+        names.append(f"Part {count[key]}" if key == (0, False) else f"{names[p]}.{count[key]}")
     return names
 
 
@@ -543,7 +647,7 @@ def _smooth(values, sigma):
     return np.convolve(padded, kernel, mode="valid")
 
 
-def joint_candidates(profile, first=False):
+def joint_candidates(profile, first=False, narrowing=NARROWING):
     """(bin, kind) of every joint of a profile (or only the first), nearest the border
     first; kind is 'narrowing' or 'bend'."""
     p, c, r, w = profile.perimeter, profile.centre, profile.radius, profile.width
@@ -563,7 +667,7 @@ def joint_candidates(profile, first=False):
         kind = None
         if p[i] <= p[lo:hi].min() and p[i] > 0:
             lo, hi = max(0, i - reach[i]), min(n, i + reach[i] + 1)
-            if min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= NARROWING:
+            if min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= narrowing:
                 kind = "narrowing"
         if kind is None and i in corners:
             # A corner of the centre line that turns enough, as a kink rather than a

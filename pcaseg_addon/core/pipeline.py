@@ -72,7 +72,7 @@ class DecomposeResult:
 
     @property
     def node_names(self):
-        return part_tree.node_names(self.parent)
+        return part_tree.node_names(self.parent, self.level)
 
 
 def expected_work(n_vertices, n_faces, iterations, n_base, boundary_cleanup, depth=1):

@@ -85,6 +85,12 @@ class PCASEG_PT_advanced(_PCASegPanel, bpy.types.Panel):
             sub.prop(settings, "write_" + name)
 
 
+def _below(part, node):
+    """part is shown below node in the tree: one of its sub-parts, or a piece of the body
+    (the level-1 parts stand beside the body, not below it)."""
+    return part.parent == node.label and (node.label > 0 or part.level > 1)
+
+
 class PCASEG_UL_parts(bpy.types.UIList):
     """The part tree: colour, name (editable) and share of the area of each node"""
 
@@ -97,7 +103,7 @@ class PCASEG_UL_parts(bpy.types.UIList):
         if any(p.level > 1 for p in data.parts):
             if item.level > 1:  # narrower than an icon a level: names stay whole
                 row.separator(factor=1.5 * (item.level - 1))
-            if any(p.parent == item.label for p in data.parts) and item.level > 0:
+            if any(_below(p, item) for p in data.parts):
                 row.prop(item, "expanded", text="", emboss=False,
                          icon="DISCLOSURE_TRI_DOWN" if item.expanded else "DISCLOSURE_TRI_RIGHT")
             elif item.level > 0:
@@ -117,7 +123,7 @@ class PCASEG_UL_parts(bpy.types.UIList):
         children = [[] for _ in parts]
         for i, part in enumerate(parts):  # parents come before their children
             p = part.parent
-            if 0 < p < len(parts):
+            if 0 <= p < len(parts) and _below(part, parts[p]):
                 shown[i] = shown[p] and parts[p].expanded
                 children[p].append(i)
         flags = [self.bitflag_filter_item if s else 0 for s in shown]
@@ -127,7 +133,8 @@ class PCASEG_UL_parts(bpy.types.UIList):
             flags = [f & n for f, n in zip(flags, by_name)]
         # Nodes are numbered level by level (the level-1 parts first, as in the part
         # attribute); the list shows them depth first, Part 1.1 under Part 1.
-        roots = [i for i, part in enumerate(parts) if not 0 < part.parent < len(parts)]
+        roots = [i for i, part in enumerate(parts)
+                 if not (0 <= part.parent < len(parts) and _below(part, parts[part.parent]))]
         order, stack = [], roots[::-1]
         while stack:
             i = stack.pop()

@@ -2,6 +2,7 @@
 and Split Parts on a node and its subtree, leaf vertex groups, depth in the batch report."""
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -190,3 +191,49 @@ def test_batch_depth_flag_and_report_tree(addon, tmp_path):
     assert len(tree) > obj["n_parts"] + 1 and tree[0]["joint"] is None
     assert {n["joint"]["kind"] for n in tree[1:]} >= {"part"}
     assert any(n["level"] == 2 for n in tree)
+
+
+@pytest.mark.shared_data
+def test_a_body_with_pieces(addon, shared_data):
+    """PSB Ant 82: the body is split at its waist (head from thorax); the piece hangs below
+    the body at level 2 as 'Body.1', its faces body in pcaseg_part (level 1 as at depth 1),
+    in the list right under the body, with a vertex group and a bone of its own."""
+    import bmesh
+
+    from pcaseg_addon import psb_io
+    from pcaseg_addon.core import decompose
+    from pcaseg_addon.panels.main import PCASEG_UL_parts
+
+    path = shared_data / "psb" / "off" / "82.off"
+    if not path.exists():
+        pytest.skip(f"{path} is missing")
+    v, f = psb_io.read_off(str(path))
+    bm = bmesh.new()
+    verts = [bm.verts.new(x) for x in v.tolist()]
+    for face in f.tolist():
+        bm.faces.new([verts[i] for i in face])
+    obj = link_bmesh(bm, "Ant")
+    obj.pcaseg.depth = 2
+    assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
+    parts = obj.pcaseg.parts
+    labels, leaves = face_values(obj.data, "pcaseg_part"), face_values(obj.data, "pcaseg_leaf")
+    np.testing.assert_array_equal(labels, decompose(v, f, depth=1).labels)
+    pieces = [p for p in parts if p.parent == 0 and p.level == 2]
+    assert [p.name for p in pieces] == ["Body.1"]
+    piece = pieces[0]
+    assert piece.label > max(p.label for p in parts if p.level == 1)
+    assert (labels[leaves == piece.label] == 0).all() and piece.n_faces == (leaves == piece.label).sum()
+    assert piece.joint_radius > 0
+    flags, position = PCASEG_UL_parts.filter_items(
+        SimpleNamespace(bitflag_filter_item=1, filter_name=""), bpy.context, obj.pcaseg, "parts")
+    assert all(flags) and position[piece.label] == 1  # right under the body
+    assert piece.vertex_group in obj.vertex_groups
+    assert bpy.ops.pcaseg.select_part(part=piece.label) == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    # (Blender also selects the odd face whose corners all lie on the piece: PSB meshes have
+    # slivers along the cut.)
+    selected, own = _selected(obj.data), leaves == piece.label
+    assert selected[own].all() and (selected & ~own).sum() <= 0.01 * own.sum()
+    assert bpy.ops.pcaseg.create_armature() == {"FINISHED"}
+    bones = obj.pcaseg.armature.data.bones
+    assert len(bones) == len(parts) and bones["Body.1"].parent.name == "Body"

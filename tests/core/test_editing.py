@@ -245,3 +245,24 @@ def test_assign_smooths_the_new_border_only_near_it(fine_creature, new_part):
                                for t in (raw, smooth))
         assert smooth_jag < raw_jag - 0.03 and smooth_jag < 1.13, (part, raw_jag, smooth_jag)
         assert np.mean(smooth.leaves[faces] == target) > 0.85
+
+
+def test_edits_keep_the_body_pieces_below_the_body():
+    """A piece of the body (a waist of the part tree: below the body at level 2) stays one
+    through the edits: its faces are body in the labels, it is numbered after the level-1
+    parts, and a new part under the body comes before it."""
+    leaves = np.array([0, 0, 1, 1, 2, 2, 3])
+    tree = editing.Tree(leaves, np.array([-1, 0, 0, 2]), ["Body", "Arm", "Body.1", "Body.1.1"],
+                        body_piece=np.array([False, False, True, False]))
+    assert list(tree.level) == [0, 1, 2, 3] and tree.n_parts == 1
+    assert list(tree.labels) == [0, 0, 1, 1, 0, 0, 0]
+    again = editing.tidy(tree.leaves, tree.parent, tree.names, body_piece=tree.pieces())
+    assert list(again.level) == [0, 1, 2, 3] and list(again.labels) == list(tree.labels)
+    new = editing.assign(tree, np.array([1]), None)
+    check(new)
+    assert new.names == ["Body", "Arm", "Part 1", "Body.1", "Body.1.1"]
+    assert list(new.level) == [0, 1, 1, 2, 3] and list(new.labels) == [0, 2, 1, 1, 0, 0, 0]
+    merged = editing.merge(tree, [0, 2])  # the piece back into the body: its child a part
+    check(merged)
+    assert merged.names == ["Body", "Arm", "Body.1.1"] and list(merged.level) == [0, 1, 1]
+    assert merged.body_piece is None and list(merged.labels) == [0, 0, 1, 1, 0, 0, 2]

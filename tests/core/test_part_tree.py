@@ -263,3 +263,37 @@ def test_fingers_of_a_hand_hang_below_their_arm():
     assert rand_index_error(r.leaves, c.leaf_labels) <= 0.045
     assert rand_index_error(r.labels, c.leaf_labels) <= 0.13
     assert np.median(joint_errors(c, r)) <= 0.02
+
+
+def test_body_is_split_only_at_a_waist():
+    """At depth >= 2 a body that is a chain of tubes (an ant's head and thorax) is split
+    where it narrows; a straight tube or a short round body is not. The body stays node 0,
+    its pieces are children of it at level 2 (level 1 is the labels', unchanged), numbered
+    after the level-1 parts, named Body.N."""
+    # (48 around, 40 rings: faces about square, see the neck's test.)
+    n = 40
+    z = np.linspace(0, 2, n)
+    waist = 0.2 - 0.1 * np.exp(-(((z - 1.0) / 0.15) ** 2))
+    for radius, length, pieces in ((waist, 2.0, 2), (np.full(n, 0.2), 2.0, 1),
+                                   (np.full(n, 0.4), 0.8, 1)):
+        tree, _ = tree_of_tube(radius, straight_axis(length, n), depth=2, base_rows=n,
+                               around=48)
+        assert len(tree.parent) == pieces
+        assert tree.parent.tolist() == [-1] + [0] * (pieces - 1)
+        assert tree.level.tolist() == [0] + [2] * (pieces - 1)
+        assert (tree.labels == 0).all()
+        if pieces == 2:
+            assert part_tree.node_names(tree.parent, tree.level) == ["Body", "Body.1"]
+            assert tree.joints[0].kind == "waist"
+            assert abs(tree.joints[0].centre[2] - 1.0) < 0.15
+        one, _ = tree_of_tube(radius, straight_axis(length, n), depth=1, base_rows=n,
+                              around=48)
+        assert len(one.parent) == 1
+
+
+def test_node_names_of_the_body_pieces():
+    """The level-1 parts are 'Part N', the body's pieces (level 2 below it) 'Body.N'."""
+    parent = np.array([-1, 0, 0, 1, 0, 4])
+    level = np.array([0, 1, 1, 2, 2, 3])
+    assert part_tree.node_names(parent, level) == [
+        "Body", "Part 1", "Part 2", "Part 1.1", "Body.1", "Body.1.1"]

@@ -48,11 +48,12 @@ MAX_JAGGED_P95 = 1.150
 # and 0.110 with it (Human 0.082, Fourleg 0.245, Armadillo 0.129, Teddy 0.089). Issue 12c
 # (no joints along limbs under 8% of the mesh's size; hands grouped, which no PSB model
 # triggers): 0.164 and 0.110 (Ant 0.076, Glasses 0.103, Octopus 0.059 against level 1's
-# 0.052). With issue 11's third round at level 1 (the Birds): 0.1629 and 0.1079.
+# 0.052). With issue 11's third round at level 1 (the Birds): 0.1629 and 0.1079. With the
+# body split at its waists (issue 12c, Ant 82-84): 0.1611 and 0.104 (Ant 0.042 against 0.075).
 TREE_DEPTH = 2
-MAX_LEAF_RI_ALL = 0.1635
-MAX_LEAF_RI_LIMBS = 0.1085
-LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy")
+MAX_LEAF_RI_ALL = 0.1615
+MAX_LEAF_RI_LIMBS = 0.1045
+LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy", "Ant")
 MAX_LEAVES_WORSE = 0.01
 
 
