@@ -63,8 +63,9 @@ class DecomposeResult:
     parameters: dict
     principal_axes: np.ndarray = field(default=None, repr=False)
     # The part tree (core/part_tree.py): the finest node of every face, each node's parent
-    # and level (nodes 0..n_parts are the body and the level-1 parts, as in labels), and
-    # per node but the body the ring where it meets its parent.
+    # and level (nodes 0..n_parts are the body and the level-1 parts, as in labels; the
+    # body's pieces, if any, are children of node 0 at level 2), and per node but the
+    # body the ring where it meets its parent.
     leaves: np.ndarray = field(default=None, repr=False)
     parent: np.ndarray = field(default=None, repr=False)
     level: np.ndarray = field(default=None, repr=False)
