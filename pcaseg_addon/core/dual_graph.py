@@ -27,8 +27,16 @@ class DualGraph:
         return csgraph.connected_components(self.matrix, directed=False)
 
     def edge_length(self, vertices):
-        """(d,) length of the mesh edge each dual edge crosses, with these vertices."""
-        return np.linalg.norm(vertices[self.vertex_a] - vertices[self.vertex_b], axis=1)
+        """(d,) length of the mesh edge each dual edge crosses, with these vertices (kept
+        for the last vertices asked about: the clean-up, the neck cut, the unattached-part
+        test and the part tree all ask with the mesh's own)."""
+        cached = self.__dict__.get("_edge_length")
+        if cached is not None and cached[0] is vertices:
+            return cached[1]
+        length = np.linalg.norm(vertices[self.vertex_a] - vertices[self.vertex_b], axis=1)
+        length.flags.writeable = False
+        self._edge_length = (vertices, length)
+        return length
 
 
 def _no_tick():
