@@ -47,3 +47,28 @@ def test_edge_lengths_are_kept_for_the_same_vertices_only():
     assert graph.edge_length(mesh.vertices) is length and not length.flags.writeable
     bigger = graph.edge_length(2.0 * mesh.vertices)
     np.testing.assert_allclose(bigger, 2.0 * np.sqrt(8.0))
+
+
+def test_the_matrix_built_in_linear_passes_is_scipys_own():
+    # The dual graph's matrix is built row-merged (no sort of every entry, with progress
+    # between the passes): the same arrays as csr_matrix from (data, (rows, cols)).
+    import scipy.sparse as sp
+
+    from pcaseg_addon.core.dual_graph import _symmetric_matrix
+
+    rng = np.random.default_rng(3)
+    for m in (1, 7, 500):
+        pairs = rng.integers(0, m, (3 * m, 2))
+        lo, hi = pairs.min(1), pairs.max(1)
+        key = np.unique((lo * m + hi)[lo != hi])
+        lo, hi = key // m, key % m
+        weight = rng.random(len(lo))
+        expected = sp.csr_matrix((np.r_[weight, weight], (np.r_[lo, hi], np.r_[hi, lo])),
+                                 shape=(m, m))
+        ticks = []
+        got = _symmetric_matrix(lo, hi, weight, m, lambda: ticks.append(1))
+        assert got.indices.dtype == expected.indices.dtype
+        assert np.array_equal(got.indptr, expected.indptr)
+        assert np.array_equal(got.indices, expected.indices)
+        assert np.array_equal(got.data, expected.data)
+        assert ticks

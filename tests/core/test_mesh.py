@@ -36,3 +36,16 @@ def test_face_geometry_of_a_quad_and_its_triangles():
     area, _, normal = face_geometry(tris)
     np.testing.assert_allclose(area, [0.5, 0.5])
     np.testing.assert_allclose(normal, [(0, 0, 1), (0, 0, 1)])
+
+
+def test_the_canonical_rotation_in_chunks_is_the_same(monkeypatch):
+    from pcaseg_addon.core import mesh as mesh_module
+
+    rng = np.random.default_rng(5)
+    corners = rng.integers(0, 50, 3 * 11)
+    start = np.arange(0, 3 * 11 + 1, 3)
+    whole = mesh_module.canonical_rotation(corners, start)
+    monkeypatch.setattr(mesh_module, "ROTATION_CHUNK", 4)
+    ticks = []
+    chunked = mesh_module.canonical_rotation(corners, start, lambda: ticks.append(1))
+    assert np.array_equal(whole, chunked) and len(ticks) == 3
