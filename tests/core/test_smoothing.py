@@ -49,7 +49,9 @@ def test_no_smoothing_returns_a_copy_and_the_input_is_never_modified():
 
 def test_progress_is_reported_after_every_iteration():
     """Every iteration: with thousands of them the bar still moves (issue 18); and once
-    before the first, when the operator is built (a sign of life on a big mesh)."""
+    or more before the first, while the operator is built (signs of life on a big mesh)."""
     seen = []
     smooth_vertices(_mesh(), 0.5, 45, progress=seen.append)
-    assert seen == [0.0] + [(i + 1) / 45 for i in range(45)]
+    before = seen.index(1 / 45)
+    assert before >= 1 and set(seen[:before]) == {0.0}
+    assert seen[before:] == [(i + 1) / 45 for i in range(45)]
