@@ -121,10 +121,24 @@ def kept_maxima(tree, c1, threshold):
     return np.flatnonzero(tree.persistence >= threshold * span)
 
 
-def merge_level_neighbourhoods(tree, c1, kept):
+def merge_level_neighbourhoods(tree, c1, kept, border=None):
     """For every kept maximum, its region just before it first merges with a region that
     holds another kept maximum. A maximum that never meets another stops at c1 = 0 (the
-    paper's level). Returns a list of boolean face masks, one per kept maximum."""
+    paper's level). Returns a list of boolean face masks, one per kept maximum.
+
+    `border` (face_a, face_b, edge_length, area, max_ratio), if given, joins two kept
+    regions that meet while neither is a part on its own, as the pipeline would treat it:
+    cut back to its neck, its border^2 / area is still above max_ratio (the border test,
+    pipeline.drop_unattached_parts, would return it to the body). Such maxima are two
+    ridges of one part, not two parts: PSB Bearing 341 and 343's thin shaft end rises in
+    two ridges on opposite sides, each region a half-shell of the shaft (16-23 after the
+    neck cut), and both went back to the body, which left the shaft no part at all (RI
+    error 0.72 / 0.70; joined, the shaft is one part down to its step: 0.30 / 0.29). The
+    younger maximum is dropped (its mask empty) and the joined region grows on under the
+    older one; if where it stops it is still no part (Mech 324's bolt: joined with its
+    neighbours in turn it took 90 % of the mesh), every maximum in it gets back the region
+    it had without the join. Two fingers meeting at the palm, two lenses at the bridge,
+    two flukes at a tail are parts on their own there and stay apart."""
     n_basins = len(tree.basin_peak)
     is_kept = np.zeros(n_basins, bool)
     is_kept[kept] = True
@@ -133,17 +147,45 @@ def merge_level_neighbourhoods(tree, c1, kept):
     live_kept = [b if is_kept[b] else -1 for b in range(n_basins)]
     has_kept = is_kept.tolist()
     frozen = {}
+    joined = {}  # a live maximum: the maxima it absorbed
+    unjoined = {}  # each joined maximum: the region it had had it stopped at the join
+
+    def region(level, basins):
+        in_region = np.zeros(n_basins, bool)
+        in_region[basins] = True
+        return in_region[tree.basin] & (c1 > level)
+
+    def no_part_alone(mask):
+        face_a, face_b, edge_length, area, max_ratio = border
+        if border_ratio(mask, face_a, face_b, edge_length, area) <= max_ratio:
+            return False
+        mask = neck_cut(mask, c1, face_a, face_b, edge_length, area)
+        return border_ratio(mask, face_a, face_b, edge_length, area) > max_ratio
+
     for a, b, level in zip(tree.edge_a.tolist(), tree.edge_b.tolist(), tree.saddle.tolist()):
         ra, rb = find_root(parent, a), find_root(parent, b)
         if ra == rb:
             continue
         ka, kb = live_kept[ra], live_kept[rb]
         if has_kept[ra] and has_kept[rb]:
-            if ka >= 0:
-                frozen[ka] = (level, np.array(members[ra]))
-            if kb >= 0:
-                frozen[kb] = (level, np.array(members[rb]))
-            ka = kb = -1
+            alone = {}
+            if border is not None and ka >= 0 and kb >= 0:
+                alone = {ka: (level, np.array(members[ra])), kb: (level, np.array(members[rb]))}
+                if not all(no_part_alone(region(*alone[k])) for k in (ka, kb)):
+                    alone = {}
+            if alone:
+                older, younger = (ka, kb) if c1[tree.basin_peak[ka]] >= c1[tree.basin_peak[kb]] \
+                    else (kb, ka)
+                for k in (ka, kb):
+                    unjoined.setdefault(k, alone[k])
+                joined[older] = joined.get(older, []) + [younger] + joined.pop(younger, [])
+                ka, kb = older, -1
+            else:
+                if ka >= 0:
+                    frozen[ka] = (level, np.array(members[ra]))
+                if kb >= 0:
+                    frozen[kb] = (level, np.array(members[rb]))
+                ka = kb = -1
         if len(members[ra]) < len(members[rb]):
             ra, rb = rb, ra
         parent[rb] = ra
@@ -151,16 +193,18 @@ def merge_level_neighbourhoods(tree, c1, kept):
         members[rb] = []
         live_kept[ra] = ka if ka >= 0 else kb
         has_kept[ra] = has_kept[ra] or has_kept[rb]
-    masks = []
+    masks = {}
     for k in kept.tolist():
         if k in frozen:
-            level, basins = frozen[k]
-            in_region = np.zeros(n_basins, bool)
-            in_region[basins] = True
-            masks.append(in_region[tree.basin] & (c1 > level))
-        else:
-            masks.append(zero_level_neighbourhoods(tree, c1, np.array([k]))[0])
-    return masks
+            masks[k] = region(*frozen[k])
+        elif k not in unjoined or k in joined:
+            masks[k] = zero_level_neighbourhoods(tree, c1, np.array([k]))[0]
+    for older, younger in joined.items():
+        if no_part_alone(masks[older]):
+            for k in [older] + younger:
+                masks[k] = region(*unjoined[k])
+    empty = np.zeros(len(c1), bool)
+    return [masks.get(k, empty) for k in kept.tolist()]
 
 
 def zero_level_neighbourhoods(tree, c1, kept):

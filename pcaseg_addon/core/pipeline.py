@@ -373,13 +373,17 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         kept = kept[c1[tree.basin_peak[kept]] > 0]
         if params["cut"] == "zero":
             return labelling.zero_level_neighbourhoods(tree, c1, kept)
-        hoods = labelling.merge_level_neighbourhoods(tree, c1, kept)
+        length = graph.edge_length(vertices)
+        tracker.beat()
+        # Two meeting regions that would both fail the border test are one part's ridges
+        # (labelling.merge_level_neighbourhoods says where it was measured).
+        border = ((graph.face_a, graph.face_b, length, area_orig, params["max_border_ratio"])
+                  if params["max_border_ratio"] > 0 else None)
+        hoods = labelling.merge_level_neighbourhoods(tree, c1, kept, border)
         tracker.beat()
         if params["cut"] == "neck":
             # A region that spilled into the body (its border is long for its area) is cut
             # back to its neck; regions that already look like limbs are left alone.
-            length = graph.edge_length(vertices)
-            tracker.beat()
             limit = params["max_border_ratio"] or np.inf
             left = area_orig[~np.any(hoods, axis=0)].sum() if hoods else area_orig.sum()
             flooded = params["body_test"] * left if params["body_test"] > 0 else np.inf

@@ -56,3 +56,30 @@ def test_neck_cut_and_border_ratio_on_a_tube_that_widens():
     assert labelling.border_ratio(region, face_a, face_b, length, area) == 100 / 6
     tiny = np.array([True, True, False, False, False, False, False])
     assert labelling.neck_cut(tiny, c1, face_a, face_b, length, area) is tiny
+
+
+def test_two_ridges_that_are_no_part_alone_are_joined():
+    # Faces 0..9 in a chain, two peaks (faces 3 and 5) meeting at face 4 high above zero.
+    # The edges around the peaks are long (each peak alone is a half-shell with a long
+    # border); the joined region, down to zero, has short borders: one part.
+    c1 = np.array([-1, 1, 2, 3, 2.5, 3.2, 2, 1, -1, -2], np.float64)
+    face_a = np.arange(len(c1) - 1)
+    face_b = face_a + 1
+    length = np.array([1.0, 1, 10, 10, 10, 10, 1, 1, 1])
+    area = np.ones(len(c1))
+    tree = labelling.merge_tree(face_a, face_b, c1)
+    kept = labelling.kept_maxima(tree, c1, 0.05)
+    assert len(kept) == 2
+    apart = labelling.merge_level_neighbourhoods(tree, c1, kept)
+    assert sorted(np.flatnonzero(m).tolist() for m in apart) == [[3], [5]]
+    border = (face_a, face_b, length, area, 10.0)
+    joined = labelling.merge_level_neighbourhoods(tree, c1, kept, border)
+    assert sorted(np.flatnonzero(m).tolist() for m in joined) == [[], [1, 2, 3, 4, 5, 6, 7]]
+    # Parts on their own (short borders around the peaks) stay apart.
+    short = (face_a, face_b, np.ones(len(c1) - 1), area, 10.0)
+    assert sorted(np.flatnonzero(m).tolist()
+                  for m in labelling.merge_level_neighbourhoods(tree, c1, kept, short)) == [[3], [5]]
+    # A joined region that is still no part where it stops gets the regions back.
+    long = (face_a, face_b, np.full(len(c1) - 1, 10.0), area, 10.0)
+    assert sorted(np.flatnonzero(m).tolist()
+                  for m in labelling.merge_level_neighbourhoods(tree, c1, kept, long)) == [[3], [5]]
