@@ -39,6 +39,11 @@ MIN_NODES = 200_000
 CHUNK_SECONDS = 0.05
 FIRST_CHUNK = 256
 
+# Row-wise numpy steps over millions of rows (a gather, a difference, a norm) run in
+# slices of this many rows, with a sign of life between them: one such step over the
+# 3M dual edges of a 2M-face mesh holds the GIL for up to a second.
+SLICE_ROWS = 1 << 18
+
 # The calls a forked worker finds in its copy of this module: id -> (function, args).
 _CALLS = {}
 _ids = itertools.count()
@@ -67,6 +72,19 @@ def nearest_in_chunks(tree, points, workers=1, tick=None, **options):
         tick()
         size = int(min(max(size * CHUNK_SECONDS / max(seconds, 1e-6), 16), 4 * size, 1 << 20))
     return np.concatenate(gap), np.concatenate(index)
+
+
+def by_slices(tick, n, fn):
+    """fn(rows) over consecutive slices of range(n), SLICE_ROWS long, tick() after each,
+    concatenated: for a row-wise step (each output row depends on its input row alone, so
+    the slices give the same bits as one call). Without a tick, one call."""
+    if tick is None or n <= SLICE_ROWS:
+        return fn(slice(0, n))
+    parts = []
+    for at in range(0, n, SLICE_ROWS):
+        parts.append(fn(slice(at, at + SLICE_ROWS)))
+        tick()
+    return np.concatenate(parts)
 
 
 def quietly(tick, fn, *args, **kwargs):

@@ -6,7 +6,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import quietly
+from .cores import by_slices, quietly
 
 # csgraph drops explicit zeros, which would silently disconnect faces at zero-length edges;
 # zero-length dual edges get this share of the longest one.
@@ -35,12 +35,9 @@ class DualGraph:
         cached = self.__dict__.get("_edge_length")
         if cached is not None and cached[0] is vertices:
             return cached[1]
-        tick = tick or _no_tick
-        step = vertices[self.vertex_a]
-        tick()
-        step -= vertices[self.vertex_b]
-        tick()
-        length = np.linalg.norm(step, axis=1)
+        a, b = self.vertex_a, self.vertex_b
+        length = by_slices(tick, len(a), lambda rows: np.linalg.norm(
+            vertices[a[rows]] - vertices[b[rows]], axis=1))
         length.flags.writeable = False
         self._edge_length = (vertices, length)
         return length

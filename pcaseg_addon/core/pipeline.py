@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
-from .cores import Cores, nearest_in_chunks
+from .cores import Cores, by_slices, nearest_in_chunks
 from .dual_graph import DualGraph, build_dual_graph, face_edge_pairs, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
@@ -326,11 +326,8 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
         return out[0]
 
     tracker.beat()
-    mid = vertices[graph.vertex_a]
-    tracker.beat()
-    mid += vertices[graph.vertex_b]
-    tracker.beat()
-    mid *= 0.5
+    a, b = graph.vertex_a, graph.vertex_b
+    mid = by_slices(tracker.beat, len(a), lambda rows: (vertices[a[rows]] + vertices[b[rows]]) * 0.5)
     tracker.beat()
     length = graph.edge_length(vertices, tracker.beat)
     tracker.beat()

@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
-from .cores import Cores, quietly
+from .cores import SLICE_ROWS, Cores, by_slices, quietly
 
 DEFAULT_BASE_PATCHES = PRESETS["default"]["n_base"]
 # Up to this many faces, geodesics run on the dual graph itself (the PSB models, up to
@@ -188,25 +188,42 @@ def _grid_seeds(frame, side, g, area, centroid, tick=None):
     box -= box.min(0)
     span = box.max(0) + 1
     key = (box[:, 0] * span[1] + box[:, 1]) * span[2] + box[:, 2]
-    _, box_of = quietly(tick, np.unique, key, return_inverse=True)
-    tick = tick or (lambda: None)
-    box_of = np.asarray(box_of).ravel()
+    n_keys = int(span[0]) * int(span[1]) * int(span[2])
+    if n_keys <= 4 * m + 1024:
+        # The rank of each occupied box among the occupied ones: np.unique's inverse in
+        # O(m), without its sort (which held the GIL for most of a second at 1M faces).
+        occupied = np.zeros(n_keys, bool)
+        occupied[key] = True
+        tick()
+        box_of = (np.cumsum(occupied) - 1)[key]
+    else:
+        _, box_of = quietly(tick, np.unique, key, return_inverse=True)
+        box_of = np.asarray(box_of).ravel()
     tick()
     n_box = int(box_of.max()) + 1
     box_area = np.bincount(box_of, area, n_box)
     box_centre = np.stack([np.bincount(box_of, centroid[:, j] * area, n_box)
                            for j in range(3)], 1)
     box_centre /= np.where(box_area > 0, box_area, 1.0)[:, None]
-    gap = centroid - box_centre[box_of]
-    gap = np.einsum("ij,ij->i", gap, gap)
     tick()
-    # Per box, the first face at the smallest gap (what a lexsort would pick), in O(m).
+
+    def squared_gap(rows):
+        gap = centroid[rows] - box_centre[box_of[rows]]
+        return np.einsum("ij,ij->i", gap, gap)
+
+    gap = by_slices(tick, m, squared_gap)
+    # Per box, the first face at the smallest gap (what a lexsort would pick), in O(m);
+    # minimum.at in slices (the minimum does not depend on them), a sign of life between.
     least = np.full(n_box, np.inf)
-    np.minimum.at(least, box_of, gap)
-    tick()
+    for at in range(0, m, SLICE_ROWS):
+        np.minimum.at(least, box_of[at:at + SLICE_ROWS], gap[at:at + SLICE_ROWS])
+        tick()
     at_least = np.flatnonzero(gap == least[box_of])
     seed = np.full(n_box, m, np.int64)
-    np.minimum.at(seed, box_of[at_least], at_least)
+    for at in range(0, len(at_least), SLICE_ROWS):
+        part = at_least[at:at + SLICE_ROWS]
+        np.minimum.at(seed, box_of[part], part)
+        tick()
     return seed
 
 
