@@ -21,7 +21,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
-from .cores import quietly
+from .cores import by_slices, quietly
 
 # Band half-width, in units of the part's radius at its border.
 DEFAULT_BAND_WIDTH = PRESETS["default"]["band_width"]
@@ -52,20 +52,15 @@ def edge_cut_costs(graph, vertices, centroid, normal, tick=None):
     tick = tick or _no_tick
     length = graph.edge_length(vertices, tick)
     tick()
-    na = normal[graph.face_a]
-    tick()
-    nb = normal[graph.face_b]
-    tick()
-    bend = np.einsum("ij,ij->i", na, nb)
-    tick()
-    bend = np.clip(1.0 - bend, 0.0, 2.0)
-    tick()
-    towards_b = centroid[graph.face_b]
-    tick()
-    towards_b -= centroid[graph.face_a]
-    tick()
-    concave = np.einsum("ij,ij->i", towards_b, na) > 0
-    return np.maximum(length / (1.0 + CONCAVITY_DISCOUNT * bend * concave), 1e-15), length
+
+    def cost(rows):
+        fa, fb = graph.face_a[rows], graph.face_b[rows]
+        na = normal[fa]
+        bend = np.clip(1.0 - np.einsum("ij,ij->i", na, normal[fb]), 0.0, 2.0)
+        concave = np.einsum("ij,ij->i", centroid[fb] - centroid[fa], na) > 0
+        return np.maximum(length[rows] / (1.0 + CONCAVITY_DISCOUNT * bend * concave), 1e-15)
+
+    return by_slices(None if tick is _no_tick else tick, len(length), cost), length
 
 
 def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH,

@@ -116,18 +116,14 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
         pairs = face_edge_pairs(mesh, tick)
     fa, fb, va, vb, consistent, n_boundary, n_nonmanifold = pairs
     tick()
-    mid = 0.5 * (vertices[va] + vertices[vb])
-    tick()
-    weight = centroid[fa] - mid
-    tick()
-    weight = np.linalg.norm(weight, axis=1)
-    tick()
-    far = centroid[fb]
-    tick()
-    mid -= far
-    del far
-    tick()
-    weight += np.linalg.norm(mid, axis=1)
+
+    def centroid_to_centroid(rows):
+        mid = 0.5 * (vertices[va[rows]] + vertices[vb[rows]])
+        weight = np.linalg.norm(centroid[fa[rows]] - mid, axis=1)
+        weight += np.linalg.norm(mid - centroid[fb[rows]], axis=1)
+        return weight
+
+    weight = by_slices(None if tick is _no_tick else tick, len(fa), centroid_to_centroid)
     tick()
     # Relative to the mesh's own scale, so that a tiny mesh keeps its geometry.
     scale = float(np.max(weight)) if len(weight) else 0.0

@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import quietly
+from .cores import by_slices, quietly
 
 
 @dataclass
@@ -42,8 +42,11 @@ def steepest_ascent_basins(face_a, face_b, rank, tick=None):
     tick = tick or _no_tick
     m = len(rank)
     src = np.r_[face_a, face_b]
+    tick()
     dst = np.r_[face_b, face_a]
-    up = rank[dst] < rank[src]
+    tick()
+    up = by_slices(None if tick is _no_tick else tick, len(src),
+                   lambda rows: rank[dst[rows]] < rank[src[rows]])
     src, dst = src[up], dst[up]
     tick()
     parent = np.arange(m)
