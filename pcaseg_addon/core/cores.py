@@ -76,15 +76,21 @@ def nearest_in_chunks(tree, points, workers=1, tick=None, **options):
 
 def by_slices(tick, n, fn):
     """fn(rows) over consecutive slices of range(n), SLICE_ROWS long, tick() after each,
-    concatenated: for a row-wise step (each output row depends on its input row alone, so
-    the slices give the same bits as one call). Without a tick, one call."""
+    gathered into one array: for a row-wise step (each output row depends on its input row
+    alone, so the slices give the same bits as one call). The output is allocated once and
+    filled slice by slice: the first touch of fresh memory (page faults) is much of such a
+    step's time here, and it too then comes in pieces. Without a tick, one call."""
     if tick is None or n <= SLICE_ROWS:
         return fn(slice(0, n))
-    parts = []
-    for at in range(0, n, SLICE_ROWS):
-        parts.append(fn(slice(at, at + SLICE_ROWS)))
+    first = fn(slice(0, SLICE_ROWS))
+    out = np.empty((n,) + first.shape[1:], first.dtype)
+    out[:SLICE_ROWS] = first
+    del first
+    tick()
+    for at in range(SLICE_ROWS, n, SLICE_ROWS):
+        out[at:at + SLICE_ROWS] = fn(slice(at, at + SLICE_ROWS))
         tick()
-    return np.concatenate(parts)
+    return out
 
 
 def quietly(tick, fn, *args, **kwargs):

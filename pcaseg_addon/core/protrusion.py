@@ -156,8 +156,9 @@ class PatchGraph:
             normal_eq += ridge[:, None, None] * np.eye(3)
             gradient = np.linalg.solve(normal_eq, rhs[:, :, None])[:, :, 0]
             tick()
-            offset = face_centroid - anchor[cell]
-            out += values[cell] + np.einsum("ij,ij->i", gradient[cell], offset)
+            out += by_slices(tick, len(cell), lambda rows, cell=cell, gradient=gradient: (
+                values[cell[rows]] + np.einsum("ij,ij->i", gradient[cell[rows]],
+                                               face_centroid[rows] - anchor[cell[rows]])))
             tick()
         return out / len(self.cells)
 
@@ -184,10 +185,12 @@ def _grid_seeds(frame, side, g, area, centroid, tick=None):
     m = len(area)
     tick = tick or (lambda: None)
     # Boxes symmetric about the centre: the same grid whichever way an axis points.
-    box = np.floor(frame / side + (0.5, 0.0, 0.25, 0.75)[g % 4]).astype(np.int64)
+    shift = (0.5, 0.0, 0.25, 0.75)[g % 4]
+    box = by_slices(tick, m, lambda rows: np.floor(frame[rows] / side + shift).astype(np.int64))
     box -= box.min(0)
     span = box.max(0) + 1
-    key = (box[:, 0] * span[1] + box[:, 1]) * span[2] + box[:, 2]
+    key = by_slices(tick, m, lambda rows: (box[rows, 0] * span[1] + box[rows, 1]) * span[2]
+                    + box[rows, 2])
     n_keys = int(span[0]) * int(span[1]) * int(span[2])
     if n_keys <= 4 * m + 1024:
         # The rank of each occupied box among the occupied ones: np.unique's inverse in
@@ -281,11 +284,13 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
         node_of_seed = np.full(m, -1, np.int64)
         node_of_seed[seed] = offset + np.arange(len(seed))
         cell = node_of_seed[source]
-        cu, cv = cell[u], cell[v]
         tick()
+        cu = by_slices(tick, len(u), lambda rows: cell[u[rows]])
+        cv = by_slices(tick, len(v), lambda rows: cell[v[rows]])
         cross = np.flatnonzero(cu < cv)
         tick()
-        length = dist[u[cross]] + coo.data[cross] + dist[v[cross]]
+        length = by_slices(tick, len(cross), lambda rows: dist[u[cross[rows]]]
+                           + coo.data[cross[rows]] + dist[v[cross[rows]]])
         tick()
         parts.append(_shortest_per_pair(cu[cross], cv[cross], length, offset + len(seed),
                                          reports))
