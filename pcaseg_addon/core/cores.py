@@ -127,8 +127,8 @@ class Cores:
     def start(self, fn, *args, size=0, **kwargs):
         """fn(*args, **kwargs) in a worker when there are cores to spare and `size` (the
         graph's nodes) is worth it; `.result()` of what this returns waits for it."""
-        if not (self.parallel and size >= MIN_NODES):
-            if self.n == 1 and self.quiet and size >= MIN_NODES:
+        if not self.worth(size):
+            if self.quiet and size >= MIN_NODES:
                 # One core: the call still runs in a worker, started only when its result
                 # is asked for (so one core computes at a time), while the caller reports.
                 return _Later(lambda: self._fork(fn, args, kwargs).result(), (), {})
@@ -136,31 +136,11 @@ class Cores:
         return self._fork(fn, args, kwargs)
 
     def _fork(self, fn, args, kwargs):
-        import concurrent.futures.process
-        import multiprocessing
-
-        # multiprocessing keeps __main__ as __mp_main__ for spawn's children; fork needs no
-        # such copy, and Blender 3.4 frees a `blender -P script`'s __main__ after the
-        # script: the copy left behind crashed Blender on exit.
-        if sys.modules.get("__mp_main__") is sys.modules.get("__main__"):
-            sys.modules.pop("__mp_main__", None)
-
-        call_id = next(_ids)
-        _CALLS[call_id] = (fn, args, kwargs)
         try:
-            with warnings.catch_warnings():
-                # Python 3.12+ warns when a process with threads forks: the worker only
-                # runs numpy and scipy on what it inherited.
-                warnings.simplefilter("ignore", DeprecationWarning)
-                pool = concurrent.futures.ProcessPoolExecutor(
-                    1, mp_context=multiprocessing.get_context("fork"))
-                future = pool.submit(_run, call_id)  # forks here
-            pool.shutdown(wait=False)
+            (future,) = _forked([(fn, args, kwargs)], 1)
         except (OSError, RuntimeError, ValueError):
             self.parallel = self.quiet = False  # no worker: in the caller from now on
             return _Later(fn, args, kwargs)
-        finally:
-            del _CALLS[call_id]
         return _InWorker(future, fn, args, kwargs, self.heartbeat)
 
     def beside(self, fn, *args, **kwargs):
@@ -176,32 +156,44 @@ class Cores:
         """[fn(a) for a in arg_list], on up to `n` workers at a time (one pool: a worker
         takes the next call as soon as it is free)."""
         arg_list = list(arg_list)
-        if len(arg_list) < 2:
+        if len(arg_list) < 2 or not self.worth(size):
             return [self.start(fn, a, size=size).result() for a in arg_list]
-        if not (self.parallel and size >= MIN_NODES):
-            return [self.start(fn, a, size=size).result() for a in arg_list]
-        import concurrent.futures.process
-        import multiprocessing
-
-        if sys.modules.get("__mp_main__") is sys.modules.get("__main__"):
-            sys.modules.pop("__mp_main__", None)
-        ids = [next(_ids) for _ in arg_list]
-        _CALLS.update((i, (fn, (a,), {})) for i, a in zip(ids, arg_list))
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", DeprecationWarning)
-                pool = concurrent.futures.ProcessPoolExecutor(
-                    min(self.n, len(arg_list)), mp_context=multiprocessing.get_context("fork"))
-                futures = [pool.submit(_run, i) for i in ids]  # the workers fork at the first
-            pool.shutdown(wait=False)
+            futures = _forked([(fn, (a,), {}) for a in arg_list], min(self.n, len(arg_list)))
         except (OSError, RuntimeError, ValueError):
             self.parallel = False
             return [fn(a) for a in arg_list]
-        finally:
-            for i in ids:
-                del _CALLS[i]
         return [_InWorker(f, fn, (a,), {}, self.heartbeat).result()
                 for f, a in zip(futures, arg_list)]
+
+
+def _forked(calls, workers):
+    """Submit calls [(fn, args, kwargs)] to a pool of `workers` processes forked from this
+    one; their futures. Raises OSError, RuntimeError or ValueError if no worker starts."""
+    import concurrent.futures.process
+    import multiprocessing
+
+    # multiprocessing keeps __main__ as __mp_main__ for spawn's children; fork needs no
+    # such copy, and Blender 3.4 frees a `blender -P script`'s __main__ after the
+    # script: the copy left behind crashed Blender on exit.
+    if sys.modules.get("__mp_main__") is sys.modules.get("__main__"):
+        sys.modules.pop("__mp_main__", None)
+
+    ids = [next(_ids) for _ in calls]
+    _CALLS.update(zip(ids, calls))
+    try:
+        with warnings.catch_warnings():
+            # Python 3.12+ warns when a process with threads forks: the worker only
+            # runs numpy and scipy on what it inherited.
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pool = concurrent.futures.ProcessPoolExecutor(
+                workers, mp_context=multiprocessing.get_context("fork"))
+            futures = [pool.submit(_run, i) for i in ids]  # the workers fork at the first
+        pool.shutdown(wait=False)
+    finally:
+        for i in ids:
+            del _CALLS[i]
+    return futures
 
 
 class _Later:

@@ -53,19 +53,17 @@ def face_edge_pairs(mesh, tick=None):
 
     On a non-manifold edge (three or more faces) every pair of its faces is connected.
     """
-    tick_now = tick or _no_tick
+    report = tick or _no_tick
     cv = mesh.corner_vertex
     a, b = cv, cv[mesh.corner_next]
-    tick_now()
+    report()
     lo, hi = np.minimum(a, b), np.maximum(a, b)
-    tick_now()
+    report()
     key = lo * np.int64(len(mesh.vertices)) + hi
-    tick_now()
-    if tick is None:
-        order = np.argsort(key, kind="stable")
-    else:  # one long sort: on a thread, while the caller reports
-        order = quietly(tick, np.argsort, key, kind="stable")
-    tick = tick or _no_tick
+    report()
+    # One long sort: on a thread, while the caller reports (without a tick, in the caller).
+    order = quietly(tick, np.argsort, key, kind="stable")
+    tick = report
     tick()
     key_sorted = key[order]
     tick()
@@ -111,9 +109,9 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     """Dual graph weighted by centroid -> shared-edge midpoint -> centroid lengths;
     `tick()` is called between the steps. `pairs`: face_edge_pairs(mesh) if already
     known (decompose() finds them while the vertices are being smoothed)."""
-    tick = tick or _no_tick
+    tick_or_none, tick = tick, tick or _no_tick  # (by_slices, quietly: one call without one)
     if pairs is None:
-        pairs = face_edge_pairs(mesh, tick)
+        pairs = face_edge_pairs(mesh, tick_or_none)
     fa, fb, va, vb, consistent, n_boundary, n_nonmanifold = pairs
     tick()
 
@@ -123,7 +121,7 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
         weight += np.linalg.norm(mid - centroid[fb[rows]], axis=1)
         return weight
 
-    weight = by_slices(None if tick is _no_tick else tick, len(fa), centroid_to_centroid)
+    weight = by_slices(tick_or_none, len(fa), centroid_to_centroid)
     tick()
     # Relative to the mesh's own scale, so that a tiny mesh keeps its geometry.
     scale = float(np.max(weight)) if len(weight) else 0.0
@@ -133,7 +131,7 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick()
     m = mesh.n_faces
     pair = lo * np.int64(m) + hi
-    order = quietly(None if tick is _no_tick else tick, np.argsort, pair, kind="stable")
+    order = quietly(tick_or_none, np.argsort, pair, kind="stable")
     tick()
     pair_key = pair[order]
     tick()
@@ -147,7 +145,7 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick()
     weight, consistent = weight[first], consistent[first]
     tick()
-    matrix = _symmetric_matrix(lo[first], hi[first], weight, m, tick)
+    matrix = _symmetric_matrix(lo[first], hi[first], weight, m, tick_or_none)
     return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
 
 
@@ -160,11 +158,12 @@ def _symmetric_matrix(lo, hi, weight, m, tick):
     np.cumsum(np.bincount(lo, minlength=m), out=indptr[1:])
     index = sp._sputils.get_index_dtype(maxval=max(m, 2 * len(weight)))
     upper = sp.csr_matrix((weight, hi.astype(index), indptr.astype(index)), shape=(m, m))
-    tick()
+    report = tick or _no_tick
+    report()
     lower = upper.T.tocsr()  # a counting pass: each row's columns come out in order
-    tick()
+    report()
     # A merge of sorted rows (no entry is in both), on a thread while the caller ticks.
-    return quietly(None if tick is _no_tick else tick, upper.__add__, lower)
+    return quietly(tick, upper.__add__, lower)
 
 
 def orient_normals(graph, normal, centroid, area, tick=None):
