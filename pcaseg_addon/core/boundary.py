@@ -21,7 +21,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
-from .cores import by_slices, quietly
+from .cores import by_slices, no_tick, quietly
 
 # Band half-width, in units of the part's radius at its border.
 DEFAULT_BAND_WIDTH = PRESETS["default"]["band_width"]
@@ -49,7 +49,7 @@ MAX_CHAIN_MOVE = 0.25
 def edge_cut_costs(graph, vertices, centroid, normal, tick=None):
     """Cost of cutting along the mesh edge shared by each dual edge: its length, made
     cheaper where the two faces meet in a concave crease."""
-    tick = tick or _no_tick
+    tick = tick or no_tick
     length = graph.edge_length(vertices, tick)
     tick()
 
@@ -60,7 +60,7 @@ def edge_cut_costs(graph, vertices, centroid, normal, tick=None):
         concave = np.einsum("ij,ij->i", centroid[fb] - centroid[fa], na) > 0
         return np.maximum(length[rows] / (1.0 + CONCAVITY_DISCOUNT * bend * concave), 1e-15)
 
-    return by_slices(None if tick is _no_tick else tick, len(length), cost), length
+    return by_slices(tick, len(length), cost), length
 
 
 def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAULT_BAND_WIDTH,
@@ -128,7 +128,7 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     back) is tried again at half the width, `retries` times. `seen` (a boolean array, if
     given) gets every face whose label the outcome depends on, but for their neighbours:
     the part's faces, the faces its band's Dijkstra reaches and the islands off the band."""
-    tick = tick or _no_tick
+    tick = tick or no_tick
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     if seen is not None:
@@ -204,11 +204,7 @@ def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None):
     return band | island, inside & ~island, outside & ~island
 
 
-def _no_tick():
-    pass
-
-
-def _shortest_loop(sheets, sources, nv, tick=_no_tick):
+def _shortest_loop(sheets, sources, nv, tick=no_tick):
     """(i, length, predecessors) of the first source whose loop (the path from it on sheet 0
     to itself on sheet 1) is shortest, as argmin over one Dijkstra per source would give.
 
@@ -267,7 +263,7 @@ def _face_subgraph(graph, mask, m, blocked=None):
     return sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(m, m)).tocsr()
 
 
-def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
+def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     region = band | inside | outside
@@ -318,7 +314,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=_no_tick):
     rows = np.r_[la, b0, la + nv, b1]
     cols = np.r_[b0, la, b1, la + nv]
     tick()
-    sheets = quietly(None if tick is _no_tick else tick, sp.csr_matrix, (np.r_[w, w, w, w], (rows, cols)),
+    sheets = quietly(tick, sp.csr_matrix, (np.r_[w, w, w, w], (rows, cols)),
                      shape=(2 * nv, 2 * nv))
     tick()
     sources = np.unique(np.r_[la[flips], lb[flips]])
@@ -372,7 +368,7 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, area,
     only the chains between these (low, high) label pairs, `reach`: the band's half-width
     (default from the chain's length, as above): a hand edit's border (editing.py).
     """
-    tick = tick or _no_tick
+    tick = tick or no_tick
     labels = labels.copy()
     cost, length = edge_cut_costs(graph, vertices, centroid, normal) if costs is None else costs
     fa, fb = graph.face_a, graph.face_b
@@ -418,7 +414,7 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, area,
 
 
 def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width,
-                  tick=_no_tick, reach=None):
+                  tick=no_tick, reach=None):
     """Replace one open border (dual edges `edges`) by the shortest path between its end
     vertices inside a band of its two labels' faces, in place."""
     fa, fb = graph.face_a, graph.face_b

@@ -74,13 +74,17 @@ def nearest_in_chunks(tree, points, workers=1, tick=None, **options):
     return np.concatenate(gap), np.concatenate(index)
 
 
+def no_tick():
+    """The stand-in for "no progress callback": by_slices and quietly then make one call."""
+
+
 def by_slices(tick, n, fn):
     """fn(rows) over consecutive slices of range(n), SLICE_ROWS long, tick() after each,
     gathered into one array: for a row-wise step (each output row depends on its input row
     alone, so the slices give the same bits as one call). The output is allocated once and
     filled slice by slice: the first touch of fresh memory (page faults) is much of such a
     step's time here, and it too then comes in pieces. Without a tick, one call."""
-    if tick is None or n <= SLICE_ROWS:
+    if tick is None or tick is no_tick or n <= SLICE_ROWS:
         return fn(slice(0, n))
     first = fn(slice(0, SLICE_ROWS))
     out = np.empty((n,) + first.shape[1:], first.dtype)
@@ -97,7 +101,7 @@ def quietly(tick, fn, *args, **kwargs):
     """fn(*args, **kwargs) on a thread while the caller calls tick() every HEARTBEAT
     seconds: for one long call that releases the GIL (a sort, building a sparse matrix,
     a k-d tree), which the caller cannot interrupt to report. Without a tick, in the caller."""
-    if tick is None:
+    if tick is None or tick is no_tick:
         return fn(*args, **kwargs)
     return _OnThread(fn, args, kwargs, tick).result()
 

@@ -6,7 +6,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, quietly
+from .cores import by_slices, no_tick, quietly
 
 # csgraph drops explicit zeros, which would silently disconnect faces at zero-length edges;
 # zero-length dual edges get this share of the longest one.
@@ -43,9 +43,6 @@ class DualGraph:
         return length
 
 
-def _no_tick():
-    pass
-
 
 def face_edge_pairs(mesh, tick=None):
     """For every pair of faces sharing a mesh edge: (face_a, face_b, vertex_a, vertex_b,
@@ -53,17 +50,16 @@ def face_edge_pairs(mesh, tick=None):
 
     On a non-manifold edge (three or more faces) every pair of its faces is connected.
     """
-    report = tick or _no_tick
+    tick = tick or no_tick
     cv = mesh.corner_vertex
     a, b = cv, cv[mesh.corner_next]
-    report()
+    tick()
     lo, hi = np.minimum(a, b), np.maximum(a, b)
-    report()
+    tick()
     key = lo * np.int64(len(mesh.vertices)) + hi
-    report()
+    tick()
     # One long sort: on a thread, while the caller reports (without a tick, in the caller).
     order = quietly(tick, np.argsort, key, kind="stable")
-    tick = report
     tick()
     key_sorted = key[order]
     tick()
@@ -109,9 +105,9 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     """Dual graph weighted by centroid -> shared-edge midpoint -> centroid lengths;
     `tick()` is called between the steps. `pairs`: face_edge_pairs(mesh) if already
     known (decompose() finds them while the vertices are being smoothed)."""
-    tick_or_none, tick = tick, tick or _no_tick  # (by_slices, quietly: one call without one)
+    tick = tick or no_tick
     if pairs is None:
-        pairs = face_edge_pairs(mesh, tick_or_none)
+        pairs = face_edge_pairs(mesh, tick)
     fa, fb, va, vb, consistent, n_boundary, n_nonmanifold = pairs
     tick()
 
@@ -121,7 +117,7 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
         weight += np.linalg.norm(mid - centroid[fb[rows]], axis=1)
         return weight
 
-    weight = by_slices(tick_or_none, len(fa), centroid_to_centroid)
+    weight = by_slices(tick, len(fa), centroid_to_centroid)
     tick()
     # Relative to the mesh's own scale, so that a tiny mesh keeps its geometry.
     scale = float(np.max(weight)) if len(weight) else 0.0
@@ -131,7 +127,7 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick()
     m = mesh.n_faces
     pair = lo * np.int64(m) + hi
-    order = quietly(tick_or_none, np.argsort, pair, kind="stable")
+    order = quietly(tick, np.argsort, pair, kind="stable")
     tick()
     pair_key = pair[order]
     tick()
@@ -145,7 +141,7 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick()
     weight, consistent = weight[first], consistent[first]
     tick()
-    matrix = _symmetric_matrix(lo[first], hi[first], weight, m, tick_or_none)
+    matrix = _symmetric_matrix(lo[first], hi[first], weight, m, tick)
     return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
 
 
@@ -158,10 +154,10 @@ def _symmetric_matrix(lo, hi, weight, m, tick):
     np.cumsum(np.bincount(lo, minlength=m), out=indptr[1:])
     index = sp._sputils.get_index_dtype(maxval=max(m, 2 * len(weight)))
     upper = sp.csr_matrix((weight, hi.astype(index), indptr.astype(index)), shape=(m, m))
-    report = tick or _no_tick
-    report()
+    tick = tick or no_tick
+    tick()
     lower = upper.T.tocsr()  # a counting pass: each row's columns come out in order
-    report()
+    tick()
     # A merge of sorted rows (no entry is in both), on a thread while the caller ticks.
     return quietly(tick, upper.__add__, lower)
 

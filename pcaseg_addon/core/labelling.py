@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, quietly
+from .cores import by_slices, no_tick, quietly
 
 
 @dataclass
@@ -39,18 +39,18 @@ def descending_rank(values):
 
 def steepest_ascent_basins(face_a, face_b, rank, tick=None):
     """Basin of every face: follow the highest higher neighbour until a local maximum."""
-    tick = tick or _no_tick
+    tick = tick or no_tick
     m = len(rank)
     src = np.r_[face_a, face_b]
     tick()
     dst = np.r_[face_b, face_a]
     tick()
-    up = by_slices(None if tick is _no_tick else tick, len(src),
+    up = by_slices(tick, len(src),
                    lambda rows: rank[dst[rows]] < rank[src[rows]])
     src, dst = src[up], dst[up]
     tick()
     parent = np.arange(m)
-    order = quietly(None if tick is _no_tick else tick, np.lexsort, (rank[dst], src))
+    order = quietly(tick, np.lexsort, (rank[dst], src))
     tick()
     first = order[np.r_[True, src[order][1:] != src[order][:-1]]] if len(order) else order
     parent[src[first]] = dst[first]
@@ -65,9 +65,6 @@ def steepest_ascent_basins(face_a, face_b, rank, tick=None):
     return np.asarray(basin).ravel(), peaks
 
 
-def _no_tick():
-    pass
-
 
 def find_root(parent, i):
     while parent[i] != i:
@@ -79,7 +76,7 @@ def find_root(parent, i):
 def merge_tree(face_a, face_b, c1, tick=None):
     """Basins, their adjacencies by saddle level, and the persistence of every maximum;
     `tick()` is called between the steps."""
-    tick = tick or _no_tick
+    tick = tick or no_tick
     rank = descending_rank(c1)
     tick()
     basin, peaks = steepest_ascent_basins(face_a, face_b, rank, tick)
