@@ -75,16 +75,20 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
     parts = range(1, n_parts + 1)
     ahead = None
     if cores is not None and n_parts > 1 and cores.worth(len(labels)):
-        ahead = cores.map(_clean_alone, [(labels, part, graph, cost, length, band_width)
-                                         for part in parts], size=len(labels))
+        ahead = cores.each(_clean_alone, [(labels, part, graph, cost, length, band_width)
+                                          for part in parts], size=len(labels))
     original = labels.copy() if ahead is not None else None
     for part in parts:
         tick = None if progress is None else functools.partial(progress, (part - 1) / n_parts)
         if ahead is None:
             clean_part_border(labels, part, graph, cost, length, band_width, tick)
+        elif not ahead[part - 1].ready() and _spoilt(labels, original, part, graph, length,
+                                                     band_width):
+            # Its result done alone will not do: cleaned here now, not after waiting for it.
+            clean_part_border(labels, part, graph, cost, length, band_width, tick)
         else:
-            _merge_alone(labels, original, part, ahead[part - 1], graph, cost, length,
-                         band_width, tick)
+            _merge_alone(labels, original, part, ahead[part - 1].result(), graph, cost,
+                         length, band_width, tick)
         if progress is not None:
             progress(part / n_parts)
     return labels
@@ -111,14 +115,52 @@ def _merge_alone(labels, original, part, alone, graph, cost, length, band_width,
     done alone is the one done in turn; elsewhere the part is cleaned again here."""
     changed, values, seen_bits = alone
     seen = np.unpackbits(seen_bits, count=len(labels)).view(bool)
+    if _changed_near(labels, original, seen, graph):
+        clean_part_border(labels, part, graph, cost, length, band_width, tick)
+    else:
+        labels[changed] = values
+
+
+def _changed_near(labels, original, seen, graph):
+    """Whether `labels` differ from `original` at a face seen or next to one."""
     fa, fb = graph.face_a, graph.face_b
     near = seen.copy()
     near[fa[seen[fb]]] = True
     near[fb[seen[fa]]] = True
-    if np.any(labels[near] != original[near]):
-        clean_part_border(labels, part, graph, cost, length, band_width, tick)
-    else:
-        labels[changed] = values
+    return bool(np.any(labels[near] != original[near]))
+
+
+def _spoilt(labels, original, part, graph, length, band_width):
+    """Whether the parts cleaned before `part` changed a face its clean-up done alone
+    (on `original`) is sure to see: one of its own or one its band's Dijkstra reaches
+    (a part of what _clean_alone's `seen` holds), or a neighbour of one. Then
+    _merge_alone would clean it again: known without waiting for its result."""
+    if np.array_equal(labels, original):
+        return False
+    seen = original == part
+    reach = _band_distances(original, part, graph, length, band_width)
+    if reach is not None:
+        seen |= np.isfinite(reach[0])
+    return _changed_near(labels, original, seen, graph)
+
+
+def _band_distances(labels, part, graph, length, band_width):
+    """(distance from the part's border to the body within the band's reach, the faces
+    that may move, the reach) of clean_part_border's band, or None if the part has no
+    border to the body."""
+    fa, fb = graph.face_a, graph.face_b
+    la, lb = labels[fa], labels[fb]
+    border = ((la == part) & (lb == 0)) | ((la == 0) & (lb == part))
+    if not border.any():
+        return None
+    radius = length[border].sum() / (2 * np.pi)
+    movable = (labels == part) | (labels == 0)
+    sub = graph.restricted(movable)
+    seeds = np.unique(np.r_[fa[border], fb[border]])
+    reach = band_width * radius
+    dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
+                            limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
+    return dist, movable, reach
 
 
 def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
@@ -129,27 +171,14 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     given) gets every face whose label the outcome depends on, but for their neighbours:
     the part's faces, the faces its band's Dijkstra reaches and the islands off the band."""
     tick = tick or no_tick
-    fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     if seen is not None:
         seen |= labels == part
-    la, lb = labels[fa], labels[fb]
-    border = ((la == part) & (lb == 0)) | ((la == 0) & (lb == part))
-    if not border.any():
-        return
-    radius = length[border].sum() / (2 * np.pi)
-    movable = (labels == part) | (labels == 0)
-    keep = movable[fa] & movable[fb]
-    sub = sp.csr_matrix(
-        (np.r_[graph.weight[keep], graph.weight[keep]],
-         (np.r_[fa[keep], fb[keep]], np.r_[fb[keep], fa[keep]])),
-        shape=(m, m),
-    )
-    seeds = np.unique(np.r_[fa[border], fb[border]])
-    reach = band_width * radius
     tick()
-    dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
-                            limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
+    band_distances = _band_distances(labels, part, graph, length, band_width)
+    if band_distances is None:
+        return
+    dist, movable, reach = band_distances
     tick()
     if seen is not None:
         seen |= np.isfinite(dist)
@@ -162,7 +191,7 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     tick()
     band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m, seen)
     tick()
-    n_comp, comp = csgraph.connected_components(_face_subgraph(graph, band, m), directed=False)
+    n_comp, comp = csgraph.connected_components(graph.restricted(band), directed=False)
     tick()
     # Every face outside the band is a component of its own: visit only the band's
     # components with at least two faces (one pass, not one mask per component).
@@ -190,8 +219,7 @@ def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None):
     parts' faces never move).
     """
     off_band = inside | outside
-    n_comp, comp = csgraph.connected_components(_face_subgraph(graph, off_band, m),
-                                                directed=False)
+    n_comp, comp = csgraph.connected_components(graph.restricted(off_band), directed=False)
     keep = np.zeros(n_comp, bool)
     for side in (inside, outside):
         size = np.bincount(comp[side], minlength=n_comp)
@@ -241,6 +269,22 @@ def _shortest_loop(sheets, sources, nv, tick=no_tick):
     return best, loop[best], preds.get(best)
 
 
+def _symmetric(a, b, w, n):
+    """The (n, n) CSR matrix with w at (a, b) and at (b, a), entries in that order."""
+    return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(n, n))
+
+
+def _renumbered(a, b):
+    """(the ids in a and b, sorted without repeats; a and b as positions in them): what
+    np.unique(np.r_[a, b], return_inverse=True) gives, by marking the ids (small integers:
+    vertex indices) instead of sorting them (0.35 s at 1M faces)."""
+    used = np.zeros(max(int(a.max(initial=-1)), int(b.max(initial=-1))) + 1, bool)
+    used[a] = True
+    used[b] = True
+    rank = np.cumsum(used) - 1
+    return np.flatnonzero(used), rank[a], rank[b]
+
+
 def _edges_along(a, b, step_a, step_b, n):
     """Indices of the edges (a, b) that are steps (step_a, step_b) of a path, either way
     round, in order; nodes are below n. Only edges with both ends on the path are
@@ -253,14 +297,6 @@ def _edges_along(a, b, step_a, step_b, n):
     key = np.minimum(a, b).astype(np.int64) * n + np.maximum(a, b)
     step = np.minimum(step_a, step_b).astype(np.int64) * n + np.maximum(step_a, step_b)
     return near[np.isin(key, step)]
-
-
-def _face_subgraph(graph, mask, m, blocked=None):
-    keep = mask[graph.face_a] & mask[graph.face_b]
-    if blocked is not None:
-        keep &= ~blocked
-    a, b = graph.face_a[keep], graph.face_b[keep]
-    return sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(m, m)).tocsr()
 
 
 def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
@@ -278,12 +314,8 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
     start = int(starts.min())
     walkable = band | outside
     walkable[start] = True
-    seam_edges = usable & walkable[fa] & walkable[fb]
-    seam_graph = sp.csr_matrix(
-        (np.r_[graph.weight[seam_edges], graph.weight[seam_edges]],
-         (np.r_[fa[seam_edges], fb[seam_edges]], np.r_[fb[seam_edges], fa[seam_edges]])),
-        shape=(m, m),
-    )
+    # The usable edges between two walkable faces (all in the region, one in the band).
+    seam_graph = graph.restricted(walkable, either=band)
     tick()
     dist, pred = csgraph.dijkstra(seam_graph, directed=True, indices=start,
                                   return_predecessors=True)
@@ -300,22 +332,24 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
 
     # Two-sheeted edge graph over the vertices of the band's usable edges.
     ue = np.flatnonzero(usable)
-    va, vb = graph.vertex_a[ue], graph.vertex_b[ue]
-    verts, local = np.unique(np.r_[va, vb], return_inverse=True)
+    verts, la, lb = _renumbered(graph.vertex_a[ue], graph.vertex_b[ue])
     tick()
-    local = np.asarray(local).ravel()
-    la, lb = local[: len(ue)], local[len(ue):]
     nv = len(verts)
     flips = np.isin(ue, crossed)
-    w = cost[ue]
     # Sheet 0 is nodes 0..nv-1, sheet 1 is nv..2nv-1; a seam edge joins the two sheets.
-    b0 = np.where(flips, lb + nv, lb)
-    b1 = np.where(flips, lb, lb + nv)
-    rows = np.r_[la, b0, la + nv, b1]
-    cols = np.r_[b0, la, b1, la + nv]
+    # Built as blocks [[stay, cross], [cross, stay]] (the (nv, nv) matrices of the edges off
+    # and on the seam), each from its own entries in the order the whole matrix's would
+    # come in, so that repeated entries (a non-manifold edge's) add up alike: the arrays
+    # csr_matrix gives from all four blocks' entries at once, without a scatter and sort
+    # of them all (0.5-1.5 s of a 1M-face part's clean-up).
+    w = cost[ue]
+    stay = _symmetric(la[~flips], lb[~flips], w[~flips], nv)
+    cross = _symmetric(la[flips], lb[flips], w[flips], nv)
+    cross_below = _symmetric(lb[flips], la[flips], w[flips], nv)
     tick()
-    sheets = quietly(tick, sp.csr_matrix, (np.r_[w, w, w, w], (rows, cols)),
-                     shape=(2 * nv, 2 * nv))
+    sheets = quietly(tick, lambda: sp.vstack([sp.hstack([stay, cross], format="csr"),
+                                              sp.hstack([cross_below, stay], format="csr")],
+                                             format="csr"))
     tick()
     sources = np.unique(np.r_[la[flips], lb[flips]])
     if not len(sources):
@@ -336,8 +370,8 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
 
     tick()
     # Faces still connected to the part's interior without crossing the loop join the part.
-    n_comp, comp = csgraph.connected_components(
-        _face_subgraph(graph, region, m, blocked=cut), directed=False)
+    n_comp, comp = csgraph.connected_components(graph.restricted(region, blocked=cut),
+                                                directed=False)
     part_comp = np.zeros(n_comp, bool)
     part_comp[comp[inside]] = True
     side = part_comp[comp] & region
@@ -422,10 +456,7 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     a_label, b_label = labels[fa[edges[0]]], labels[fb[edges[0]]]
     low, high = min(a_label, b_label), max(a_label, b_label)
     movable = (labels == low) | (labels == high)
-    keep = movable[fa] & movable[fb]
-    sub = sp.csr_matrix(
-        (np.r_[graph.weight[keep], graph.weight[keep]],
-         (np.r_[fa[keep], fb[keep]], np.r_[fb[keep], fa[keep]])), shape=(m, m))
+    sub = graph.restricted(movable)
     tick()
     if reach is None:
         reach = CHAIN_BAND * band_width * length[edges].sum() / (2 * np.pi)
@@ -438,9 +469,7 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     band = movable & np.where(labels == low, dist <= reach * share_low, dist <= reach * share_high)
     inner = band[fa] & band[fb]
     ue = np.flatnonzero(inner)
-    verts, local = np.unique(np.r_[graph.vertex_a[ue], graph.vertex_b[ue]], return_inverse=True)
-    local = np.asarray(local).ravel()
-    ea, eb = local[: len(ue)], local[len(ue):]
+    verts, ea, eb = _renumbered(graph.vertex_a[ue], graph.vertex_b[ue])
     nv = len(verts)
     where = np.searchsorted(verts, end_vertices)
     if np.any(where >= nv) or np.any(verts[np.minimum(where, nv - 1)] != end_vertices):
@@ -463,8 +492,8 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     la, lb = labels[fa], labels[fb]
     cut |= (la != lb) & ~inner
     tick()
-    n_comp, comp = csgraph.connected_components(
-        _face_subgraph(graph, movable, m, blocked=cut), directed=False)
+    n_comp, comp = csgraph.connected_components(graph.restricted(movable, blocked=cut),
+                                                directed=False)
     tick()
     fixed = movable & ~band
     low_comp = np.bincount(comp[fixed & (labels == low)], minlength=n_comp) > 0

@@ -159,16 +159,20 @@ class Cores:
     def map(self, fn, arg_list, size=0):
         """[fn(a) for a in arg_list], on up to `n` workers at a time (one pool: a worker
         takes the next call as soon as it is free)."""
+        return [job.result() for job in self.each(fn, arg_list, size)]
+
+    def each(self, fn, arg_list, size=0):
+        """map's calls, started: one handle per call, whose `.result()` waits for it and
+        `.ready()` says whether it is done (in the caller: computed when asked for)."""
         arg_list = list(arg_list)
         if len(arg_list) < 2 or not self.worth(size):
-            return [self.start(fn, a, size=size).result() for a in arg_list]
+            return [self.start(fn, a, size=size) for a in arg_list]
         try:
             futures = _forked([(fn, (a,), {}) for a in arg_list], min(self.n, len(arg_list)))
         except (OSError, RuntimeError, ValueError):
             self.parallel = False
-            return [fn(a) for a in arg_list]
-        return [_InWorker(f, fn, (a,), {}, self.heartbeat).result()
-                for f, a in zip(futures, arg_list)]
+            return [_Later(fn, (a,), {}) for a in arg_list]
+        return [_InWorker(f, fn, (a,), {}, self.heartbeat) for f, a in zip(futures, arg_list)]
 
 
 def _forked(calls, workers):
@@ -209,6 +213,9 @@ class _Later:
     def result(self):
         return self.fn(*self.args, **self.kwargs)
 
+    def ready(self):
+        return False
+
 
 class _OnThread:
     """A call on a thread of its own; an exception it raises is raised by result()."""
@@ -243,6 +250,9 @@ class _InWorker:
     def __init__(self, future, fn, args, kwargs, heartbeat):
         self.future, self.heartbeat = future, heartbeat
         self.fallback = (fn, args, kwargs)
+
+    def ready(self):
+        return self.future.done()
 
     def result(self):
         from concurrent.futures.process import BrokenProcessPool

@@ -28,6 +28,33 @@ class DualGraph:
     def components(self):
         return csgraph.connected_components(self.matrix, directed=False)
 
+    def restricted(self, nodes, either=None, blocked=None):
+        """The matrix with only the entries between two `nodes` faces (with `either`: of
+        which at least one is an `either` face), less the dual edges `blocked` (a mask over
+        them): the arrays csr_matrix would build from those dual edges (the face pairs are
+        unique, the rows sorted), cut out of the matrix in linear passes instead of a sort
+        of every entry (0.2-0.5 s a matrix at 1M faces, most of it first touches of memory)."""
+        indptr, indices = self.matrix.indptr, self.matrix.indices
+        degree = np.diff(indptr)
+        keep = np.repeat(nodes, degree)
+        keep &= nodes[indices]
+        if either is not None:
+            keep &= np.repeat(either, degree) | either[indices]
+        if blocked is not None and blocked.any():
+            rows = np.r_[self.face_a[blocked], self.face_b[blocked]]
+            cols = np.r_[self.face_b[blocked], self.face_a[blocked]]
+            # The entries of the blocked edges' rows, and among them the blocked columns.
+            count = degree[rows]
+            first = np.repeat(indptr[rows] - np.cumsum(count) + count, count)
+            at = first + np.arange(len(first))
+            keep[at[indices[at] == np.repeat(cols, count)]] = False
+        kept = np.zeros(len(keep) + 1, indptr.dtype)
+        np.cumsum(keep, out=kept[1:])
+        out = sp.csr_matrix((self.matrix.data[keep], indices[keep], kept[indptr]),
+                            shape=self.matrix.shape)
+        out.has_sorted_indices = True
+        return out
+
     def edge_length(self, vertices, tick=None):
         """(d,) length of the mesh edge each dual edge crosses, with these vertices (kept
         for the last vertices asked about: the clean-up, the neck cut, the unattached-part

@@ -19,7 +19,6 @@ to the shortest closed loop nearby by the automatic clean-up (boundary.py).
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from . import boundary
@@ -316,14 +315,6 @@ class Surface:
                                                           self.normal)
         self.n_faces = len(self.area)
 
-    def restricted(self, mask):
-        """Symmetric weighted face adjacency with only edges inside mask."""
-        g = self.graph
-        keep = mask[g.face_a] & mask[g.face_b]
-        a, b, w = g.face_a[keep], g.face_b[keep], g.weight[keep]
-        m = self.n_faces
-        return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(m, m))
-
     def touching(self, a, b):
         """(m,) faces in mask a that share an edge with a face in mask b."""
         g = self.graph
@@ -362,7 +353,7 @@ def rings(surface, tree, node):
     position = np.full(surface.n_faces, np.nan)
     for mask, sign in ((inside, 1.0), (outside, -1.0)):
         seeds = np.flatnonzero(surface.touching(mask, ~mask & (inside | outside)))
-        d = csgraph.dijkstra(surface.restricted(mask), directed=True, indices=seeds,
+        d = csgraph.dijkstra(surface.graph.restricted(mask), directed=True, indices=seeds,
                              min_only=True)
         # Each seed face lies half a step from the border.
         half = 0.5 * np.median(g.weight[crossing])
@@ -429,11 +420,8 @@ def split_along_edges(surface, tree, node, edge_vertices):
     keys = e[:, 0] * n + e[:, 1]
     dual = np.minimum(g.vertex_a, g.vertex_b) * n + np.maximum(g.vertex_a, g.vertex_b)
     blocked = np.isin(dual, keys)
-    keep = own[g.face_a] & own[g.face_b] & ~blocked
-    m = surface.n_faces
-    adj = sp.coo_matrix((np.ones(int(keep.sum())), (g.face_a[keep], g.face_b[keep])),
-                        shape=(m, m))
-    n_comp, comp = csgraph.connected_components(adj, directed=False)
+    n_comp, comp = csgraph.connected_components(g.restricted(own, blocked=blocked),
+                                                directed=False)
     pieces = np.unique(comp[own])
     if len(pieces) < 2:
         raise MeshError("The selected edges do not cut the part in two; select a closed loop "

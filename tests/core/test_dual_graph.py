@@ -72,3 +72,41 @@ def test_the_matrix_built_in_linear_passes_is_scipys_own():
         assert np.array_equal(got.indices, expected.indices)
         assert np.array_equal(got.data, expected.data)
         assert ticks
+
+
+def test_a_restricted_matrix_is_the_one_built_from_its_edges():
+    # DualGraph.restricted cuts a sub-graph out of the matrix (no sort): the same arrays as
+    # csr_matrix from the kept dual edges, which the clean-up's Dijkstras and component
+    # counts relied on before.
+    import scipy.sparse as sp
+
+    from bench.creatures import make_creature
+    from pcaseg_addon.core.boundary import _renumbered
+
+    c = make_creature(n_limbs=3, seed=5, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    _, centroid, _ = face_geometry(mesh)
+    g = build_dual_graph(mesh, mesh.vertices, centroid)
+    fa, fb, m = g.face_a, g.face_b, mesh.n_faces
+    rng = np.random.default_rng(7)
+    for trial in range(20):
+        nodes = rng.random(m) < rng.uniform(0.2, 1.0)
+        either = rng.random(m) < 0.3 if trial % 2 else None
+        blocked = rng.random(len(fa)) < 0.05 if trial % 3 else None
+        keep = nodes[fa] & nodes[fb]
+        if either is not None:
+            keep &= either[fa] | either[fb]
+        if blocked is not None:
+            keep &= ~blocked
+        w = g.weight[keep]
+        a, b = fa[keep], fb[keep]
+        expected = sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(m, m))
+        got = g.restricted(nodes, either, blocked)
+        assert np.array_equal(got.indptr, expected.indptr)
+        assert np.array_equal(got.indices, expected.indices)
+        assert np.array_equal(got.data, expected.data)
+        # ... and the vertices of those edges numbered as np.unique numbers them.
+        va, vb = g.vertex_a[keep], g.vertex_b[keep]
+        ids, inverse = np.unique(np.r_[va, vb], return_inverse=True)
+        got_ids, ia, ib = _renumbered(va, vb)
+        assert np.array_equal(got_ids, ids) and np.array_equal(np.r_[ia, ib], inverse)
