@@ -269,6 +269,23 @@ def _shortest_loop(sheets, sources, nv, tick=no_tick):
     return best, loop[best], preds.get(best)
 
 
+def _two_sheets(a, b, w, flips, nv):
+    """The two-sheeted graph of edges (a, b) with weights w over nodes 0..nv-1: sheet 0 is
+    nodes 0..nv-1, sheet 1 is nv..2nv-1, an edge on the seam (`flips`) joins the two.
+
+    Built as blocks [[stay, cross], [cross, stay]] (the (nv, nv) matrices of the edges off
+    and on the seam), each from its entries in the order the whole matrix's come in, so
+    that repeated entries (a non-manifold edge's) add up alike: the arrays csr_matrix gives
+    from all four blocks' entries at once, without a scatter and sort of them all (0.5-1.5
+    s of a 1M-face part's clean-up). (Rows of over 16 entries with a pair repeated three
+    times or more may add in another order: scipy's sort of a long row is not stable.)"""
+    stay = _symmetric(a[~flips], b[~flips], w[~flips], nv)
+    cross = _symmetric(a[flips], b[flips], w[flips], nv)
+    cross_below = _symmetric(b[flips], a[flips], w[flips], nv)
+    return sp.vstack([sp.hstack([stay, cross], format="csr"),
+                      sp.hstack([cross_below, stay], format="csr")], format="csr")
+
+
 def _symmetric(a, b, w, n):
     """The (n, n) CSR matrix with w at (a, b) and at (b, a), entries in that order."""
     return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(n, n))
@@ -336,20 +353,8 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
     tick()
     nv = len(verts)
     flips = np.isin(ue, crossed)
-    # Sheet 0 is nodes 0..nv-1, sheet 1 is nv..2nv-1; a seam edge joins the two sheets.
-    # Built as blocks [[stay, cross], [cross, stay]] (the (nv, nv) matrices of the edges off
-    # and on the seam), each from its own entries in the order the whole matrix's would
-    # come in, so that repeated entries (a non-manifold edge's) add up alike: the arrays
-    # csr_matrix gives from all four blocks' entries at once, without a scatter and sort
-    # of them all (0.5-1.5 s of a 1M-face part's clean-up).
-    w = cost[ue]
-    stay = _symmetric(la[~flips], lb[~flips], w[~flips], nv)
-    cross = _symmetric(la[flips], lb[flips], w[flips], nv)
-    cross_below = _symmetric(lb[flips], la[flips], w[flips], nv)
     tick()
-    sheets = quietly(tick, lambda: sp.vstack([sp.hstack([stay, cross], format="csr"),
-                                              sp.hstack([cross_below, stay], format="csr")],
-                                             format="csr"))
+    sheets = quietly(tick, _two_sheets, la, lb, cost[ue], flips, nv)
     tick()
     sources = np.unique(np.r_[la[flips], lb[flips]])
     if not len(sources):

@@ -91,6 +91,29 @@ def _random_sheets(rng, nv, n_edges):
     return sheets, np.unique(np.r_[la[flips], lb[flips]])
 
 
+def test_the_two_sheets_built_as_blocks_are_csr_matrix_s_own():
+    # Like a mesh's band: short rows, a few vertex pairs repeated (non-manifold edges).
+    rng = np.random.default_rng(1)
+    for trial in range(200):
+        nv = int(rng.integers(2, 400))
+        a = rng.integers(0, nv, int(rng.integers(1, nv + 2)))
+        b = rng.integers(0, nv, len(a))
+        a, b = a[a != b], b[a != b]
+        again = rng.random(len(a)) < 0.05
+        a, b = np.r_[a, a[again], b[again]], np.r_[b, b[again], a[again]]
+        flips = rng.random(len(a)) < 0.3
+        w = rng.random(len(a))
+        b0, b1 = np.where(flips, b + nv, b), np.where(flips, b, b + nv)
+        expected = sp.csr_matrix((np.r_[w, w, w, w], (np.r_[a, b0, a + nv, b1],
+                                                       np.r_[b0, a, b1, a + nv])),
+                                 shape=(2 * nv, 2 * nv))
+        got = boundary._two_sheets(a, b, w, flips, nv)
+        assert got.indices.dtype == expected.indices.dtype
+        assert np.array_equal(got.indptr, expected.indptr)
+        assert np.array_equal(got.indices, expected.indices)
+        assert np.array_equal(got.data, expected.data)
+
+
 def test_shortest_loop_is_the_argmin_over_every_source():
     rng = np.random.default_rng(3)
     for trial in range(60):
