@@ -191,7 +191,8 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     tick()
     band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m, seen)
     tick()
-    n_comp, comp = csgraph.connected_components(graph.restricted(band), directed=False)
+    n_comp, comp = csgraph.connected_components(graph.restricted(band, one_way=True),
+                                                directed=False)
     tick()
     # Every face outside the band is a component of its own: visit only the band's
     # components with at least two faces (one pass, not one mask per component).
@@ -219,7 +220,8 @@ def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None):
     parts' faces never move).
     """
     off_band = inside | outside
-    n_comp, comp = csgraph.connected_components(graph.restricted(off_band), directed=False)
+    n_comp, comp = csgraph.connected_components(graph.restricted(off_band, one_way=True),
+                                                directed=False)
     keep = np.zeros(n_comp, bool)
     for side in (inside, outside):
         size = np.bincount(comp[side], minlength=n_comp)
@@ -375,8 +377,8 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
 
     tick()
     # Faces still connected to the part's interior without crossing the loop join the part.
-    n_comp, comp = csgraph.connected_components(graph.restricted(region, blocked=cut),
-                                                directed=False)
+    n_comp, comp = csgraph.connected_components(
+        graph.restricted(region, blocked=cut, one_way=True), directed=False)
     part_comp = np.zeros(n_comp, bool)
     part_comp[comp[inside]] = True
     side = part_comp[comp] & region
@@ -497,8 +499,8 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     la, lb = labels[fa], labels[fb]
     cut |= (la != lb) & ~inner
     tick()
-    n_comp, comp = csgraph.connected_components(graph.restricted(movable, blocked=cut),
-                                                directed=False)
+    n_comp, comp = csgraph.connected_components(
+        graph.restricted(movable, blocked=cut, one_way=True), directed=False)
     tick()
     fixed = movable & ~band
     low_comp = np.bincount(comp[fixed & (labels == low)], minlength=n_comp) > 0

@@ -11,6 +11,9 @@ from .cores import by_slices, no_tick, quietly
 # csgraph drops explicit zeros, which would silently disconnect faces at zero-length edges;
 # zero-length dual edges get this share of the longest one.
 MIN_EDGE_WEIGHT = 1e-12
+# From this many faces up, DualGraph.restricted cuts a sub-graph out of the matrix instead
+# of building it from its edges (measured: faster at 300k-1M faces, slower at 100k).
+CUT_OUT_FACES = 200_000
 
 
 @dataclass
@@ -28,18 +31,36 @@ class DualGraph:
     def components(self):
         return csgraph.connected_components(self.matrix, directed=False)
 
-    def restricted(self, nodes, either=None, blocked=None):
+    def restricted(self, nodes, either=None, blocked=None, one_way=False):
         """The matrix with only the entries between two `nodes` faces (with `either`: of
         which at least one is an `either` face), less the dual edges `blocked` (a mask over
-        them): the arrays csr_matrix would build from those dual edges (the face pairs are
-        unique, the rows sorted), cut out of the matrix in linear passes instead of a sort
-        of every entry (0.2-0.5 s a matrix at 1M faces, most of it first touches of memory)."""
+        them); `one_way`: its upper triangle only (each edge once: the same components for
+        half the entries). The arrays csr_matrix would build from those dual edges (the
+        face pairs are unique, the rows sorted), cut out of the matrix in linear passes
+        instead of a sort of every entry (0.2-0.5 s a matrix at 1M faces, most of it first
+        touches of memory); on smaller graphs (CUT_OUT_FACES) or for a few faces (under a
+        quarter) built from their edges, where a short sort is cheaper than a pass over every
+        entry (at 100k faces the clean-up took 6 % longer cutting out)."""
+        shape = self.matrix.shape
+        if len(nodes) < CUT_OUT_FACES or 4 * np.count_nonzero(nodes) < len(nodes):
+            fa, fb = self.face_a, self.face_b
+            keep = nodes[fa] & nodes[fb]
+            if either is not None:
+                keep &= either[fa] | either[fb]
+            if blocked is not None:
+                keep &= ~blocked
+            a, b, w = fa[keep], fb[keep], self.weight[keep]
+            if one_way:
+                return sp.csr_matrix((w, (np.minimum(a, b), np.maximum(a, b))), shape=shape)
+            return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=shape)
         indptr, indices = self.matrix.indptr, self.matrix.indices
         degree = np.diff(indptr)
         keep = np.repeat(nodes, degree)
         keep &= nodes[indices]
         if either is not None:
             keep &= np.repeat(either, degree) | either[indices]
+        if one_way:
+            keep &= self._upper()
         if blocked is not None and blocked.any():
             rows = np.r_[self.face_a[blocked], self.face_b[blocked]]
             cols = np.r_[self.face_b[blocked], self.face_a[blocked]]
@@ -50,10 +71,19 @@ class DualGraph:
             keep[at[indices[at] == np.repeat(cols, count)]] = False
         kept = np.zeros(len(keep) + 1, indptr.dtype)
         np.cumsum(keep, out=kept[1:])
-        out = sp.csr_matrix((self.matrix.data[keep], indices[keep], kept[indptr]),
-                            shape=self.matrix.shape)
+        out = sp.csr_matrix((self.matrix.data[keep], indices[keep], kept[indptr]), shape=shape)
         out.has_sorted_indices = True
         return out
+
+    def _upper(self):
+        """Which of the matrix's entries lie above its diagonal (kept: asked for often)."""
+        upper = self.__dict__.get("_upper_entries")
+        if upper is None:
+            indptr = self.matrix.indptr
+            row = np.repeat(np.arange(len(indptr) - 1, dtype=indptr.dtype), np.diff(indptr))
+            upper = self.matrix.indices > row
+            self._upper_entries = upper
+        return upper
 
     def edge_length(self, vertices, tick=None):
         """(d,) length of the mesh edge each dual edge crosses, with these vertices (kept

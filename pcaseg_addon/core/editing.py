@@ -420,8 +420,8 @@ def split_along_edges(surface, tree, node, edge_vertices):
     keys = e[:, 0] * n + e[:, 1]
     dual = np.minimum(g.vertex_a, g.vertex_b) * n + np.maximum(g.vertex_a, g.vertex_b)
     blocked = np.isin(dual, keys)
-    n_comp, comp = csgraph.connected_components(g.restricted(own, blocked=blocked),
-                                                directed=False)
+    n_comp, comp = csgraph.connected_components(
+        g.restricted(own, blocked=blocked, one_way=True), directed=False)
     pieces = np.unique(comp[own])
     if len(pieces) < 2:
         raise MeshError("The selected edges do not cut the part in two; select a closed loop "

@@ -74,7 +74,7 @@ def test_the_matrix_built_in_linear_passes_is_scipys_own():
         assert ticks
 
 
-def test_a_restricted_matrix_is_the_one_built_from_its_edges():
+def test_a_restricted_matrix_is_the_one_built_from_its_edges(monkeypatch):
     # DualGraph.restricted cuts a sub-graph out of the matrix (no sort): the same arrays as
     # csr_matrix from the kept dual edges, which the clean-up's Dijkstras and component
     # counts relied on before.
@@ -89,8 +89,12 @@ def test_a_restricted_matrix_is_the_one_built_from_its_edges():
     g = build_dual_graph(mesh, mesh.vertices, centroid)
     fa, fb, m = g.face_a, g.face_b, mesh.n_faces
     rng = np.random.default_rng(7)
-    for trial in range(20):
-        nodes = rng.random(m) < rng.uniform(0.2, 1.0)
+    from pcaseg_addon.core import dual_graph
+
+    for trial in range(40):
+        # Both ways of building it: cut out of the matrix, and from the edges.
+        monkeypatch.setattr(dual_graph, "CUT_OUT_FACES", 0 if trial % 4 else 10 ** 9)
+        nodes = rng.random(m) < rng.uniform(0.02, 1.0)  # both ways: few faces, many
         either = rng.random(m) < 0.3 if trial % 2 else None
         blocked = rng.random(len(fa)) < 0.05 if trial % 3 else None
         keep = nodes[fa] & nodes[fb]
@@ -105,6 +109,11 @@ def test_a_restricted_matrix_is_the_one_built_from_its_edges():
         assert np.array_equal(got.indptr, expected.indptr)
         assert np.array_equal(got.indices, expected.indices)
         assert np.array_equal(got.data, expected.data)
+        one_way, upper = g.restricted(nodes, either, blocked, one_way=True), sp.triu(expected, 1)
+        upper = upper.tocsr()
+        assert np.array_equal(one_way.indptr, upper.indptr)
+        assert np.array_equal(one_way.indices, upper.indices)
+        assert np.array_equal(one_way.data, upper.data)
         # ... and the vertices of those edges numbered as np.unique numbers them.
         va, vb = g.vertex_a[keep], g.vertex_b[keep]
         ids, inverse = np.unique(np.r_[va, vb], return_inverse=True)
