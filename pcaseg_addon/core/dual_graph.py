@@ -251,10 +251,11 @@ def orient_normals(graph, normal, centroid, area, tick=None):
     tick()
     parity = np.zeros(m, bool)
     parity[child] = ~graph.consistent[edge]
+    # A root is its own parent with parity False, so adding its parity changes nothing.
     while True:
         tick()
         grand = parent[parent]
-        parity = parity ^ (parity[parent] & (parent != np.arange(m)))
+        parity ^= parity[parent]
         if np.array_equal(grand, parent):
             break
         parent = grand
