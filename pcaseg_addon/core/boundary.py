@@ -83,7 +83,7 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
         if ahead is None:
             clean_part_border(labels, part, graph, cost, length, band_width, tick)
         elif not ahead[part - 1].ready() and _spoilt(labels, original, part, graph, length,
-                                                     band_width):
+                                                     band_width, tick):
             # Its result done alone will not do: cleaned here now, not after waiting for it.
             clean_part_border(labels, part, graph, cost, length, band_width, tick)
         else:
@@ -130,7 +130,7 @@ def _changed_near(labels, original, seen, graph):
     return bool(np.any(labels[near] != original[near]))
 
 
-def _spoilt(labels, original, part, graph, length, band_width):
+def _spoilt(labels, original, part, graph, length, band_width, tick=None):
     """Whether the parts cleaned before `part` changed a face its clean-up done alone
     (on `original`) is sure to see: one of its own or one its band's Dijkstra reaches
     (a part of what _clean_alone's `seen` holds), or a neighbour of one. Then
@@ -138,16 +138,17 @@ def _spoilt(labels, original, part, graph, length, band_width):
     if np.array_equal(labels, original):
         return False
     seen = original == part
-    reach = _band_distances(original, part, graph, length, band_width)
+    reach = _band_distances(original, part, graph, length, band_width, tick)
     if reach is not None:
         seen |= np.isfinite(reach[0])
     return _changed_near(labels, original, seen, graph)
 
 
-def _band_distances(labels, part, graph, length, band_width):
+def _band_distances(labels, part, graph, length, band_width, tick=None):
     """(distance from the part's border to the body within the band's reach, the faces
     that may move, the reach) of clean_part_border's band, or None if the part has no
-    border to the body."""
+    border to the body; `tick()` between the steps."""
+    tick = tick or no_tick
     fa, fb = graph.face_a, graph.face_b
     la, lb = labels[fa], labels[fb]
     border = ((la == part) & (lb == 0)) | ((la == 0) & (lb == part))
@@ -158,6 +159,7 @@ def _band_distances(labels, part, graph, length, band_width):
     sub = graph.restricted(movable)
     seeds = np.unique(np.r_[fa[border], fb[border]])
     reach = band_width * radius
+    tick()
     dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
                             limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
     return dist, movable, reach
@@ -175,7 +177,7 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     if seen is not None:
         seen |= labels == part
     tick()
-    band_distances = _band_distances(labels, part, graph, length, band_width)
+    band_distances = _band_distances(labels, part, graph, length, band_width, tick)
     if band_distances is None:
         return
     dist, movable, reach = band_distances
