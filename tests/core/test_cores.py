@@ -140,3 +140,41 @@ def test_one_core_runs_long_calls_in_a_worker_while_reporting(monkeypatch):
     assert one.start(slow_square, 7, size=1).result() == 49
     assert len(beats) >= 3
     assert cores.Cores(1).start(slow_square, 3, size=1).result() == 9  # no listener: here
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_a_part_spoilt_by_an_earlier_one_is_known_before_its_worker_ends(monkeypatch):
+    """boundary._spoilt says a part's clean-up done alone will not do only when
+    _merge_alone would clean it again (a face it saw, or a neighbour, changed), and with
+    every worker still busy the labels are those of cleaning the parts in turn."""
+    from pcaseg_addon.core import boundary
+    from pcaseg_addon.core.dual_graph import build_dual_graph, orient_normals
+    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
+
+    c = make_creature(n_limbs=5, seed=3, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    area, centroid, normal = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    normal = orient_normals(graph, normal, centroid, area)
+    labels = np.asarray(c.labels, np.int64)[:len(area)].copy()
+    cost, length = boundary.edge_cut_costs(graph, mesh.vertices, centroid, normal)
+    rng = np.random.default_rng(0)
+    width = boundary.DEFAULT_BAND_WIDTH
+    verdicts = set()
+    for part in range(1, int(labels.max()) + 1):
+        _, _, seen_bits = boundary._clean_alone((labels, part, graph, cost, length, width))
+        seen = np.unpackbits(seen_bits, count=len(labels)).view(bool)
+        body = np.flatnonzero(labels == 0)
+        for changed in (body[rng.integers(0, len(body), 3)], np.flatnonzero(seen)[:5]):
+            later = labels.copy()
+            later[changed] = int(labels.max()) + 1  # an earlier part took these faces
+            spoilt = boundary._spoilt(later, labels, part, graph, length, width)
+            assert not spoilt or boundary._changed_near(later, labels, seen, graph)
+            verdicts.add(spoilt)
+    assert verdicts == {True, False}
+    in_turn = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    monkeypatch.setattr(cores._InWorker, "ready", lambda self: False)
+    side_by_side = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal,
+                                             cores=cores.Cores(2))
+    assert np.array_equal(in_turn, side_by_side)
