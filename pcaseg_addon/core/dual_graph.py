@@ -198,11 +198,11 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick()
     weight, consistent = weight[first], consistent[first]
     tick()
-    matrix = _symmetric_matrix(lo[first], hi[first], weight, m, tick)
+    matrix = symmetric_matrix(lo[first], hi[first], weight, m, tick)
     return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
 
 
-def _symmetric_matrix(lo, hi, weight, m, tick):
+def symmetric_matrix(lo, hi, weight, m, tick):
     """The (m, m) CSR matrix with `weight` at (lo, hi) and (hi, lo), for pairs sorted by
     (lo, hi) without repeats: the same arrays as csr_matrix((w, (rows, cols))) (sorted
     rows, no duplicates), in linear passes with a tick between them instead of one sort

@@ -4,19 +4,22 @@ import numpy as np
 import scipy.sparse as sp
 
 from .cores import quietly
+from .dual_graph import symmetric_matrix
 from .mesh import unique_edges
 
 
 def umbrella_operator(mesh, tick=None):
     """Sparse row-stochastic matrix W with (W v)_i = mean of the neighbours of vertex i.
-    With `tick`, its two sorts run on a thread while the caller calls tick()."""
+    With `tick`, the edges' sort runs on a thread while the caller calls tick(). The
+    edges are sorted pairs without repeats, so the matrix is built in linear passes
+    (dual_graph.symmetric_matrix), not by a second sort of every entry: the arrays
+    csr_matrix((1 / degree[rows], (rows, cols))) gives."""
     edges = quietly(tick, unique_edges, mesh)
     n = len(mesh.vertices)
-    rows = np.concatenate([edges[:, 0], edges[:, 1]])
-    cols = np.concatenate([edges[:, 1], edges[:, 0]])
-    degree = np.bincount(rows, minlength=n).astype(np.float64)
-    weight = 1.0 / degree[rows]
-    return quietly(tick, sp.csr_matrix, (weight, (rows, cols)), shape=(n, n))
+    w = symmetric_matrix(edges[:, 0], edges[:, 1], np.ones(len(edges)), n, tick)
+    degree = np.diff(w.indptr)
+    w.data = np.repeat(1.0 / np.maximum(degree, 1), degree)
+    return w
 
 
 def smooth_vertices(mesh, delta, iterations, progress=None):

@@ -54,7 +54,7 @@ def test_the_matrix_built_in_linear_passes_is_scipys_own():
     # between the passes): the same arrays as csr_matrix from (data, (rows, cols)).
     import scipy.sparse as sp
 
-    from pcaseg_addon.core.dual_graph import _symmetric_matrix
+    from pcaseg_addon.core.dual_graph import symmetric_matrix
 
     rng = np.random.default_rng(3)
     for m in (1, 7, 500):
@@ -66,7 +66,7 @@ def test_the_matrix_built_in_linear_passes_is_scipys_own():
         expected = sp.csr_matrix((np.r_[weight, weight], (np.r_[lo, hi], np.r_[hi, lo])),
                                  shape=(m, m))
         ticks = []
-        got = _symmetric_matrix(lo, hi, weight, m, lambda: ticks.append(1))
+        got = symmetric_matrix(lo, hi, weight, m, lambda: ticks.append(1))
         assert got.indices.dtype == expected.indices.dtype
         assert np.array_equal(got.indptr, expected.indptr)
         assert np.array_equal(got.indices, expected.indices)

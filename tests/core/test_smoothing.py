@@ -55,3 +55,24 @@ def test_progress_is_reported_after_every_iteration():
     before = seen.index(1 / 45)
     assert before >= 1 and set(seen[:before]) == {0.0}
     assert seen[before:] == [(i + 1) / 45 for i in range(45)]
+
+
+def test_the_umbrella_operator_is_csr_matrix_s_own():
+    # Built in linear passes from the sorted edges: the arrays of the obvious build.
+    import scipy.sparse as sp
+
+    from bench.creatures import make_creature
+    from pcaseg_addon.core.mesh import unique_edges
+
+    c = make_creature(n_limbs=3, seed=1, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    edges = unique_edges(mesh)
+    n = len(mesh.vertices)
+    rows, cols = np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]]
+    degree = np.bincount(rows, minlength=n).astype(np.float64)
+    expected = sp.csr_matrix((1.0 / degree[rows], (rows, cols)), shape=(n, n))
+    got = umbrella_operator(mesh)
+    assert got.indices.dtype == expected.indices.dtype
+    assert np.array_equal(got.indptr, expected.indptr)
+    assert np.array_equal(got.indices, expected.indices)
+    assert np.array_equal(got.data, expected.data)
