@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
-from .cores import Cores, by_slices, nearest_in_chunks
+from .cores import Cores, by_slices, nearest_in_chunks, no_tick
 from .dual_graph import DualGraph, build_dual_graph, face_edge_pairs, orient_normals
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
@@ -232,7 +232,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
             projection[small] = projection[big_faces[nearest]]
 
     tracker.beat()
-    labels = _number_by_area(labels, area_orig, centroid_orig)
+    labels = _number_by_area(labels, area_orig, centroid_orig, tracker.beat)
     tree = tracker.run("tree", _part_tree, labels, depth, graph, mesh.vertices, area,
                        centroid, area_orig, centroid_orig, normal_orig, params, tracker, cores)
     labels = tree.labels
@@ -335,7 +335,8 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
     if depth >= 2:
         labels, fingers = part_tree.group_hands(labels, graph.face_a, graph.face_b, mid,
                                                 length, centroid_orig, area_orig)
-        labels = _number_by_area(labels, area_orig, centroid_orig)
+        tracker.beat()
+        labels = _number_by_area(labels, area_orig, centroid_orig, tracker.beat)
         tracker.beat()
     return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
                                 centroid_orig, area_orig, depth, salient_parts, fingers,
@@ -573,22 +574,33 @@ def _compact(labels):
     return lookup[labels]
 
 
-def _number_by_area(labels, area, centroid):
+def _number_by_area(labels, area, centroid, tick=no_tick):
     """Parts numbered 1..K by decreasing area; mirror-image parts of a symmetric mesh tie,
     so ties go by face count, then by where the part lies (x, y, z of its centre), which
-    does not depend on the order of the input's faces or vertices."""
+    does not depend on the order of the input's faces or vertices. tick() between the
+    passes over the faces."""
     labels = _compact(labels)
     k = int(labels.max())
     if k == 0:
         return labels
+    tick()
     # Rounded, so that sums in a different order (a few ulps apart) still tie.
     part_area = np.bincount(labels, weights=area, minlength=k + 1)[1:]
     part_area = np.round(part_area / max(part_area.max(), 1e-300), 9)
     part_count = np.bincount(labels, minlength=k + 1)[1:]
-    lo, span = centroid.min(0), np.ptp(centroid, 0)
-    where = (centroid - lo) / np.where(span > 0, span, 1.0)
-    centre = np.stack([np.bincount(labels, weights=where[:, i], minlength=k + 1)[1:]
-                       for i in range(3)], 1) / part_count[:, None]
+    tick()
+    # Axis by axis (a column's min, extent and sums are the whole array's, exactly),
+    # with a sign of life between them.
+    centre = np.empty((k, 3))
+    for i in range(3):
+        x = centroid[:, i]
+        lo = x.min()
+        span = x.max() - lo
+        tick()
+        centre[:, i] = np.bincount(labels, weights=(x - lo) / (span if span > 0 else 1.0),
+                                   minlength=k + 1)[1:]
+        tick()
+    centre /= part_count[:, None]
     centre = np.round(centre, 6)
     order = np.lexsort((np.arange(k), centre[:, 2], centre[:, 1], centre[:, 0],
                         -part_count, -part_area))
