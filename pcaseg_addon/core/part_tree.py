@@ -44,6 +44,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
+from .cores import by_slices, no_tick, quietly
+
 # A ring is a narrowing when the limb's perimeter within JOINT_REACH radii on both sides
 # exceeds the ring's by this share (wrists and ankles: 25-60%, PSB elbows and knees
 # 10-20%, the noise of a 10k-face limb's profile about 5%).
@@ -208,31 +210,58 @@ class PartTree:
 
 
 class _Surface:
-    """What the refinement needs of the mesh, in input coordinates."""
+    """What the refinement needs of the mesh, in input coordinates. tick() is a sign of
+    life between the long steps over all faces or edges (it may raise to cancel);
+    cores (a cores.Cores) runs the long Dijkstras in a worker while the caller reports."""
 
-    def __init__(self, face_a, face_b, edge_mid, edge_length, centroid, area):
+    def __init__(self, face_a, face_b, edge_mid, edge_length, centroid, area, tick=None,
+                 cores=None):
         self.face_a, self.face_b = face_a, face_b
         self.edge_mid, self.edge_length = edge_mid, edge_length
         self.centroid, self.area = centroid, area
         self.scale = float(np.sqrt(area.sum() / (4 * np.pi)))  # a sphere's radius as big
+        self.tick = tick or no_tick
+        self.cores = cores
+
+    def across(self, flags):
+        """Per dual edge, flags[face_a] and flags[face_b] (in slices, with a tick between)."""
+        fa, fb = self.face_a, self.face_b
+        return (by_slices(self.tick, len(fa), lambda rows: flags[fa[rows]]),
+                by_slices(self.tick, len(fb), lambda rows: flags[fb[rows]]))
+
+    def restrict(self, idx):
+        """The dual graph of the faces idx (on a thread while the caller reports)."""
+        matrix = self.matrix
+        self.tick()
+        return quietly(self.tick, lambda: matrix[idx][:, idx])
+
+    def dijkstra(self, graph, **options):
+        """csgraph.dijkstra(graph, **options), in a worker when cores are given (it holds
+        the GIL: the caller reports meanwhile)."""
+        if self.cores is None:
+            return csgraph.dijkstra(graph, **options)
+        return self.cores.start(csgraph.dijkstra, graph, size=graph.shape[0], **options).result()
 
     @functools.cached_property
     def step(self):
         """Centroid-to-centroid lengths of the dual edges (only a refinement needs them:
         at depth 1 they are never made)."""
-        step = np.linalg.norm(self.centroid[self.face_a] - self.centroid[self.face_b], axis=1)
+        c, fa, fb = self.centroid, self.face_a, self.face_b
+        step = by_slices(self.tick, len(fa),
+                         lambda rows: np.linalg.norm(c[fa[rows]] - c[fb[rows]], axis=1))
         return np.maximum(step, 1e-12 * max(float(step.max(initial=0.0)), 1e-300))
 
     @functools.cached_property
     def matrix(self):
         m = len(self.area)
-        fa, fb = self.face_a, self.face_b
-        return sp.csr_matrix((np.r_[self.step, self.step], (np.r_[fa, fb], np.r_[fb, fa])),
-                             shape=(m, m))
+        fa, fb, step = self.face_a, self.face_b, self.step
+        self.tick()
+        return quietly(self.tick, lambda: sp.csr_matrix(
+            (np.r_[step, step], (np.r_[fa, fb], np.r_[fb, fa])), shape=(m, m)))
 
 
 def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, depth,
-               salient_parts, fingers=(), tick=None):
+               salient_parts, fingers=(), tick=None, cores=None):
     """The tree below the level-1 `labels` (0 = body), down to level `depth`.
 
     face_a/face_b: dual edges; edge_mid/edge_length: their shared mesh edge's midpoint and
@@ -240,10 +269,11 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     labels 0..k of the pipeline run on the faces idx (one connected piece) as a body.
     fingers: face masks of nodes already known below a level-1 part (group_hands): each
     hangs below the node of its part's chain it touches most (as deep as `depth` allows)
-    and is refined after that chain.
+    and is refined after that chain. tick() is called between the long steps (it may
+    raise to cancel); `cores` (a cores.Cores) runs the long Dijkstras in a worker.
     """
-    tick = tick or (lambda: None)  # called between the joints
-    surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area)
+    tick = tick or no_tick
+    surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area, tick, cores)
     leaves = np.asarray(labels, np.int64).copy()
     k = int(leaves.max()) if len(leaves) else 0
     parent = [-1] + [0] * k
@@ -270,7 +300,9 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
             # Inside a finger its own faces make borders again.
             blind = not_border & ~subtree_mask(leaves, parent, top) if top in premade \
                 else not_border
+            tick()
             children = _refine(surface, leaves, node, salient_parts, blind)
+            tick()
             for mask, kind in children:
                 child = len(parent)
                 leaves[mask] = child
@@ -281,10 +313,13 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
 
     grow(list(range(1, k + 1)))
     for finger in premade:
+        tick()
         _hang_finger(surface, leaves, parent, level, finger, depth, not_border)
     grow([f for f in premade if level[f] < depth])
     if depth >= 2:
+        tick()
         for mask in _split_body(surface, leaves):
+            tick()
             leaves[mask] = len(parent)
             kinds.append("waist")
             parent.append(0)
@@ -296,6 +331,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     parent = np.array([-1 if parent[o] < 0 else new_id[parent[o]] for o in order], np.int64)
     level = np.array(level, np.int64)[order]
     kinds = [kinds[o] for o in order]
+    tick()
     leaves = new_id[leaves]
     joints = []
     for n in range(1, len(parent)):
@@ -311,16 +347,19 @@ def _split_body(surface, leaves):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return []
-    sub = surface.matrix[idx][:, idx]
+    sub = surface.restrict(idx)
+    surface.tick()
     comp = csgraph.connected_components(sub, directed=False)[1]
     main = comp == np.argmax(np.bincount(comp))
+    surface.tick()
     # One end of the body's longest geodesic path (two sweeps).
     seed = int(np.flatnonzero(main)[0])
-    d = csgraph.dijkstra(sub, indices=seed)
+    d = surface.dijkstra(sub, indices=seed)
     d[~np.isfinite(d)] = -1
     end = int(np.argmax(d))
     border = np.zeros(len(idx), bool)
     border[end] = True
+    surface.tick()
     profile = _profile(surface, sub, idx, border)
     if profile is None:
         return []
@@ -344,6 +383,7 @@ def _split_body(surface, leaves):
         band = np.abs(profile.distance - level) <= r[i]
         side = (surface.centroid[idx] - c[i]) @ (direction / norm) > 0
         piece += np.where(band, side, profile.distance > level)
+        surface.tick()
     piece[~main] = -1
     area = surface.area[idx]
     pieces = []
@@ -351,7 +391,7 @@ def _split_body(surface, leaves):
         inside = piece == k
         if not inside.any():
             continue
-        part = _components(sub, inside)
+        part = _components(sub, inside, surface.tick)
         sizes = np.bincount(part[inside], area[inside])
         keep = inside & (part == int(np.argmax(sizes)))
         pieces.append(keep)
@@ -372,12 +412,16 @@ def _split_body(surface, leaves):
 def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
     """Move `finger` below the node of its part's subtree that it shares the longest
     border with (a hand's palm), or that node's nearest ancestor shallow enough."""
-    fa, fb = surface.face_a, surface.face_b
     own = leaves == finger
     inside = in_subtree(np.array(parent), parent[finger])[leaves] & ~fingers
-    across = np.r_[leaves[fb][own[fa] & inside[fb]], leaves[fa][own[fb] & inside[fa]]]
-    weight = np.r_[surface.edge_length[own[fa] & inside[fb]],
-                   surface.edge_length[own[fb] & inside[fa]]]
+    own_a, own_b = surface.across(own)
+    inside_a, inside_b = surface.across(inside)
+    ab, ba = own_a & inside_b, own_b & inside_a
+    del own_a, own_b, inside_a, inside_b
+    surface.tick()
+    across = np.r_[surface.face_b[ab], surface.face_a[ba]]
+    across = leaves[across]
+    weight = np.r_[surface.edge_length[ab], surface.edge_length[ba]]
     if not len(across):
         return
     node = int(np.argmax(np.bincount(across, weight)))
@@ -387,7 +431,8 @@ def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
     level[finger] = level[node] + 1
 
 
-def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area):
+def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area, tick=None,
+                cores=None):
     """Level-1 `labels` with each hand's fingers joined to the arm they sit on, and the
     fingers' face masks (nodes below the arm, for build_tree's `fingers`).
 
@@ -397,15 +442,17 @@ def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area):
     cut from the body where its rings widen into the body's (ARM_WIDENING): the arm
     becomes the level-1 part, its joints and fingers the nodes below it. `labels`
     unchanged (and no masks) when nothing is a hand; numbers may have gaps afterwards.
+    tick and cores as for build_tree.
     """
     labels = np.asarray(labels, np.int64)
     k = int(labels.max()) if len(labels) else 0
     if k < HAND_MIN_FINGERS:
         return labels, []
-    surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area)
+    surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area, tick, cores)
     tree_parent = np.zeros(k + 1, np.int64)
     tree_parent[0] = -1
     rings = [_joint(surface, labels, tree_parent, n, "part") for n in range(1, k + 1)]
+    surface.tick()
     centre = np.array([j.centre for j in rings])
     radius = np.array([j.radius for j in rings])
     # A finger's direction: from its root's centre to its own (the root ring's normal tips
@@ -435,7 +482,9 @@ def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area):
         if len(members) < HAND_MIN_FINGERS:
             continue
         parts = members + 1
+        surface.tick()
         arm = _arm(surface, labels, body, parts, centre[members], float(np.median(radius[members])))
+        surface.tick()
         if arm is None:
             continue
         k += 1
@@ -450,29 +499,40 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
     roots' centres are `roots`), or None when the body there is no arm."""
     fingers = np.isin(labels, parts)
     fa, fb = surface.face_a, surface.face_b
+    finger_a, finger_b = surface.across(fingers)
+    body_a, body_b = surface.across(body)
     source = np.zeros(len(labels), bool)
-    source[fb[fingers[fa] & body[fb]]] = True
-    source[fa[fingers[fb] & body[fa]]] = True
+    source[fb[finger_a & body_b]] = True
+    source[fa[finger_b & body_a]] = True
+    del finger_a, finger_b, body_a, body_b
+    surface.tick()
     idx = np.flatnonzero(body)
     if not source.any() or finger_radius <= 0:
         return None
     pos = np.full(len(labels), -1, np.int64)
     pos[idx] = np.arange(len(idx))
-    sub = surface.matrix[idx][:, idx]
+    sub = surface.restrict(idx)
     width = ARM_BIN_RADII * finger_radius
     n_bins = ARM_MAX_BINS
-    d = csgraph.dijkstra(sub, directed=True, indices=pos[source], min_only=True,
+    surface.tick()
+    d = surface.dijkstra(sub, directed=True, indices=pos[source], min_only=True,
                          limit=n_bins * width)
+    surface.tick()
     near = np.isfinite(d)
     b = np.minimum((np.where(near, d, 0.0) / width).astype(np.int64), n_bins - 1)
     a = np.where(near, surface.area[idx], 0.0)
+    surface.tick()
     x = surface.centroid[idx]
     sigma = ARM_SMOOTHING_RADII / ARM_BIN_RADII
     bin_area = np.bincount(b, a, n_bins)
     perimeter = _smooth(bin_area / width, sigma)
     weight = np.maximum(_smooth(bin_area, sigma), 1e-300)
-    line = np.stack([_smooth(np.bincount(b, a * x[:, j], n_bins), sigma) for j in range(3)], 1) \
-        / weight[:, None]
+    surface.tick()
+    line = []
+    for j in range(3):
+        line.append(_smooth(np.bincount(b, a * x[:, j], n_bins), sigma))
+        surface.tick()
+    line = np.stack(line, 1) / weight[:, None]
     # Past the palm's first rings (where those round each finger's root have merged).
     spread = float(np.linalg.norm(roots - roots.mean(0), axis=1).max())
     start = min(n_bins - 1, int(np.ceil(spread / width)))
@@ -503,13 +563,17 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
         return None
     direction /= norm
     band = near & (np.abs(d - level) <= arm_radius)
+    surface.tick()
     toward = (x - line[c]) @ direction < 0
+    surface.tick()
     arm = near & np.where(band, toward, d < level)
+    surface.tick()
     # The piece at the fingers, with whatever it cuts off from the rest of the body.
-    comp = _components(sub, arm)
+    comp = _components(sub, arm, surface.tick)
     keep = arm & np.isin(comp, np.unique(comp[pos[source][arm[pos[source]]]]))
     rest = ~keep
-    comp = _components(sub, rest)
+    surface.tick()
+    comp = _components(sub, rest, surface.tick)
     sizes = np.bincount(comp[rest], surface.area[idx][rest])
     keep |= rest & (comp != int(np.argmax(sizes)))
     body_area = surface.area[idx].sum()
@@ -560,15 +624,22 @@ def _refine(surface, leaves, node, salient_parts, not_border):
     if len(idx) < MIN_NODE_FACES:
         return []
     fa, fb = surface.face_a, surface.face_b
-    crossing = (own[fa] != own[fb]) & ~not_border[fa] & ~not_border[fb]
+    own_a, own_b = surface.across(own)
+    blind_a, blind_b = surface.across(not_border)
+    crossing = (own_a != own_b) & ~blind_a & ~blind_b
+    del own_a, own_b, blind_a, blind_b
+    surface.tick()
     border = np.zeros(len(leaves), bool)
     border[fa[crossing]] = True
     border[fb[crossing]] = True
     border &= own
-    sub = surface.matrix[idx][:, idx]
+    sub = surface.restrict(idx)
+    surface.tick()
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
+    surface.tick()
     if profile is not None and np.median(profile.radius) >= MIN_JOINT_SCALE * surface.scale:
         split = _split_at_joint(surface, sub, idx, border[idx], profile)
+        surface.tick()
         if split is not None:
             child, kind = split
             mask = np.zeros(len(leaves), bool)
@@ -586,6 +657,7 @@ class _Profile:
     radius: np.ndarray  # (B,)
     graph: sp.csr_matrix  # the node's dual graph
     area: np.ndarray  # (n,)
+    tick: object = no_tick  # a sign of life between long steps
 
     def one_loop(self, i):
         """Whether the ring at bin i is one loop: the faces before it and the faces beyond
@@ -595,8 +667,9 @@ class _Profile:
         for side in (self.distance < level, self.distance >= level):
             if not side.any():
                 return False
-            comp = _components(self.graph, side)
+            comp = _components(self.graph, side, self.tick)
             share = np.bincount(comp[side], self.area[side])
+            self.tick()
             if share.max() < SINGLE_LOOP_SHARE * share.sum():
                 return False
         return True
@@ -604,7 +677,8 @@ class _Profile:
 
 def _profile(surface, sub, idx, border):
     """Rings of equal geodesic distance from the border, binned."""
-    d = csgraph.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    d = surface.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    surface.tick()
     finite = np.isfinite(d)
     if not finite.any():
         return None
@@ -624,7 +698,11 @@ def _profile(surface, sub, idx, border):
     bin_area = np.bincount(b, area, n_bins)
     safe = np.where(bin_area > 0, bin_area, 1.0)
     centre = np.stack([np.bincount(b, area * x[:, j], n_bins) for j in range(3)], 1) / safe[:, None]
-    radius = np.bincount(b, area * np.linalg.norm(x - centre[b], axis=1), n_bins) / safe
+    surface.tick()
+    off = by_slices(surface.tick, len(b),
+                    lambda rows: np.linalg.norm(x[rows] - centre[b[rows]], axis=1))
+    radius = np.bincount(b, area * off, n_bins) / safe
+    surface.tick()
     # Near the tip the rings shrink to a point; joints are measured with radii no smaller
     # than half the typical one.
     radius = np.maximum(radius, 0.5 * float(np.median(radius)))
@@ -634,7 +712,7 @@ def _profile(surface, sub, idx, border):
     weight = _smooth(bin_area, sigma)
     centre = np.stack([_smooth(bin_area * centre[:, j], sigma) for j in range(3)], 1) \
         / np.maximum(weight, 1e-300)[:, None]
-    return _Profile(d, width, perimeter, centre, radius, sub, area)
+    return _Profile(d, width, perimeter, centre, radius, sub, area, surface.tick)
 
 
 def _smooth(values, sigma):
@@ -791,7 +869,8 @@ def _split_at_joint(surface, sub, idx, border, profile):
     band = np.abs(d - level) <= r[i]
     side = (surface.centroid[idx] - point) @ direction > 0
     child = np.where(band, side, d > level)
-    child = _tidy(sub, child, border)
+    surface.tick()
+    child = _tidy(sub, child, border, surface.tick)
     if child is None:
         return None
     return child, kind
@@ -834,18 +913,18 @@ def _kink(profile, i, point, direction):
     return kink, bisector, j
 
 
-def _tidy(sub, child, border):
+def _tidy(sub, child, border, tick=None):
     """The largest connected piece of `child`; pieces of the rest cut off from the border
     join the child. None when nothing sensible is left on either side."""
     n = len(child)
     if child.sum() < 3 or (~child).sum() < 3:
         return None
-    comp = _components(sub, child)
+    comp = _components(sub, child, tick)
     sizes = np.bincount(comp[child])
     keep = comp == int(np.argmax(sizes))
     keep &= child
     rest = ~keep
-    comp = _components(sub, rest)
+    comp = _components(sub, rest, tick)
     anchored = np.zeros(int(comp.max()) + 1, bool)
     anchored[comp[rest & border]] = True
     keep |= rest & ~anchored[comp]
@@ -854,13 +933,17 @@ def _tidy(sub, child, border):
     return keep
 
 
-def _components(sub, mask):
-    """Component of every face within the faces of `mask` (faces outside: their own)."""
-    coo = sp.triu(sub).tocoo()
+def _components(sub, mask, tick=None):
+    """Component of every face within the faces of `mask` (faces outside: their own).
+    The long steps on a thread while tick() reports."""
+    coo = quietly(tick, lambda: sp.triu(sub).tocoo())
     inside = mask[coo.row] & mask[coo.col]
     n = len(mask)
-    g = sp.csr_matrix((np.ones(int(inside.sum())), (coo.row[inside], coo.col[inside])),
-                      shape=(n, n))
+    g = quietly(tick, lambda: sp.csr_matrix(
+        (np.ones(int(inside.sum())), (coo.row[inside], coo.col[inside])), shape=(n, n)))
+    del coo, inside
+    if tick is not None:
+        tick()
     return csgraph.connected_components(g, directed=False)[1]
 
 
@@ -872,7 +955,9 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
     if main.sum() < 20:
         return []
     piece = idx[main]
+    surface.tick()
     sub_labels = np.asarray(salient_parts(piece))
+    surface.tick()
     k = int(sub_labels.max()) if len(sub_labels) else 0
     if k == 0:
         return []
@@ -880,10 +965,11 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
     widest = float(profile.perimeter.max()) if profile is not None else np.inf
     in_piece = np.full(len(leaves), -1, np.int64)
     in_piece[piece] = sub_labels
-    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
-    la, lb = in_piece[fa], in_piece[fb]
+    length = surface.edge_length
+    la, lb = surface.across(in_piece)
     children = []
     for j in range(1, k + 1):
+        surface.tick()
         mask = in_piece == j
         if (mask & border).any():
             continue  # where the node itself sticks out of its parent
@@ -904,11 +990,15 @@ def _joint(surface, leaves, parent, node, kind):
     """The ring between `node`'s subtree and its parent's own faces (or, if they do not
     touch, anything outside the subtree)."""
     inside = subtree_mask(leaves, parent, node)
-    fa, fb = surface.face_a, surface.face_b
     outside = leaves == parent[node]
-    ring = (inside[fa] & outside[fb]) | (inside[fb] & outside[fa])
+    inside_a, inside_b = surface.across(inside)
+    outside_a, outside_b = surface.across(outside)
+    ring = (inside_a & outside_b) | (inside_b & outside_a)
+    del outside_a, outside_b
     if not ring.any():
-        ring = inside[fa] != inside[fb]
+        ring = inside_a != inside_b
+    del inside_a, inside_b
+    surface.tick()
     area = surface.area[inside]
     node_centre = (area @ surface.centroid[inside]) / max(area.sum(), 1e-300)
     if not ring.any():

@@ -334,13 +334,14 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
     fingers = []
     if depth >= 2:
         labels, fingers = part_tree.group_hands(labels, graph.face_a, graph.face_b, mid,
-                                                length, centroid_orig, area_orig)
+                                                length, centroid_orig, area_orig,
+                                                tracker.beat, cores)
         tracker.beat()
         labels = _number_by_area(labels, area_orig, centroid_orig, tracker.beat)
         tracker.beat()
     return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
                                 centroid_orig, area_orig, depth, salient_parts, fingers,
-                                tracker.beat)
+                                tracker.beat, cores)
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,
