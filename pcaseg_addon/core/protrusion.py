@@ -257,19 +257,23 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     called after each grid.
     """
     m = matrix.shape[0]
-    total = float(area.sum())
-    weight = area / total if total > 0 else np.full(m, 1.0 / m)
-    centre = weight @ centroid
-    centred = centroid - centre
-    _, axes = np.linalg.eigh((centred * weight[:, None]).T @ centred)
-    frame = centred @ axes
-    side = np.sqrt(grids * total / max(n_cells, 1)) if total > 0 else 1.0
-    coo = matrix.tocoo()
-    u, v = coo.row, coo.col
-    seeds = []
     done = [0.0]  # the share of the building done: reported again by tick()
     tick = (lambda: None) if progress is None else (lambda: progress(done[0]))
     reports = None if progress is None else tick
+    total = float(area.sum())
+    weight = area / total if total > 0 else np.full(m, 1.0 / m)
+    # The reductions and BLAS products over all faces run whole (slices would sum in
+    # another order), on a thread while the caller reports (BLAS releases the GIL).
+    centre = quietly(reports, lambda: weight @ centroid)
+    centred = by_slices(reports, m, lambda rows: centroid[rows] - centre)
+    tick()
+    _, axes = np.linalg.eigh(quietly(reports, lambda: (centred * weight[:, None]).T @ centred))
+    frame = quietly(reports, lambda: centred @ axes)
+    del centred
+    side = np.sqrt(grids * total / max(n_cells, 1)) if total > 0 else 1.0
+    coo = quietly(reports, matrix.tocoo)
+    u, v = coo.row, coo.col
+    seeds = []
     for g in range(grids):
         tick()
         seeds.append(_grid_seeds(frame, side, g, area, centroid, reports))
