@@ -170,7 +170,7 @@ def orient_normals(graph, normal, centroid, area, tick=None):
     by pointer jumping, so no per-face loop). One connected piece is expected.
     """
     m = len(normal)
-    tick = tick or (lambda: None)
+    tick = tick or no_tick
     if m < 2 or graph.consistent is None:
         return normal
     # The matrix is symmetric: directed=True visits the same neighbours in the same order
@@ -201,9 +201,14 @@ def orient_normals(graph, normal, centroid, area, tick=None):
         if np.array_equal(grand, parent):
             break
         parent = grand
-    oriented = np.where(parity[:, None], -normal, normal)
+    oriented = by_slices(tick, m, lambda rows: np.where(parity[rows, None], -normal[rows],
+                                                        normal[rows]))
     tick()
-    # Outwards: a closed surface's signed volume sum(c . n * area) / 3 is then positive.
-    if np.einsum("ij,ij,i->", centroid - centroid.mean(0), oriented, area) < 0:
-        oriented = -oriented
+    # Outwards: a closed surface's signed volume sum(c . n * area) / 3 is then positive
+    # (one sum over all faces, on a thread while the caller ticks).
+    if quietly(tick, lambda: np.einsum("ij,ij,i->", centroid - centroid.mean(0), oriented,
+                                       area)) < 0:
+        tick()
+        inwards = oriented
+        oriented = by_slices(tick, m, lambda rows: -inwards[rows])
     return oriented
