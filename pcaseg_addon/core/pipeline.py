@@ -198,9 +198,12 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     for rank, pc in enumerate(significant.tolist()):
         idx = np.flatnonzero(piece == pc)
         sub = _subgraph(graph, idx, m)
-        part_share = area_orig[idx].sum() / share
-        out = _decompose_piece(sub, area[idx], centroid[idx], area_orig[idx],
-                               centroid_orig[idx], normal_orig[idx], mesh.vertices, params,
+        # One piece (the common case): the arrays themselves, not copies (88 MB at 1M faces).
+        own = (lambda a: a) if len(idx) == m else (lambda a: a[idx])
+        part_share = own(area_orig).sum() / share
+        tracker.beat()
+        out = _decompose_piece(sub, own(area), own(centroid), own(area_orig),
+                               own(centroid_orig), own(normal_orig), mesh.vertices, params,
                                tracker, part_share, messages, cores)
         sub_labels, p_sub, proj, ratio, axes = out
         part_mask = sub_labels > 0
@@ -355,8 +358,10 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
                      progress=lambda f: tracker.report("protrusion", f * share), cores=cores)
     contrast = (mu.max() - mu.min()) / mu.max() if mu.max() > 0 else 0.0
     p = protrusion.normalise_protrusion(mu, params["protrusion_normalisation"])
+    del mu
     x = features.feature_vectors(centroid, p, params["lam"], area, params["align_axes"])
     proj, ratio, axes = tracker.run("pca", features.pca, x, share=share)
+    del x  # 32 MB at 1M faces, not needed by the labelling and the clean-up
     c1 = proj[:, 0]
     if m < 4 or contrast < MIN_PROTRUSION_CONTRAST:
         if m >= 4:
