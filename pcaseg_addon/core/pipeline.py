@@ -359,8 +359,10 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     contrast = (mu.max() - mu.min()) / mu.max() if mu.max() > 0 else 0.0
     p = protrusion.normalise_protrusion(mu, params["protrusion_normalisation"])
     del mu
-    x = features.feature_vectors(centroid, p, params["lam"], area, params["align_axes"])
-    proj, ratio, axes = tracker.run("pca", features.pca, x, share=share)
+    tracker.beat()
+    x = features.feature_vectors(centroid, p, params["lam"], area, params["align_axes"],
+                                 tick=tracker.beat)
+    proj, ratio, axes = tracker.run("pca", features.pca, x, share=share, tick=tracker.beat)
     del x  # 32 MB at 1M faces, not needed by the labelling and the clean-up
     c1 = proj[:, 0]
     if m < 4 or contrast < MIN_PROTRUSION_CONTRAST:
