@@ -196,12 +196,12 @@ def core_worker(name, repeat, exact, exact_limit, samples, depth=1, cores=(1, 0)
         best["peak_mb"] = max(r["peak_mb"] or 0 for r in runs)
         best["all_totals"] = [r["total"] for r in runs]
         if depth > 1:
-            wall, result, gap, peak, _ = _timed(vertices, faces, depth=depth, cores=n)
+            wall, result, gap, peak, where = _timed(vertices, faces, depth=depth, cores=n)
             labels[n].append(result.leaves)
             t0 = time.perf_counter()
             rig = build_rig(vertices, faces, result.leaves, result.parent, result.joints)
             best["tree"] = dict(depth=depth, total=wall, tree=result.stage_seconds["tree"],
-                                nodes=len(result.parent), gap=gap, peak_mb=peak,
+                                nodes=len(result.parent), gap=gap, gap_where=where, peak_mb=peak,
                                 armature=time.perf_counter() - t0, bones=len(rig.names))
             del result, rig
         out["runs"][n] = best
@@ -427,6 +427,12 @@ def print_report(core, blender, exact):
                   f"{ta['total'] / a['total']:>9.2f} {to['armature']:>5.2f}/{ta['armature']:<5.2f} "
                   f"{ta['bones']:>5} {to['peak_mb']:>5.0f}/{ta['peak_mb']:<5.0f} "
                   f"{to['gap']:>6.2f}/{ta['gap']:<6.2f}")
+        print(f"The longest gap at depth {t0['depth']}: from the report before it to the one after")
+        for r in trees:
+            for n, run in sorted(((int(k), v) for k, v in r["runs"].items())):
+                before, after = run["tree"].get("gap_where", ("?", "?"))
+                print(f"{r['size']:>5} {n} core{'s' if n > 1 else ' '} {run['tree']['gap']:5.2f} s  "
+                      f"{before}\n{'':>20}-> {after}")
         print()
     if blender:
         print("Blender-side overhead (bpy, Object Mode): read mesh + write all outputs, seconds")
