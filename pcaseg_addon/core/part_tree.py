@@ -230,10 +230,32 @@ class _Surface:
                 by_slices(self.tick, len(fb), lambda rows: flags[fb[rows]]))
 
     def restrict(self, idx):
-        """The dual graph of the faces idx (on a thread while the caller reports)."""
-        matrix = self.matrix
-        self.tick()
-        return quietly(self.tick, lambda: matrix[idx][:, idx])
+        """matrix[idx][:, idx] for sorted idx (the same arrays), in linear passes over the
+        entries with a tick between them: the entries between two faces of idx, in order,
+        their columns renumbered."""
+        matrix, tick = self.matrix, self.tick
+        tick()
+        inside = np.zeros(matrix.shape[0], bool)
+        inside[idx] = True
+        new = np.full(matrix.shape[0], -1, matrix.indices.dtype)
+        new[idx] = np.arange(len(idx), dtype=new.dtype)
+        keep = _entries_within(matrix, inside, tick)
+        kept = np.zeros(len(keep) + 1, matrix.indptr.dtype)
+        np.cumsum(keep, out=kept[1:])
+        tick()
+        per_row = kept[matrix.indptr[1:]] - kept[matrix.indptr[:-1]]
+        indptr = np.zeros(len(idx) + 1, matrix.indptr.dtype)
+        np.cumsum(per_row[idx], out=indptr[1:])
+        del per_row, kept
+        tick()
+        at = np.flatnonzero(keep)
+        del keep
+        tick()
+        data = by_slices(tick, len(at), lambda rows: matrix.data[at[rows]])
+        indices = by_slices(tick, len(at), lambda rows: new[matrix.indices[at[rows]]])
+        del at
+        tick()
+        return sp.csr_matrix((data, indices, indptr), shape=(len(idx), len(idx)))
 
     def dijkstra(self, graph, **options):
         """csgraph.dijkstra(graph, **options), in a worker when cores are given (it holds
@@ -933,17 +955,28 @@ def _tidy(sub, child, border, tick=None):
     return keep
 
 
+def _entries_within(matrix, mask, tick=None):
+    """Per stored entry of a CSR matrix, whether its row and its column are both in `mask`
+    (in slices, with a tick between)."""
+    keep = np.repeat(mask, np.diff(matrix.indptr))
+    keep &= by_slices(tick, len(matrix.indices), lambda rows: mask[matrix.indices[rows]])
+    return keep
+
+
 def _components(sub, mask, tick=None):
     """Component of every face within the faces of `mask` (faces outside: their own).
-    The long steps on a thread while tick() reports."""
-    coo = quietly(tick, lambda: sp.triu(sub).tocoo())
-    inside = mask[coo.row] & mask[coo.col]
-    n = len(mask)
-    g = quietly(tick, lambda: sp.csr_matrix(
-        (np.ones(int(inside.sum())), (coo.row[inside], coo.col[inside])), shape=(n, n)))
-    del coo, inside
-    if tick is not None:
-        tick()
+    Component numbers depend on the partition alone (numbered by their lowest face), so
+    the graph of the entries within the mask, both ways, gives them: in linear passes,
+    with a tick between."""
+    tick = tick or no_tick
+    keep = _entries_within(sub, mask, tick)
+    kept = np.zeros(len(keep) + 1, sub.indptr.dtype)
+    np.cumsum(keep, out=kept[1:])
+    tick()
+    g = sp.csr_matrix((np.ones(int(kept[-1])), sub.indices[keep], kept[sub.indptr]),
+                      shape=sub.shape)
+    del keep, kept
+    tick()
     return csgraph.connected_components(g, directed=False)[1]
 
 
