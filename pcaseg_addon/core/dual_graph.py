@@ -51,25 +51,35 @@ def face_edge_pairs(mesh, tick=None):
     On a non-manifold edge (three or more faces) every pair of its faces is connected.
     """
     tick = tick or no_tick
-    cv = mesh.corner_vertex
-    a, b = cv, cv[mesh.corner_next]
-    tick()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    tick()
-    key = lo * np.int64(len(mesh.vertices)) + hi
+    cv, after = mesh.corner_vertex, mesh.corner_next
+    n = len(cv)
+
+    def rows_of(fn):  # a row-wise step over the corners, in slices with a tick between
+        return by_slices(tick, n, fn)
+
+    a = cv
+    b = rows_of(lambda rows: cv[after[rows]])
+    lo = rows_of(lambda rows: np.minimum(a[rows], b[rows]))
+    hi = rows_of(lambda rows: np.maximum(a[rows], b[rows]))
+    del b
+    key = rows_of(lambda rows: lo[rows] * np.int64(len(mesh.vertices)) + hi[rows])
     tick()
     # One long sort: on a thread, while the caller reports (without a tick, in the caller).
     order = quietly(tick, np.argsort, key, kind="stable")
     tick()
-    key_sorted = key[order]
-    tick()
+    key_sorted = rows_of(lambda rows: key[order[rows]])
+    del key
     sizes = mesh.face_size
     if len(sizes) and np.all(sizes == sizes[0]):
-        face_sorted = order // int(sizes[0])  # the corner's face, without repeating
+        size = int(sizes[0])
+        face_sorted = rows_of(lambda rows: order[rows] // size)  # the corner's face
     else:
-        face_sorted = mesh.corner_face[order]
+        face_sorted = rows_of(lambda rows: mesh.corner_face[order[rows]])
     tick()
-    group_start = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
+    changes = by_slices(tick, max(n - 1, 0),
+                        lambda rows: key_sorted[1:][rows] != key_sorted[:-1][rows])
+    group_start = np.flatnonzero(np.r_[True, changes])
+    del changes
     tick()
     group_size = np.diff(np.r_[group_start, len(key_sorted)])
     n_boundary = int((group_size == 1).sum())
@@ -87,16 +97,21 @@ def face_edge_pairs(mesh, tick=None):
         offset = np.arange(len(first)) - np.repeat(np.cumsum(later) - later, later)
         second = first + 1 + offset
     tick()
-    fa, fb = face_sorted[first], face_sorted[second]
+    fa = by_slices(tick, len(first), lambda rows: face_sorted[first[rows]])
+    fb = by_slices(tick, len(second), lambda rows: face_sorted[second[rows]])
     keep = fa != fb
     if not keep.all():
         first, second, fa, fb = first[keep], second[keep], fa[keep], fb[keep]
     tick()
-    c1, c2 = order[first], order[second]
+    c1 = by_slices(tick, len(first), lambda rows: order[first[rows]])
+    c2 = by_slices(tick, len(second), lambda rows: order[second[rows]])
     tick()
-    consistent = (a[c1] == lo[c1]) != (a[c2] == lo[c2])
+    consistent = by_slices(tick, len(c1), lambda rows: (a[c1[rows]] == lo[c1[rows]])
+                           != (a[c2[rows]] == lo[c2[rows]]))
     tick()
-    lo, hi = lo[c1], hi[c1]
+    lo_all, hi_all = lo, hi
+    lo = by_slices(tick, len(c1), lambda rows: lo_all[c1[rows]])
+    hi = by_slices(tick, len(c1), lambda rows: hi_all[c1[rows]])
     tick()
     return fa, fb, lo, hi, consistent, n_boundary, n_nonmanifold
 
