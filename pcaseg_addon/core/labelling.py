@@ -29,9 +29,10 @@ class MergeTree:
     saddle: np.ndarray
 
 
-def descending_rank(values):
-    """Rank 0 for the highest value; ties broken by index so the order is total."""
-    order = np.argsort(-values, kind="stable")
+def descending_rank(values, tick=None):
+    """Rank 0 for the highest value; ties broken by index so the order is total (the sort
+    on a thread while tick() reports)."""
+    order = quietly(tick, np.argsort, -values, kind="stable")
     rank = np.empty(len(values), np.int64)
     rank[order] = np.arange(len(values))
     return rank
@@ -50,9 +51,17 @@ def steepest_ascent_basins(face_a, face_b, rank, tick=None):
     src, dst = src[up], dst[up]
     tick()
     parent = np.arange(m)
-    order = quietly(tick, np.lexsort, (rank[dst], src))
+    dst_rank = by_slices(tick, len(dst), lambda rows: rank[dst[rows]])
+    order = quietly(tick, np.lexsort, (dst_rank, src))
+    del dst_rank
     tick()
-    first = order[np.r_[True, src[order][1:] != src[order][:-1]]] if len(order) else order
+    if len(order):
+        src_sorted = by_slices(tick, len(order), lambda rows: src[order[rows]])
+        first = order[np.r_[True, src_sorted[1:] != src_sorted[:-1]]]
+        del src_sorted
+    else:
+        first = order
+    tick()
     parent[src[first]] = dst[first]
     while True:  # pointer jumping: O(log m) vectorised rounds
         tick()
@@ -60,7 +69,7 @@ def steepest_ascent_basins(face_a, face_b, rank, tick=None):
         if np.array_equal(grand, parent):
             break
         parent = grand
-    peaks, basin = np.unique(parent, return_inverse=True)
+    peaks, basin = quietly(tick, np.unique, parent, return_inverse=True)
     tick()
     return np.asarray(basin).ravel(), peaks
 
@@ -77,10 +86,12 @@ def merge_tree(face_a, face_b, c1, tick=None):
     """Basins, their adjacencies by saddle level, and the persistence of every maximum;
     `tick()` is called between the steps."""
     tick = tick or no_tick
-    rank = descending_rank(c1)
+    rank = descending_rank(c1, tick)
     tick()
     basin, peaks = steepest_ascent_basins(face_a, face_b, rank, tick)
-    ba, bb = basin[face_a], basin[face_b]
+    ba = by_slices(tick, len(face_a), lambda rows: basin[face_a[rows]])
+    bb = by_slices(tick, len(face_b), lambda rows: basin[face_b[rows]])
+    tick()
     cross = ba != bb
     ba, bb = ba[cross], bb[cross]
     # The saddle of an adjacency is its lower face; keep the highest saddle per basin pair.
