@@ -182,7 +182,9 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     if graph.n_boundary_edges:
         messages.append(f"The surface is open ({graph.n_boundary_edges} boundary edges); "
                         "geodesics run along the surface as it is.")
+    tracker.beat()
     n_pieces, piece = graph.components()
+    tracker.beat()
 
     m = mesh.n_faces
     labels = np.zeros(m, np.int64)
@@ -193,10 +195,12 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     significant = np.flatnonzero(piece_area >= SMALL_PIECE_SHARE * piece_area[largest])
     significant = significant[np.argsort(-piece_area[significant], kind="stable")]
     share = area_orig[np.isin(piece, significant)].sum()
+    tracker.beat()
     ratio_main, axes_main = np.zeros(4), np.eye(4)
     next_label = 1
     for rank, pc in enumerate(significant.tolist()):
         idx = np.flatnonzero(piece == pc)
+        tracker.beat()
         sub = _subgraph(graph, idx, m)
         # One piece (the common case): the arrays themselves, not copies (88 MB at 1M faces).
         own = (lambda a: a) if len(idx) == m else (lambda a: a[idx])
