@@ -234,21 +234,26 @@ def _cross(x, y):
 
 def face_geometry(mesh, tick=None):
     """Per-face areas, centroids (area-weighted over a triangle fan) and unit normals;
-    `tick()` is called between the steps."""
-    tick = tick or (lambda: None)
+    `tick()` is called between the steps (triangles: row-wise, in slices)."""
+    from .cores import SLICE_ROWS, by_slices, no_tick
+
+    tick = tick or no_tick
     v = mesh.vertices
     cv = mesh.corner_vertex
     start = mesh.face_start
     if np.all(mesh.face_size == 3):
         tri = cv.reshape(-1, 3)
-        a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
-        tick()
-        cross = _cross(b - a, c - a)
-        tick()
-        area = 0.5 * np.linalg.norm(cross, axis=1)
-        centroid = (a + b + c) / 3.0
-        tick()
-        vector_area = 0.5 * cross
+        m = len(tri)
+        area, centroid, vector_area = np.empty(m), np.empty((m, 3)), np.empty((m, 3))
+        # Row by row, so in slices of SLICE_ROWS faces with a tick between them.
+        for at in range(0, m, SLICE_ROWS):
+            rows = slice(at, at + SLICE_ROWS)
+            a, b, c = v[tri[rows, 0]], v[tri[rows, 1]], v[tri[rows, 2]]
+            cross = _cross(b - a, c - a)
+            area[rows] = 0.5 * np.linalg.norm(cross, axis=1)
+            centroid[rows] = (a + b + c) / 3.0
+            vector_area[rows] = 0.5 * cross
+            tick()
     else:
         # Fan triangles (first, i, i+1) for every corner i that is neither first nor last.
         corner_face = mesh.corner_face
@@ -270,8 +275,14 @@ def face_geometry(mesh, tick=None):
         with np.errstate(invalid="ignore", divide="ignore"):
             centroid = np.where(area[:, None] > 0, weighted / area[:, None], vertex_mean)
         vector_area = 0.5 * np.stack([np.bincount(f, cross[:, k], minlength=m) for k in range(3)], 1)
-    norm = np.linalg.norm(vector_area, axis=1, keepdims=True)
-    normal = np.divide(vector_area, norm, out=np.zeros_like(vector_area), where=norm > 0)
+    tick()
+
+    def unit(rows):
+        va = vector_area[rows]
+        norm = np.linalg.norm(va, axis=1, keepdims=True)
+        return np.divide(va, norm, out=np.zeros_like(va), where=norm > 0)
+
+    normal = by_slices(tick, len(vector_area), unit)
     return area, centroid, normal
 
 
