@@ -136,9 +136,12 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick()
     # Relative to the mesh's own scale, so that a tiny mesh keeps its geometry.
     scale = float(np.max(weight)) if len(weight) else 0.0
-    weight = np.maximum(weight, MIN_EDGE_WEIGHT * scale if scale > 0 else MIN_EDGE_WEIGHT)
+    least = MIN_EDGE_WEIGHT * scale if scale > 0 else MIN_EDGE_WEIGHT
+    tick()
+    weight = by_slices(tick, len(weight), lambda rows: np.maximum(weight[rows], least))
     # Two faces sharing two edges would get their weights summed by scipy: keep the shorter.
-    lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
+    lo = by_slices(tick, len(fa), lambda rows: np.minimum(fa[rows], fb[rows]))
+    hi = by_slices(tick, len(fa), lambda rows: np.maximum(fa[rows], fb[rows]))
     tick()
     m = mesh.n_faces
     pair = lo * np.int64(m) + hi
@@ -152,11 +155,13 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
         pair_key = pair[order]
     first = order[np.r_[True, pair_key[1:] != pair_key[:-1]]] if len(order) else order
     tick()
-    fa, fb, va, vb = fa[first], fb[first], va[first], vb[first]
-    tick()
-    weight, consistent = weight[first], consistent[first]
-    tick()
-    matrix = _symmetric_matrix(lo[first], hi[first], weight, m, tick)
+
+    def pick(values):  # values[first], in slices with a tick between
+        return by_slices(tick, len(first), lambda rows: values[first[rows]])
+
+    fa, fb, va, vb = pick(fa), pick(fb), pick(va), pick(vb)
+    weight, consistent = pick(weight), pick(consistent)
+    matrix = _symmetric_matrix(pick(lo), pick(hi), weight, m, tick)
     return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
 
 
