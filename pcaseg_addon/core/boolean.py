@@ -2,8 +2,10 @@
 
 import numpy as np
 
+from .cores import by_slices
 
-def split_body_and_parts(neighbourhoods, n_faces):
+
+def split_body_and_parts(neighbourhoods, n_faces, tick=None):
     """Main body M and clean parts P_k from K labelled neighbourhoods N_1..N_K.
 
     Eq. 9/13 generalised to K parts: M = the union of all pairwise overlaps N_i . N_j,
@@ -14,14 +16,16 @@ def split_body_and_parts(neighbourhoods, n_faces):
     changes nothing when G covers the mesh; with per-part cut levels the overlaps are
     empty and not(G) is the whole body.
     Returns labels: 0 for the body, k for faces of P_k (k = 1..K, in the input order).
+    Face by face, so in slices of faces with tick() between them.
     """
-    labels = np.zeros(n_faces, np.int64)
     if not neighbourhoods:
-        return labels
-    stack = np.vstack(neighbourhoods)
-    count = stack.sum(0)
-    body = (count >= 2) | (count == 0)
-    exclusive = stack & ~body
-    owner = np.argmax(exclusive, axis=0)
-    labels[~body] = owner[~body] + 1
-    return labels
+        return np.zeros(n_faces, np.int64)
+
+    def faces(rows):
+        stack = np.vstack([hood[rows] for hood in neighbourhoods])
+        count = stack.sum(0)
+        body = (count >= 2) | (count == 0)
+        owner = np.argmax(stack & ~body, axis=0)
+        return np.where(body, 0, owner + 1).astype(np.int64)
+
+    return by_slices(tick, n_faces, faces)

@@ -420,7 +420,8 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         return hoods
 
     hoods = tracker.run("labelling", label, share=share)
-    labels = tracker.run("boolean", boolean.split_body_and_parts, hoods, m, share=share)
+    labels = tracker.run("boolean", boolean.split_body_and_parts, hoods, m, share=share,
+                         tick=tracker.beat)
     # Both the clean-up's concavity test and the hollow test need outward normals.
     normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig, tick=tracker.beat)
     tracker.beat()
