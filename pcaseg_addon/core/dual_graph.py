@@ -139,11 +139,14 @@ def face_edge_pairs(mesh, tick=None):
     del changes
     tick()
     group_size = np.diff(np.r_[group_start, len(key_sorted)])
+    tick()
     n_boundary = int((group_size == 1).sum())
     n_nonmanifold = int((group_size > 2).sum())
+    tick()
     if n_nonmanifold == 0:
         # Every edge in at most two faces: the pairs are the groups of two.
         first = group_start[group_size == 2]
+        tick()
         second = first + 1
     else:
         # Pair each corner-edge with every later one in its group.
