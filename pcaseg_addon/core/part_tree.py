@@ -586,18 +586,22 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
     direction /= norm
     band = near & (np.abs(d - level) <= arm_radius)
     surface.tick()
-    toward = (x - line[c]) @ direction < 0
+    # One product over the body's faces (a BLAS call: on a thread while the caller reports).
+    toward = quietly(surface.tick, lambda: (x - line[c]) @ direction < 0)
     surface.tick()
     arm = near & np.where(band, toward, d < level)
     surface.tick()
     # The piece at the fingers, with whatever it cuts off from the rest of the body.
-    comp = _components(sub, arm, surface.tick)
+    comp = _components(sub, arm, surface.tick, surface.cores)
+    surface.tick()
     keep = arm & np.isin(comp, np.unique(comp[pos[source][arm[pos[source]]]]))
     rest = ~keep
     surface.tick()
-    comp = _components(sub, rest, surface.tick)
+    comp = _components(sub, rest, surface.tick, surface.cores)
+    surface.tick()
     sizes = np.bincount(comp[rest], surface.area[idx][rest])
     keep |= rest & (comp != int(np.argmax(sizes)))
+    surface.tick()
     body_area = surface.area[idx].sum()
     if not keep.any() or surface.area[idx][keep].sum() > ARM_MAX_SHARE * body_area:
         return None
@@ -963,11 +967,11 @@ def _entries_within(matrix, mask, tick=None):
     return keep
 
 
-def _components(sub, mask, tick=None):
+def _components(sub, mask, tick=None, cores=None):
     """Component of every face within the faces of `mask` (faces outside: their own).
     Component numbers depend on the partition alone (numbered by their lowest face), so
     the graph of the entries within the mask, both ways, gives them: in linear passes,
-    with a tick between."""
+    with a tick between; with `cores`, the search (which holds the GIL) in a worker."""
     tick = tick or no_tick
     keep = _entries_within(sub, mask, tick)
     kept = np.zeros(len(keep) + 1, sub.indptr.dtype)
@@ -977,6 +981,9 @@ def _components(sub, mask, tick=None):
                       shape=sub.shape)
     del keep, kept
     tick()
+    if cores is not None:
+        return cores.start(csgraph.connected_components, g, directed=False,
+                           size=g.shape[0]).result()[1]
     return csgraph.connected_components(g, directed=False)[1]
 
 
