@@ -55,8 +55,7 @@ class DualGraph:
             return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=shape)
         indptr, indices = self.matrix.indptr, self.matrix.indices
         degree = np.diff(indptr)
-        keep = np.repeat(nodes, degree)
-        keep &= nodes[indices]
+        keep = entries_within(self.matrix, nodes)
         if either is not None:
             keep &= np.repeat(either, degree) | either[indices]
         if one_way:
@@ -69,11 +68,7 @@ class DualGraph:
             first = np.repeat(indptr[rows] - np.cumsum(count) + count, count)
             at = first + np.arange(len(first))
             keep[at[indices[at] == np.repeat(cols, count)]] = False
-        kept = np.zeros(len(keep) + 1, indptr.dtype)
-        np.cumsum(keep, out=kept[1:])
-        out = sp.csr_matrix((self.matrix.data[keep], indices[keep], kept[indptr]), shape=shape)
-        out.has_sorted_indices = True
-        return out
+        return kept_entries(self.matrix, keep)
 
     def _upper(self):
         """Which of the matrix's entries lie above its diagonal (kept: asked for often)."""
@@ -175,6 +170,25 @@ def face_edge_pairs(mesh, tick=None):
     tick()
     return fa, fb, lo, hi, consistent, n_boundary, n_nonmanifold
 
+
+
+def entries_within(matrix, mask, tick=None):
+    """Per stored entry of a CSR matrix, whether its row and its column are both in `mask`
+    (the columns in slices, with a tick between)."""
+    keep = np.repeat(mask, np.diff(matrix.indptr))
+    keep &= by_slices(tick, len(matrix.indices), lambda rows: mask[matrix.indices[rows]])
+    return keep
+
+
+def kept_entries(matrix, keep, data=None):
+    """The CSR matrix of the entries where `keep` (a mask over the stored entries), with
+    their values or `data`: the rows' order stays, so no sort."""
+    kept = np.zeros(len(keep) + 1, matrix.indptr.dtype)
+    np.cumsum(keep, out=kept[1:])
+    values = matrix.data[keep] if data is None else data
+    out = sp.csr_matrix((values, matrix.indices[keep], kept[matrix.indptr]), shape=matrix.shape)
+    out.has_sorted_indices = matrix.has_sorted_indices
+    return out
 
 def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     """Dual graph weighted by centroid -> shared-edge midpoint -> centroid lengths;

@@ -45,6 +45,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from .cores import by_slices, no_tick, quietly
+from .dual_graph import entries_within, kept_entries
 
 # A ring is a narrowing when the limb's perimeter within JOINT_REACH radii on both sides
 # exceeds the ring's by this share (wrists and ankles: 25-60%, PSB elbows and knees
@@ -239,7 +240,7 @@ class _Surface:
         inside[idx] = True
         new = np.full(matrix.shape[0], -1, matrix.indices.dtype)
         new[idx] = np.arange(len(idx), dtype=new.dtype)
-        keep = _entries_within(matrix, inside, tick)
+        keep = entries_within(matrix, inside, tick)
         kept = np.zeros(len(keep) + 1, matrix.indptr.dtype)
         np.cumsum(keep, out=kept[1:])
         tick()
@@ -959,27 +960,16 @@ def _tidy(sub, child, border, tick=None):
     return keep
 
 
-def _entries_within(matrix, mask, tick=None):
-    """Per stored entry of a CSR matrix, whether its row and its column are both in `mask`
-    (in slices, with a tick between)."""
-    keep = np.repeat(mask, np.diff(matrix.indptr))
-    keep &= by_slices(tick, len(matrix.indices), lambda rows: mask[matrix.indices[rows]])
-    return keep
-
-
 def _components(sub, mask, tick=None, cores=None):
     """Component of every face within the faces of `mask` (faces outside: their own).
     Component numbers depend on the partition alone (numbered by their lowest face), so
     the graph of the entries within the mask, both ways, gives them: in linear passes,
     with a tick between; with `cores`, the search (which holds the GIL) in a worker."""
     tick = tick or no_tick
-    keep = _entries_within(sub, mask, tick)
-    kept = np.zeros(len(keep) + 1, sub.indptr.dtype)
-    np.cumsum(keep, out=kept[1:])
+    keep = entries_within(sub, mask, tick)
     tick()
-    g = sp.csr_matrix((np.ones(int(kept[-1])), sub.indices[keep], kept[sub.indptr]),
-                      shape=sub.shape)
-    del keep, kept
+    g = kept_entries(sub, keep, data=np.ones(np.count_nonzero(keep)))
+    del keep
     tick()
     if cores is not None:
         return cores.start(csgraph.connected_components, g, directed=False,
