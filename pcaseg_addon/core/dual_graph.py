@@ -142,7 +142,7 @@ def face_edge_pairs(mesh, tick=None):
         # Every edge in at most two faces: the pairs are the groups of two.
         first = group_start[group_size == 2]
         tick()
-        second = first + 1
+        second = by_slices(tick, len(first), lambda rows: first[rows] + 1)
     else:
         # Pair each corner-edge with every later one in its group.
         size_of = np.repeat(group_size, group_size)

@@ -4,6 +4,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .cores import by_slices, no_tick
+
 
 class MeshError(ValueError):
     """The mesh cannot be decomposed; the message says why in words a user understands."""
@@ -109,7 +111,7 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     are welded for the analysis only, so that triangle soups become connected surfaces.
     `tick()` is called between the steps.
     """
-    tick = tick or (lambda: None)
+    tick = tick or no_tick
     try:
         vertices = np.asarray(vertices, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -156,18 +158,18 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
             f"{n_welded} duplicate vertices at identical positions were welded for the analysis "
             "(the mesh itself is unchanged)."
         )
-    corners = welded_of[corner_vertex]
+    corners = by_slices(tick, len(corner_vertex), lambda at: welded_of[corner_vertex[at]])
     tick()
 
     # Drop repeated consecutive corners (a-a-b-c), then faces left with fewer than 3 corners.
     k = _uniform_size(face_start)
     if k is not None:
         # All faces alike (triangles): row-wise, without an index array per corner (the
-        # same masks; 0.5 s less at 1M faces).
+        # same masks; 0.5 s less at 1M faces), in slices of faces with a tick between.
         rows = corners.reshape(-1, k)
-        keep_corner = rows != np.roll(rows, -1, axis=1)
+        keep_corner = by_slices(tick, m, lambda at: rows[at] != np.roll(rows[at], -1, axis=1))
         tick()
-        kept_sizes = np.count_nonzero(keep_corner, axis=1)
+        kept_sizes = by_slices(tick, m, lambda at: np.count_nonzero(keep_corner[at], axis=1))
     else:
         corner_face = _corner_face(face_start)
         tick()
@@ -190,7 +192,9 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
         keep_corner &= valid[corner_face]
     tick()
     new_start = np.concatenate([[0], np.cumsum(kept_sizes[valid])]).astype(np.int64)
-    kept = corners[keep_corner]
+    tick()
+    # Usually every corner stays: then the corners themselves, not a copy through the mask.
+    kept = corners if keep_corner.all() else corners[keep_corner]
     tick()
     mesh = PolygonMesh(unique_pos, canonical_rotation(kept, new_start, tick), new_start, messages)
     tick()
@@ -213,7 +217,8 @@ def canonical_rotation(corner_vertex, face_start, tick=None):
     if k is not None:
         # All faces alike (triangles): a roll of each row, the same corners as below.
         rows = corner_vertex.reshape(-1, k)
-        first = np.argmin(rows, axis=1)  # the earliest lowest corner
+        # The earliest lowest corner (in slices with a tick between, when ticking).
+        first = by_slices(tick, len(rows), lambda at: np.argmin(rows[at], axis=1))
         if tick is None:
             return np.take_along_axis(rows, (first[:, None] + np.arange(k)) % k, 1).ravel()
         out = np.empty_like(rows)
