@@ -156,7 +156,7 @@ def _band_distances(labels, part, graph, length, band_width, tick=None):
         return None
     radius = length[border].sum() / (2 * np.pi)
     movable = (labels == part) | (labels == 0)
-    sub = graph.restricted(movable)
+    sub = graph.restricted(movable, tick=tick)
     seeds = np.unique(np.r_[fa[border], fb[border]])
     reach = band_width * radius
     tick()
@@ -191,10 +191,10 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     if not inside.any() or not outside.any():
         return
     tick()
-    band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m, seen)
+    band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m, seen,
+                                             tick)
     tick()
-    n_comp, comp = csgraph.connected_components(graph.restricted(band, one_way=True),
-                                                directed=False)
+    n_comp, comp = _components(graph.restricted(band, one_way=True, tick=tick), tick)
     tick()
     # Every face outside the band is a component of its own: visit only the band's
     # components with at least two faces (one pass, not one mask per component).
@@ -209,7 +209,7 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
                           retries - 1, seen)
 
 
-def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None):
+def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None, tick=no_tick):
     """(band, inside, outside) with every island off the band (a speck of body inside the
     part's side of the band, a dent of the part out in the body, a stray patch) made band.
 
@@ -222,8 +222,8 @@ def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None):
     parts' faces never move).
     """
     off_band = inside | outside
-    n_comp, comp = csgraph.connected_components(graph.restricted(off_band, one_way=True),
-                                                directed=False)
+    n_comp, comp = _components(graph.restricted(off_band, one_way=True, tick=tick), tick)
+    tick()
     keep = np.zeros(n_comp, bool)
     for side in (inside, outside):
         size = np.bincount(comp[side], minlength=n_comp)
@@ -234,6 +234,13 @@ def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None):
     if not island.any():
         return band, inside, outside
     return band | island, inside & ~island, outside & ~island
+
+
+def _components(matrix, tick=no_tick):
+    """csgraph.connected_components(matrix, directed=False): on a thread while the caller
+    calls tick() (the search releases the GIL; over a million faces it is a silent 0.1-0.3
+    s otherwise)."""
+    return quietly(tick, csgraph.connected_components, matrix, directed=False)
 
 
 def _shortest_loop(sheets, sources, nv, tick=no_tick):
@@ -336,7 +343,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
     walkable = band | outside
     walkable[start] = True
     # The usable edges between two walkable faces (all in the region, one in the band).
-    seam_graph = graph.restricted(walkable, either=band)
+    seam_graph = graph.restricted(walkable, either=band, tick=tick)
     tick()
     dist, pred = csgraph.dijkstra(seam_graph, directed=True, indices=start,
                                   return_predecessors=True)
@@ -379,8 +386,9 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
 
     tick()
     # Faces still connected to the part's interior without crossing the loop join the part.
-    n_comp, comp = csgraph.connected_components(
-        graph.restricted(region, blocked=cut, one_way=True), directed=False)
+    n_comp, comp = _components(graph.restricted(region, blocked=cut, one_way=True, tick=tick),
+                               tick)
+    tick()
     part_comp = np.zeros(n_comp, bool)
     part_comp[comp[inside]] = True
     side = part_comp[comp] & region
@@ -465,7 +473,7 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     a_label, b_label = labels[fa[edges[0]]], labels[fb[edges[0]]]
     low, high = min(a_label, b_label), max(a_label, b_label)
     movable = (labels == low) | (labels == high)
-    sub = graph.restricted(movable)
+    sub = graph.restricted(movable, tick=tick)
     tick()
     if reach is None:
         reach = CHAIN_BAND * band_width * length[edges].sum() / (2 * np.pi)
@@ -501,8 +509,8 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     la, lb = labels[fa], labels[fb]
     cut |= (la != lb) & ~inner
     tick()
-    n_comp, comp = csgraph.connected_components(
-        graph.restricted(movable, blocked=cut, one_way=True), directed=False)
+    n_comp, comp = _components(graph.restricted(movable, blocked=cut, one_way=True, tick=tick),
+                               tick)
     tick()
     fixed = movable & ~band
     low_comp = np.bincount(comp[fixed & (labels == low)], minlength=n_comp) > 0

@@ -31,7 +31,7 @@ class DualGraph:
     def components(self):
         return csgraph.connected_components(self.matrix, directed=False)
 
-    def restricted(self, nodes, either=None, blocked=None, one_way=False):
+    def restricted(self, nodes, either=None, blocked=None, one_way=False, tick=None):
         """The matrix with only the entries between two `nodes` faces (with `either`: of
         which at least one is an `either` face), less the dual edges `blocked` (a mask over
         them); `one_way`: its upper triangle only (each edge once: the same components for
@@ -40,7 +40,9 @@ class DualGraph:
         instead of a sort of every entry (0.2-0.5 s a matrix at 1M faces, most of it first
         touches of memory); on smaller graphs (CUT_OUT_FACES) or for a few faces (under a
         quarter) built from their edges, where a short sort is cheaper than a pass over every
-        entry (at 100k faces the clean-up took 6 % longer cutting out)."""
+        entry (at 100k faces the clean-up took 6 % longer cutting out). `tick()` between
+        the passes."""
+        tick = tick or no_tick
         shape = self.matrix.shape
         if len(nodes) < CUT_OUT_FACES or 4 * np.count_nonzero(nodes) < len(nodes):
             fa, fb = self.face_a, self.face_b
@@ -55,11 +57,14 @@ class DualGraph:
             return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=shape)
         indptr, indices = self.matrix.indptr, self.matrix.indices
         degree = np.diff(indptr)
-        keep = entries_within(self.matrix, nodes)
+        keep = entries_within(self.matrix, nodes, tick)
+        tick()
         if either is not None:
             keep &= np.repeat(either, degree) | either[indices]
+            tick()
         if one_way:
             keep &= self._upper()
+            tick()
         if blocked is not None and blocked.any():
             rows = np.r_[self.face_a[blocked], self.face_b[blocked]]
             cols = np.r_[self.face_b[blocked], self.face_a[blocked]]
@@ -68,6 +73,7 @@ class DualGraph:
             first = np.repeat(indptr[rows] - np.cumsum(count) + count, count)
             at = first + np.arange(len(first))
             keep[at[indices[at] == np.repeat(cols, count)]] = False
+            tick()
         return kept_entries(self.matrix, keep)
 
     def _upper(self):
