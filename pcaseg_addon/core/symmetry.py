@@ -13,7 +13,7 @@ import functools
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .cores import nearest_in_chunks, quietly
+from .cores import by_slices, nearest_in_chunks, quietly
 
 # Accepted when 95 % of the area lies within this many times its own spacing (the
 # distance from a face centroid to the nearest other centroid) of the nearest centroid
@@ -80,7 +80,8 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     # least mean gap over all faces is then made exact on the planes that pass, and on
     # another only if an approximate lookup (at most twice the true gap) says it could
     # still be less: the plane and the mirror map are those of looking every face up.
-    images = {i: reflect(centroid, planes[i]) for i in near}
+    images = {i: by_slices(tick, len(centroid),
+                           lambda rows, i=i: reflect(centroid[rows], planes[i])) for i in near}
     gaps, nearest, far = {}, {}, {}
     for i in near:
         gaps[i], nearest[i], far[i] = _mirror_gaps(query, images[i], tolerance * spacing)
@@ -149,7 +150,7 @@ def _mirror_gaps(query, points, within):
     index = np.zeros(len(points), np.int64)
     # One bounded query per doubling of the spacing (scipy takes one bound per query).
     group = np.floor(np.log2(within / within.min())).astype(np.int64)
-    for g in np.unique(group).tolist():
+    for g in np.flatnonzero(np.bincount(group)).tolist():  # as np.unique, no sort
         rows = np.flatnonzero(group == g)
         gap[rows], index[rows] = query(points[rows], distance_upper_bound=within[rows].max())
     return gap, index, ~np.isfinite(gap)
