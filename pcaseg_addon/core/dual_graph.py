@@ -256,7 +256,8 @@ def symmetric_matrix(lo, hi, weight, m, tick):
     upper = sp.csr_matrix((weight, hi.astype(index), indptr.astype(index)), shape=(m, m))
     tick = tick or no_tick
     tick()
-    lower = upper.T.tocsr()  # a counting pass: each row's columns come out in order
+    # A counting pass (each row's columns come out in order), on a thread likewise.
+    lower = quietly(tick, upper.T.tocsr)
     tick()
     # A merge of sorted rows (no entry is in both), on a thread while the caller ticks.
     return quietly(tick, upper.__add__, lower)
