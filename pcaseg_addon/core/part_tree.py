@@ -372,7 +372,7 @@ def _split_body(surface, leaves):
         return []
     sub = surface.restrict(idx)
     surface.tick()
-    comp = csgraph.connected_components(sub, directed=False)[1]
+    comp = quietly(surface.tick, csgraph.connected_components, sub, directed=False)[1]
     main = comp == np.argmax(np.bincount(comp))
     surface.tick()
     # One end of the body's longest geodesic path (two sweeps).
@@ -711,7 +711,9 @@ def _profile(surface, sub, idx, border):
         return None
     d = np.where(finite, d, d[finite].max())
     length = float(d.max())
+    surface.tick()
     typical_step = float(np.median(sub.data)) if sub.nnz else 0.0
+    surface.tick()
     if length <= 0 or typical_step <= 0:
         return None
     area = surface.area[idx]
