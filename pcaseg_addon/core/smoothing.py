@@ -34,11 +34,14 @@ def smooth_vertices(mesh, delta, iterations, progress=None):
         return v
     if progress is not None:
         progress(0.0)
-    w = umbrella_operator(mesh, None if progress is None else (lambda: progress(0.0)))
+    tick = None if progress is None else (lambda: progress(0.0))
+    w = umbrella_operator(mesh, tick)
     if progress is not None:
         progress(0.0)
-    # v + delta*(W v - v) = (1-delta) v + delta W v, applied as one sparse operator.
-    step = (1.0 - delta) * sp.identity(w.shape[0], format="csr") + delta * w
+    # v + delta*(W v - v) = (1-delta) v + delta W v, applied as one sparse operator (built
+    # on a thread while the caller reports: scipy's sparse sums release the GIL).
+    step = quietly(tick, lambda: (1.0 - delta) * sp.identity(w.shape[0], format="csr")
+                   + delta * w)
     if progress is not None:
         progress(0.0)
     for i in range(int(iterations)):
