@@ -191,7 +191,8 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     else:
         keep_corner &= valid[corner_face]
     tick()
-    new_start = np.concatenate([[0], np.cumsum(kept_sizes[valid])]).astype(np.int64)
+    new_start = np.zeros(np.count_nonzero(valid) + 1, np.int64)
+    np.cumsum(kept_sizes if valid.all() else kept_sizes[valid], out=new_start[1:])
     tick()
     # Usually every corner stays: then the corners themselves, not a copy through the mask.
     kept = corners if keep_corner.all() else corners[keep_corner]
