@@ -75,6 +75,20 @@ CORNER_TOLERANCE = 0.25
 # from its corner (where the rings round it off).
 KINK_CLEARANCE = 1.0
 MIN_BEND_REACH = 1.0
+# Where a part meets its parent its rings may be no cross-sections of it: the level-1 cut
+# lies on the fillet where the limb flares into the body, aslant where the limb leaves it
+# aslant (measured on the articulated creatures: rings up to 60% wider than the limb's,
+# their centres up to a radius off its axis, for up to 2 radii). The centre line's
+# corners are searched from the border itself when the border is a clean cross-section
+# (its ring within CROSS_SECTION_EXCESS of the thinnest over the next CROSS_SECTION_RADII:
+# a short upper arm's elbow 1.5-2 radii from the border is a corner then), else from a
+# radius from the border. (From the first ring within 10% of the thinnest ahead, wherever
+# it is: a tapering Fourleg leg started 9.7 radii in and lost its bends, leaves 0.2263
+# against 0.2207 on PSB 382.) Alike, the rings within a radius of the border are no
+# wider side of a narrowing (between the fillet and the bulge on the outside of a bend,
+# rings 15-25% thinner than both made false wrists on creatures 13, 14 and 23).
+CROSS_SECTION_EXCESS = 0.1
+CROSS_SECTION_RADII = 2.0
 # A bend is a joint when it is local: over half the reach the centre line turns at least
 # this share of its turn over the whole reach. On a kink between straight pieces of 3-4
 # radii the iso-distance rings spread the turn over a radius or two: 0.45-0.65 measured on
@@ -657,7 +671,7 @@ def joint_candidates(profile, first=False, narrowing=NARROWING):
     bend_reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
     t = (np.arange(n) + 0.5) * w
     length = n * w
-    corners = _corners(c, r, w, t, length, bend_reach)
+    corners = _corners(c, p, r, w, t, length, bend_reach)
     start = int(np.searchsorted(t, r[0]))
     found = []
     for i in range(1, n - 1):
@@ -666,8 +680,8 @@ def joint_candidates(profile, first=False, narrowing=NARROWING):
         lo, hi = max(0, i - window[i]), min(n, i + window[i] + 1)
         kind = None
         if p[i] <= p[lo:hi].min() and p[i] > 0:
-            lo, hi = max(0, i - reach[i]), min(n, i + reach[i] + 1)
-            if min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= narrowing:
+            lo, hi = max(start, i - reach[i]), min(n, i + reach[i] + 1)
+            if lo < i and min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= narrowing:
                 kind = "narrowing"
         if kind is None and i in corners:
             # A corner of the centre line that turns enough, as a kink rather than a
@@ -706,14 +720,24 @@ def _longest_run(flags):
     return int((np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)).max())
 
 
-def _corners(centre, radius, width, t, length, reach):
-    """{bin: reach} of the corners of the centre line between a radius from the border
-    and a radius from the tip: the vertices of its Douglas-Peucker simplification with a
+def _cross_section_start(perimeter, radius, width):
+    """0 when the node's border is a clean cross-section of it (its ring within
+    CROSS_SECTION_EXCESS of the thinnest over the next CROSS_SECTION_RADII), else the bin
+    a radius from the border (the fillet's rings are no cross-sections)."""
+    ahead = max(1, int(round(CROSS_SECTION_RADII * radius[0] / width)))
+    if perimeter[0] <= (1.0 + CROSS_SECTION_EXCESS) * perimeter[:ahead + 1].min():
+        return 0
+    return min(len(perimeter) - 1, int(radius[0] / width))
+
+
+def _corners(centre, perimeter, radius, width, t, length, reach):
+    """{bin: reach} of the corners of the centre line between its first cross-section
+    (_cross_section_start) and a radius from the tip: the vertices of its Douglas-Peucker simplification with a
     tolerance of CORNER_TOLERANCE radii. A corner's reach is the distance to its
     neighbouring corners (at most `reach`), so the turn at an elbow is measured along
     the upper arm and the forearm only, however short they are."""
     n = len(centre)
-    lo = int(np.searchsorted(t, radius[0]))
+    lo = _cross_section_start(perimeter, radius, width)
     hi = int(np.searchsorted(t, length - radius[-1])) - 1
     if hi - lo < 2:
         return {}
@@ -807,7 +831,7 @@ def _kink(profile, i, point, direction):
     n = len(c)
     t = (np.arange(n) + 0.5) * w
     reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
-    a = _corners(c, r, w, t, n * w, reach).get(i, int(reach[i]))
+    a = _corners(c, profile.perimeter, r, w, t, n * w, reach).get(i, int(reach[i]))
     clear = max(1, int(round(KINK_CLEARANCE * r[i] / w)))
     pieces = [c[max(0, i - a):max(0, i - clear + 1)], c[min(n, i + clear):min(n, i + a + 1)]]
     if min(len(q) for q in pieces) < 2:
