@@ -203,6 +203,19 @@ def test_neck_splits_where_the_head_widens():
     assert abs(tree.joints[1].centre[2] - 0.6) < 0.1
 
 
+def test_bend_close_to_the_border_is_a_bend():
+    # A short upper arm: the elbow 1.7-2.3 radii past the part's border. The border is a
+    # clean cross-section, so the centre line's corners are searched from it (before, from
+    # a radius in: the corner had no room and the bulge on the outside of the bend against
+    # the first rings made a false narrowing a radius before the elbow).
+    n = 120
+    for first in (0.19, 0.25):
+        tree, _ = tree_of_tube(np.full(n, 0.1), bent_axis(first, 1.0, 45, n), depth=2)
+        assert [j.kind for j in tree.joints] == ["part", "bend"]
+        assert abs(tree.joints[1].centre[2] - first) < 0.03
+        assert np.hypot(*tree.joints[1].centre[:2]) < 0.03
+
+
 def test_chain_of_joints_follows_depth():
     n = 140
     axis = bent_axis(1.0, 1.4, 60, n)
@@ -219,13 +232,15 @@ def test_node_names():
 
 
 # Measured (python -m bench.articulated): creatures 4, 16, 23, 25 and 27 get every leaf,
+# and 13 (leaf RI 0.014, level 1 0.028, joint error 0.036; before the corners from a clean
+# border and no narrowing against the border's fillet, a two-segment leg cut twice),
 # leaf RI 0.018, 0.010, 0.022, 0.023 and 0.012 (level 1 against the same leaves 0.038,
 # 0.019, 0.038, 0.059 and 0.046), median joint-centre error 0.037, 0.031, 0.035, 0.056 and
 # 0.025 of the limb's length (25: three limbs of three segments 3-4 radii long each; 27:
 # five limbs, four with hands of 3-4 fingers).
 @pytest.mark.parametrize("index, max_ri, max_joint", [(4, 0.025, 0.05), (16, 0.015, 0.045),
                                                       (23, 0.03, 0.05), (25, 0.03, 0.07),
-                                                      (27, 0.015, 0.03)])
+                                                      (27, 0.015, 0.03), (13, 0.02, 0.045)])
 def test_articulated_creatures(index, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
