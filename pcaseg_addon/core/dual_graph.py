@@ -11,6 +11,9 @@ from .cores import by_slices, no_tick, quietly
 # csgraph drops explicit zeros, which would silently disconnect faces at zero-length edges;
 # zero-length dual edges get this share of the longest one.
 MIN_EDGE_WEIGHT = 1e-12
+# From this many faces up, DualGraph.restricted cuts a sub-graph out of the matrix instead
+# of building it from its edges (measured: faster at 300k-1M faces, slower at 100k).
+CUT_OUT_FACES = 200_000
 
 
 @dataclass
@@ -27,6 +30,60 @@ class DualGraph:
 
     def components(self):
         return csgraph.connected_components(self.matrix, directed=False)
+
+    def restricted(self, nodes, either=None, blocked=None, one_way=False):
+        """The matrix with only the entries between two `nodes` faces (with `either`: of
+        which at least one is an `either` face), less the dual edges `blocked` (a mask over
+        them); `one_way`: its upper triangle only (each edge once: the same components for
+        half the entries). The arrays csr_matrix would build from those dual edges (the
+        face pairs are unique, the rows sorted), cut out of the matrix in linear passes
+        instead of a sort of every entry (0.2-0.5 s a matrix at 1M faces, most of it first
+        touches of memory); on smaller graphs (CUT_OUT_FACES) or for a few faces (under a
+        quarter) built from their edges, where a short sort is cheaper than a pass over every
+        entry (at 100k faces the clean-up took 6 % longer cutting out)."""
+        shape = self.matrix.shape
+        if len(nodes) < CUT_OUT_FACES or 4 * np.count_nonzero(nodes) < len(nodes):
+            fa, fb = self.face_a, self.face_b
+            keep = nodes[fa] & nodes[fb]
+            if either is not None:
+                keep &= either[fa] | either[fb]
+            if blocked is not None:
+                keep &= ~blocked
+            a, b, w = fa[keep], fb[keep], self.weight[keep]
+            if one_way:
+                return sp.csr_matrix((w, (np.minimum(a, b), np.maximum(a, b))), shape=shape)
+            return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=shape)
+        indptr, indices = self.matrix.indptr, self.matrix.indices
+        degree = np.diff(indptr)
+        keep = np.repeat(nodes, degree)
+        keep &= nodes[indices]
+        if either is not None:
+            keep &= np.repeat(either, degree) | either[indices]
+        if one_way:
+            keep &= self._upper()
+        if blocked is not None and blocked.any():
+            rows = np.r_[self.face_a[blocked], self.face_b[blocked]]
+            cols = np.r_[self.face_b[blocked], self.face_a[blocked]]
+            # The entries of the blocked edges' rows, and among them the blocked columns.
+            count = degree[rows]
+            first = np.repeat(indptr[rows] - np.cumsum(count) + count, count)
+            at = first + np.arange(len(first))
+            keep[at[indices[at] == np.repeat(cols, count)]] = False
+        kept = np.zeros(len(keep) + 1, indptr.dtype)
+        np.cumsum(keep, out=kept[1:])
+        out = sp.csr_matrix((self.matrix.data[keep], indices[keep], kept[indptr]), shape=shape)
+        out.has_sorted_indices = True
+        return out
+
+    def _upper(self):
+        """Which of the matrix's entries lie above its diagonal (kept: asked for often)."""
+        upper = self.__dict__.get("_upper_entries")
+        if upper is None:
+            indptr = self.matrix.indptr
+            row = np.repeat(np.arange(len(indptr) - 1, dtype=indptr.dtype), np.diff(indptr))
+            upper = self.matrix.indices > row
+            self._upper_entries = upper
+        return upper
 
     def edge_length(self, vertices, tick=None):
         """(d,) length of the mesh edge each dual edge crosses, with these vertices (kept
@@ -51,25 +108,35 @@ def face_edge_pairs(mesh, tick=None):
     On a non-manifold edge (three or more faces) every pair of its faces is connected.
     """
     tick = tick or no_tick
-    cv = mesh.corner_vertex
-    a, b = cv, cv[mesh.corner_next]
-    tick()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    tick()
-    key = lo * np.int64(len(mesh.vertices)) + hi
+    cv, after = mesh.corner_vertex, mesh.corner_next
+    n = len(cv)
+
+    def rows_of(fn):  # a row-wise step over the corners, in slices with a tick between
+        return by_slices(tick, n, fn)
+
+    a = cv
+    b = rows_of(lambda rows: cv[after[rows]])
+    lo = rows_of(lambda rows: np.minimum(a[rows], b[rows]))
+    hi = rows_of(lambda rows: np.maximum(a[rows], b[rows]))
+    del b
+    key = rows_of(lambda rows: lo[rows] * np.int64(len(mesh.vertices)) + hi[rows])
     tick()
     # One long sort: on a thread, while the caller reports (without a tick, in the caller).
     order = quietly(tick, np.argsort, key, kind="stable")
     tick()
-    key_sorted = key[order]
-    tick()
+    key_sorted = rows_of(lambda rows: key[order[rows]])
+    del key
     sizes = mesh.face_size
     if len(sizes) and np.all(sizes == sizes[0]):
-        face_sorted = order // int(sizes[0])  # the corner's face, without repeating
+        size = int(sizes[0])
+        face_sorted = rows_of(lambda rows: order[rows] // size)  # the corner's face
     else:
-        face_sorted = mesh.corner_face[order]
+        face_sorted = rows_of(lambda rows: mesh.corner_face[order[rows]])
     tick()
-    group_start = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
+    changes = by_slices(tick, max(n - 1, 0),
+                        lambda rows: key_sorted[1:][rows] != key_sorted[:-1][rows])
+    group_start = np.flatnonzero(np.r_[True, changes])
+    del changes
     tick()
     group_size = np.diff(np.r_[group_start, len(key_sorted)])
     n_boundary = int((group_size == 1).sum())
@@ -87,16 +154,21 @@ def face_edge_pairs(mesh, tick=None):
         offset = np.arange(len(first)) - np.repeat(np.cumsum(later) - later, later)
         second = first + 1 + offset
     tick()
-    fa, fb = face_sorted[first], face_sorted[second]
+    fa = by_slices(tick, len(first), lambda rows: face_sorted[first[rows]])
+    fb = by_slices(tick, len(second), lambda rows: face_sorted[second[rows]])
     keep = fa != fb
     if not keep.all():
         first, second, fa, fb = first[keep], second[keep], fa[keep], fb[keep]
     tick()
-    c1, c2 = order[first], order[second]
+    c1 = by_slices(tick, len(first), lambda rows: order[first[rows]])
+    c2 = by_slices(tick, len(second), lambda rows: order[second[rows]])
     tick()
-    consistent = (a[c1] == lo[c1]) != (a[c2] == lo[c2])
+    consistent = by_slices(tick, len(c1), lambda rows: (a[c1[rows]] == lo[c1[rows]])
+                           != (a[c2[rows]] == lo[c2[rows]]))
     tick()
-    lo, hi = lo[c1], hi[c1]
+    lo_all, hi_all = lo, hi
+    lo = by_slices(tick, len(c1), lambda rows: lo_all[c1[rows]])
+    hi = by_slices(tick, len(c1), lambda rows: hi_all[c1[rows]])
     tick()
     return fa, fb, lo, hi, consistent, n_boundary, n_nonmanifold
 
@@ -170,7 +242,7 @@ def orient_normals(graph, normal, centroid, area, tick=None):
     by pointer jumping, so no per-face loop). One connected piece is expected.
     """
     m = len(normal)
-    tick = tick or (lambda: None)
+    tick = tick or no_tick
     if m < 2 or graph.consistent is None:
         return normal
     # The matrix is symmetric: directed=True visits the same neighbours in the same order
@@ -194,16 +266,22 @@ def orient_normals(graph, normal, centroid, area, tick=None):
     tick()
     parity = np.zeros(m, bool)
     parity[child] = ~graph.consistent[edge]
+    # A root is its own parent with parity False, so adding its parity changes nothing.
     while True:
         tick()
         grand = parent[parent]
-        parity = parity ^ (parity[parent] & (parent != np.arange(m)))
+        parity ^= parity[parent]
         if np.array_equal(grand, parent):
             break
         parent = grand
-    oriented = np.where(parity[:, None], -normal, normal)
+    oriented = by_slices(tick, m, lambda rows: np.where(parity[rows, None], -normal[rows],
+                                                        normal[rows]))
     tick()
-    # Outwards: a closed surface's signed volume sum(c . n * area) / 3 is then positive.
-    if np.einsum("ij,ij,i->", centroid - centroid.mean(0), oriented, area) < 0:
-        oriented = -oriented
+    # Outwards: a closed surface's signed volume sum(c . n * area) / 3 is then positive
+    # (one sum over all faces, on a thread while the caller ticks).
+    if quietly(tick, lambda: np.einsum("ij,ij,i->", centroid - centroid.mean(0), oriented,
+                                       area)) < 0:
+        tick()
+        inwards = oriented
+        oriented = by_slices(tick, m, lambda rows: -inwards[rows])
     return oriented
