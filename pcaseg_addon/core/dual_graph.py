@@ -55,8 +55,7 @@ class DualGraph:
             return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=shape)
         indptr, indices = self.matrix.indptr, self.matrix.indices
         degree = np.diff(indptr)
-        keep = np.repeat(nodes, degree)
-        keep &= nodes[indices]
+        keep = entries_within(self.matrix, nodes)
         if either is not None:
             keep &= np.repeat(either, degree) | either[indices]
         if one_way:
@@ -69,11 +68,7 @@ class DualGraph:
             first = np.repeat(indptr[rows] - np.cumsum(count) + count, count)
             at = first + np.arange(len(first))
             keep[at[indices[at] == np.repeat(cols, count)]] = False
-        kept = np.zeros(len(keep) + 1, indptr.dtype)
-        np.cumsum(keep, out=kept[1:])
-        out = sp.csr_matrix((self.matrix.data[keep], indices[keep], kept[indptr]), shape=shape)
-        out.has_sorted_indices = True
-        return out
+        return kept_entries(self.matrix, keep)
 
     def _upper(self):
         """Which of the matrix's entries lie above its diagonal (kept: asked for often)."""
@@ -139,11 +134,14 @@ def face_edge_pairs(mesh, tick=None):
     del changes
     tick()
     group_size = np.diff(np.r_[group_start, len(key_sorted)])
+    tick()
     n_boundary = int((group_size == 1).sum())
     n_nonmanifold = int((group_size > 2).sum())
+    tick()
     if n_nonmanifold == 0:
         # Every edge in at most two faces: the pairs are the groups of two.
         first = group_start[group_size == 2]
+        tick()
         second = first + 1
     else:
         # Pair each corner-edge with every later one in its group.
@@ -173,6 +171,25 @@ def face_edge_pairs(mesh, tick=None):
     return fa, fb, lo, hi, consistent, n_boundary, n_nonmanifold
 
 
+
+def entries_within(matrix, mask, tick=None):
+    """Per stored entry of a CSR matrix, whether its row and its column are both in `mask`
+    (the columns in slices, with a tick between)."""
+    keep = np.repeat(mask, np.diff(matrix.indptr))
+    keep &= by_slices(tick, len(matrix.indices), lambda rows: mask[matrix.indices[rows]])
+    return keep
+
+
+def kept_entries(matrix, keep, data=None):
+    """The CSR matrix of the entries where `keep` (a mask over the stored entries), with
+    their values or `data`: the rows' order stays, so no sort."""
+    kept = np.zeros(len(keep) + 1, matrix.indptr.dtype)
+    np.cumsum(keep, out=kept[1:])
+    values = matrix.data[keep] if data is None else data
+    out = sp.csr_matrix((values, matrix.indices[keep], kept[matrix.indptr]), shape=matrix.shape)
+    out.has_sorted_indices = matrix.has_sorted_indices
+    return out
+
 def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     """Dual graph weighted by centroid -> shared-edge midpoint -> centroid lengths;
     `tick()` is called between the steps. `pairs`: face_edge_pairs(mesh) if already
@@ -193,9 +210,12 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick()
     # Relative to the mesh's own scale, so that a tiny mesh keeps its geometry.
     scale = float(np.max(weight)) if len(weight) else 0.0
-    weight = np.maximum(weight, MIN_EDGE_WEIGHT * scale if scale > 0 else MIN_EDGE_WEIGHT)
+    least = MIN_EDGE_WEIGHT * scale if scale > 0 else MIN_EDGE_WEIGHT
+    tick()
+    weight = by_slices(tick, len(weight), lambda rows: np.maximum(weight[rows], least))
     # Two faces sharing two edges would get their weights summed by scipy: keep the shorter.
-    lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
+    lo = by_slices(tick, len(fa), lambda rows: np.minimum(fa[rows], fb[rows]))
+    hi = by_slices(tick, len(fa), lambda rows: np.maximum(fa[rows], fb[rows]))
     tick()
     m = mesh.n_faces
     pair = lo * np.int64(m) + hi
@@ -209,15 +229,17 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
         pair_key = pair[order]
     first = order[np.r_[True, pair_key[1:] != pair_key[:-1]]] if len(order) else order
     tick()
-    fa, fb, va, vb = fa[first], fb[first], va[first], vb[first]
-    tick()
-    weight, consistent = weight[first], consistent[first]
-    tick()
-    matrix = _symmetric_matrix(lo[first], hi[first], weight, m, tick)
+
+    def pick(values):  # values[first], in slices with a tick between
+        return by_slices(tick, len(first), lambda rows: values[first[rows]])
+
+    fa, fb, va, vb = pick(fa), pick(fb), pick(va), pick(vb)
+    weight, consistent = pick(weight), pick(consistent)
+    matrix = symmetric_matrix(pick(lo), pick(hi), weight, m, tick)
     return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
 
 
-def _symmetric_matrix(lo, hi, weight, m, tick):
+def symmetric_matrix(lo, hi, weight, m, tick):
     """The (m, m) CSR matrix with `weight` at (lo, hi) and (hi, lo), for pairs sorted by
     (lo, hi) without repeats: the same arrays as csr_matrix((w, (rows, cols))) (sorted
     rows, no duplicates), in linear passes with a tick between them instead of one sort

@@ -45,6 +45,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from .cores import by_slices, no_tick, quietly
+from .dual_graph import entries_within, kept_entries
 
 # A ring is a narrowing when the limb's perimeter within JOINT_REACH radii on both sides
 # exceeds the ring's by this share (wrists and ankles: 25-60%, PSB elbows and knees
@@ -253,7 +254,7 @@ class _Surface:
         inside[idx] = True
         new = np.full(matrix.shape[0], -1, matrix.indices.dtype)
         new[idx] = np.arange(len(idx), dtype=new.dtype)
-        keep = _entries_within(matrix, inside, tick)
+        keep = entries_within(matrix, inside, tick)
         kept = np.zeros(len(keep) + 1, matrix.indptr.dtype)
         np.cumsum(keep, out=kept[1:])
         tick()
@@ -600,18 +601,22 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
     direction /= norm
     band = near & (np.abs(d - level) <= arm_radius)
     surface.tick()
-    toward = (x - line[c]) @ direction < 0
+    # One product over the body's faces (a BLAS call: on a thread while the caller reports).
+    toward = quietly(surface.tick, lambda: (x - line[c]) @ direction < 0)
     surface.tick()
     arm = near & np.where(band, toward, d < level)
     surface.tick()
     # The piece at the fingers, with whatever it cuts off from the rest of the body.
-    comp = _components(sub, arm, surface.tick)
+    comp = _components(sub, arm, surface.tick, surface.cores)
+    surface.tick()
     keep = arm & np.isin(comp, np.unique(comp[pos[source][arm[pos[source]]]]))
     rest = ~keep
     surface.tick()
-    comp = _components(sub, rest, surface.tick)
+    comp = _components(sub, rest, surface.tick, surface.cores)
+    surface.tick()
     sizes = np.bincount(comp[rest], surface.area[idx][rest])
     keep |= rest & (comp != int(np.argmax(sizes)))
+    surface.tick()
     body_area = surface.area[idx].sum()
     if not keep.any() or surface.area[idx][keep].sum() > ARM_MAX_SHARE * body_area:
         return None
@@ -979,28 +984,20 @@ def _tidy(sub, child, border, tick=None):
     return keep
 
 
-def _entries_within(matrix, mask, tick=None):
-    """Per stored entry of a CSR matrix, whether its row and its column are both in `mask`
-    (in slices, with a tick between)."""
-    keep = np.repeat(mask, np.diff(matrix.indptr))
-    keep &= by_slices(tick, len(matrix.indices), lambda rows: mask[matrix.indices[rows]])
-    return keep
-
-
-def _components(sub, mask, tick=None):
+def _components(sub, mask, tick=None, cores=None):
     """Component of every face within the faces of `mask` (faces outside: their own).
     Component numbers depend on the partition alone (numbered by their lowest face), so
     the graph of the entries within the mask, both ways, gives them: in linear passes,
-    with a tick between."""
+    with a tick between; with `cores`, the search (which holds the GIL) in a worker."""
     tick = tick or no_tick
-    keep = _entries_within(sub, mask, tick)
-    kept = np.zeros(len(keep) + 1, sub.indptr.dtype)
-    np.cumsum(keep, out=kept[1:])
+    keep = entries_within(sub, mask, tick)
     tick()
-    g = sp.csr_matrix((np.ones(int(kept[-1])), sub.indices[keep], kept[sub.indptr]),
-                      shape=sub.shape)
-    del keep, kept
+    g = kept_entries(sub, keep, data=np.ones(np.count_nonzero(keep)))
+    del keep
     tick()
+    if cores is not None:
+        return cores.start(csgraph.connected_components, g, directed=False,
+                           size=g.shape[0]).result()[1]
     return csgraph.connected_components(g, directed=False)[1]
 
 
