@@ -237,9 +237,9 @@ def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None, tick=n
 
 
 def _components(matrix, tick=no_tick):
-    """csgraph.connected_components(matrix, directed=False): on a thread while the caller
-    calls tick() (the search releases the GIL; over a million faces it is a silent 0.1-0.3
-    s otherwise)."""
+    """csgraph.connected_components(matrix, directed=False) on a thread while the caller
+    calls tick(): its checks and transpose of the graph release the GIL (the search itself
+    mostly holds it), so a million faces' 0.2-0.4 s is no longer silent throughout."""
     return quietly(tick, csgraph.connected_components, matrix, directed=False)
 
 
