@@ -146,7 +146,7 @@ def face_edge_pairs(mesh, tick=None):
     tick()
     if n_nonmanifold == 0:
         # Every edge in at most two faces: the pairs are the groups of two.
-        first = group_start[group_size == 2]
+        first = group_start if n_boundary == 0 else group_start[group_size == 2]
         tick()
         second = by_slices(tick, len(first), lambda rows: first[rows] + 1)
     else:
