@@ -150,7 +150,7 @@ def _mirror_gaps(query, points, within):
     index = np.zeros(len(points), np.int64)
     # One bounded query per doubling of the spacing (scipy takes one bound per query).
     group = np.floor(np.log2(within / within.min())).astype(np.int64)
-    for g in np.flatnonzero(np.bincount(group)).tolist():  # as np.unique, no sort
+    for g in np.unique(group).tolist():
         rows = np.flatnonzero(group == g)
         gap[rows], index[rows] = query(points[rows], distance_upper_bound=within[rows].max())
     return gap, index, ~np.isfinite(gap)
