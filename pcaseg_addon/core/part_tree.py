@@ -174,6 +174,16 @@ ARM_RISE_RADII = 2.0
 ARM_BIN_RADII = 0.25
 ARM_SMOOTHING_RADII = 1.0
 ARM_MAX_BINS = 600
+# A hand's palm (after the tree is grown, below the node that a hand's fingers leave): the
+# rings of equal geodesic distance from the fingers' roots are at least PALM_WIDENING wider
+# than the arm's thinnest ring before they reach the node's border (the generator's
+# palms: 1.3-1.7 times the wrist), and narrow into the arm; the palm is cut where they have come down to PALM_CUT of the
+# way from the arm's ring to the widest ring at the roots (the generator's true wrists:
+# 0.27-0.4 of the way, the rings narrow smoothly through them), if the arm beyond is at
+# least PALM_MIN_ARM_RADII of its radius long (else the node is the palm already).
+PALM_WIDENING = 0.25
+PALM_CUT = 0.35
+PALM_MIN_ARM_RADII = 1.0
 
 
 @dataclass
@@ -284,6 +294,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         _hang_finger(surface, leaves, parent, level, finger, depth, not_border)
     grow([f for f in premade if level[f] < depth])
     if depth >= 2:
+        _split_palms(surface, leaves, parent, level, kinds, depth)
         for mask in _split_body(surface, leaves):
             leaves[mask] = len(parent)
             kinds.append("waist")
@@ -461,18 +472,8 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
     sub = surface.matrix[idx][:, idx]
     width = ARM_BIN_RADII * finger_radius
     n_bins = ARM_MAX_BINS
-    d = csgraph.dijkstra(sub, directed=True, indices=pos[source], min_only=True,
-                         limit=n_bins * width)
-    near = np.isfinite(d)
-    b = np.minimum((np.where(near, d, 0.0) / width).astype(np.int64), n_bins - 1)
-    a = np.where(near, surface.area[idx], 0.0)
+    d, near, perimeter, line = _rings_from(surface, sub, idx, pos[source], width)
     x = surface.centroid[idx]
-    sigma = ARM_SMOOTHING_RADII / ARM_BIN_RADII
-    bin_area = np.bincount(b, a, n_bins)
-    perimeter = _smooth(bin_area / width, sigma)
-    weight = np.maximum(_smooth(bin_area, sigma), 1e-300)
-    line = np.stack([_smooth(np.bincount(b, a * x[:, j], n_bins), sigma) for j in range(3)], 1) \
-        / weight[:, None]
     # Past the palm's first rings (where those round each finger's root have merged).
     spread = float(np.linalg.norm(roots - roots.mean(0), axis=1).max())
     start = min(n_bins - 1, int(np.ceil(spread / width)))
@@ -495,16 +496,9 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
     arm_radius = float(thinnest[c - start]) / (2 * np.pi)
     if (c + 0.5) * width - spread < ARM_MIN_RADII * arm_radius:
         return None
-    level = (c + 0.5) * width
-    reach = max(1, int(round(arm_radius / width)))
-    direction = line[min(n_bins - 1, c + reach)] - line[max(0, c - reach)]
-    norm = np.linalg.norm(direction)
-    if norm <= 0:
+    arm = _before_ring(d, near, x, line, c, width, arm_radius)
+    if arm is None:
         return None
-    direction /= norm
-    band = near & (np.abs(d - level) <= arm_radius)
-    toward = (x - line[c]) @ direction < 0
-    arm = near & np.where(band, toward, d < level)
     # The piece at the fingers, with whatever it cuts off from the rest of the body.
     comp = _components(sub, arm)
     keep = arm & np.isin(comp, np.unique(comp[pos[source][arm[pos[source]]]]))
@@ -517,6 +511,148 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
         return None
     out = np.zeros(len(labels), bool)
     out[idx[keep]] = True
+    return out
+
+
+def _rings_from(surface, sub, idx, sources, width):
+    """Rings of equal geodesic distance from the faces `sources` (positions in idx) over
+    the faces idx (dual graph `sub`), binned `width` wide out to ARM_MAX_BINS bins and
+    smoothed over ARM_SMOOTHING_RADII / ARM_BIN_RADII bins: (distance, reached, perimeter,
+    centre line)."""
+    n_bins = ARM_MAX_BINS
+    d = csgraph.dijkstra(sub, directed=True, indices=sources, min_only=True,
+                         limit=n_bins * width)
+    near = np.isfinite(d)
+    b = np.minimum((np.where(near, d, 0.0) / width).astype(np.int64), n_bins - 1)
+    a = np.where(near, surface.area[idx], 0.0)
+    x = surface.centroid[idx]
+    sigma = ARM_SMOOTHING_RADII / ARM_BIN_RADII
+    bin_area = np.bincount(b, a, n_bins)
+    perimeter = _smooth(bin_area / width, sigma)
+    weight = np.maximum(_smooth(bin_area, sigma), 1e-300)
+    line = np.stack([_smooth(np.bincount(b, a * x[:, j], n_bins), sigma) for j in range(3)], 1) \
+        / weight[:, None]
+    return d, near, perimeter, line
+
+
+def _before_ring(d, near, x, line, c, width, radius):
+    """Faces (reached) before the ring of bin c of _rings_from, cut within `radius` of
+    it across the centre line (a ring of equal distance copies the slant of the roots), or
+    None."""
+    level = (c + 0.5) * width
+    reach = max(1, int(round(radius / width)))
+    direction = line[min(len(line) - 1, c + reach)] - line[max(0, c - reach)]
+    norm = np.linalg.norm(direction)
+    if norm <= 0:
+        return None
+    direction /= norm
+    band = near & (np.abs(d - level) <= radius)
+    toward = (x - line[c]) @ direction < 0
+    return near & np.where(band, toward, d < level)
+
+
+def _split_palms(surface, leaves, parent, level, kinds, depth):
+    """Cut each hand's palm off the arm it ends (a node of its own below the node it was
+    in, the fingers below it as far as `depth` allows). A hand is a node's children of
+    kind finger or sub-part, at least HAND_MIN_FINGERS; its palm is in the node their
+    roots touch most. Edits leaves, parent, level and kinds in place."""
+    fa, fb = surface.face_a, surface.face_b
+    for x in range(len(parent)):
+        fingers = [f for f in range(len(parent))
+                   if parent[f] == x and kinds[f] in ("finger", "sub-part")]
+        if len(fingers) < HAND_MIN_FINGERS:
+            continue
+        tree_parent = np.array(parent)
+        finger_faces = np.zeros(len(leaves), bool)
+        for f in fingers:
+            finger_faces |= in_subtree(tree_parent, f)[leaves]
+        inside = in_subtree(tree_parent, x)[leaves] & ~finger_faces
+        one, two = finger_faces[fa] & inside[fb], finger_faces[fb] & inside[fa]
+        across = np.r_[leaves[fb][one], leaves[fa][two]]
+        if not len(across):
+            continue
+        weight = np.r_[surface.edge_length[one], surface.edge_length[two]]
+        hand = int(np.argmax(np.bincount(across, weight)))
+        if level[hand] + 1 > depth:
+            continue
+        palm = _palm(surface, leaves, hand, finger_faces)
+        if palm is None:
+            continue
+        node = len(parent)
+        leaves[palm] = node
+        parent.append(hand)
+        level.append(level[hand] + 1)
+        kinds.append("palm")
+        if level[node] + 1 <= depth:
+            for f in fingers:
+                if f not in parent:  # a finger without children of its own
+                    parent[f] = node
+                    level[f] = level[node] + 1
+
+
+def _palm(surface, leaves, node, fingers):
+    """(m,) mask of `node`'s faces that are a palm below the faces `fingers` (the arm
+    keeps the rest), or None when the rings from the fingers' roots do not narrow into
+    an arm."""
+    own = leaves == node
+    idx = np.flatnonzero(own)
+    if len(idx) < MIN_NODE_FACES:
+        return None
+    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
+    one, two = own[fa] & fingers[fb], own[fb] & fingers[fa]
+    which = np.r_[leaves[fb][one], leaves[fa][two]]
+    ring = np.r_[length[one], length[two]]
+    mid = np.r_[surface.edge_mid[one], surface.edge_mid[two]]
+    if not len(which):
+        return None
+    _, finger = np.unique(which, return_inverse=True)
+    perimeters = np.bincount(finger, ring)
+    finger_radius = float(np.median(perimeters)) / (2 * np.pi)
+    roots = np.stack([np.bincount(finger, ring * mid[:, j]) for j in range(3)], 1) \
+        / np.maximum(perimeters, 1e-300)[:, None]
+    source = np.zeros(len(leaves), bool)
+    source[fa[one]] = True
+    source[fb[two]] = True
+    pos = np.full(len(leaves), -1, np.int64)
+    pos[idx] = np.arange(len(idx))
+    sub = surface.matrix[idx][:, idx]
+    width = ARM_BIN_RADII * finger_radius
+    if width <= 0:
+        return None
+    d, near, perimeter, line = _rings_from(surface, sub, idx, pos[source], width)
+    border = np.zeros(len(leaves), bool)
+    crossing = (own[fa] != own[fb]) & ~fingers[fa] & ~fingers[fb]
+    border[fa[crossing]] = True
+    border[fb[crossing]] = True
+    border = border[idx]
+    if not (border & near).any():
+        return None
+    far = float(d[near].max())
+    spread = float(np.linalg.norm(roots - roots.mean(0), axis=1).max())
+    start = int(np.ceil(spread / width))
+    # Up to the first ring that reaches the node's border, less the smoothing's reach
+    # (beyond, the rings are cut by the border's slant).
+    reach = 2 * ARM_SMOOTHING_RADII * finger_radius
+    end = min(len(perimeter), int((d[border & near].min() - reach) / width))
+    if end - start < 3:
+        return None
+    p = perimeter[:end]
+    thinnest = float(p[start:].min())
+    widest = float(p[:start + 1].max())
+    if widest < (1.0 + PALM_WIDENING) * thinnest:
+        return None
+    c = int(np.flatnonzero(p <= thinnest + PALM_CUT * (widest - thinnest))[0])
+    arm_radius = thinnest / (2 * np.pi)
+    if far - (c + 0.5) * width < PALM_MIN_ARM_RADII * arm_radius:
+        return None
+    palm = _before_ring(d, near, surface.centroid[idx], line, c, width, arm_radius)
+    if palm is None:
+        return None
+    palm = _tidy(sub, palm, border)
+    if palm is None:
+        return None
+    out = np.zeros(len(leaves), bool)
+    out[idx[palm]] = True
     return out
 
 
