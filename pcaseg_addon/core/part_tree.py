@@ -184,6 +184,13 @@ ARM_MAX_BINS = 600
 PALM_WIDENING = 0.25
 PALM_CUT = 0.35
 PALM_MIN_ARM_RADII = 1.0
+# A finger level 1 left in the palm: a piece of the palm beyond the found fingers' roots
+# (seen from the wrist) by MISSED_FINGER_BEYOND finger radii that reaches
+# MISSED_FINGER_LENGTH radii beyond them, at least MISSED_FINGER_SHARE of the smallest
+# found finger's area; it is cut where the found fingers' roots are (their median).
+MISSED_FINGER_BEYOND = 1.0
+MISSED_FINGER_LENGTH = 2.0
+MISSED_FINGER_SHARE = 0.3
 
 
 @dataclass
@@ -573,21 +580,126 @@ def _split_palms(surface, leaves, parent, level, kinds, depth):
             continue
         weight = np.r_[surface.edge_length[one], surface.edge_length[two]]
         hand = int(np.argmax(np.bincount(across, weight)))
-        if level[hand] + 1 > depth:
+        palm = _palm(surface, leaves, hand, finger_faces) if level[hand] < depth else None
+        if palm is not None:
+            node = len(parent)
+            leaves[palm] = node
+            parent.append(hand)
+            level.append(level[hand] + 1)
+            kinds.append("palm")
+            if level[node] + 1 <= depth:
+                for f in fingers:
+                    if f not in parent:  # a finger without children of its own
+                        parent[f] = node
+                        level[f] = level[node] + 1
+            hand = node
+        found = []
+        rims = [surface.edge_length[(leaves[fa] == f) != (leaves[fb] == f)].sum()
+                for f in fingers]
+        finger_radius = float(np.median(rims)) / (2 * np.pi)
+        for f in fingers:
+            if f not in parent:  # a finger without children of its own
+                found += _fingers_in_one(surface, leaves, f, finger_faces, finger_radius)
+        for mask in found + _missed_fingers(surface, leaves, hand, finger_faces):
+            leaves[mask] = len(parent)
+            parent.append(parent[fingers[0]])
+            level.append(level[fingers[0]])
+            kinds.append("finger")
+
+
+def _fingers_in_one(surface, leaves, node, fingers, radius):
+    """Face masks of the fingers beyond the first one in the finger `node` (level 1 made
+    two fingers one part): the rings from its root split into pieces that each reach
+    MISSED_FINGER_LENGTH finger radii (`radius`: the hand's median) further, each at
+    least MISSED_FINGER_SHARE of the smallest finger; the node keeps its root and its
+    largest piece."""
+    own = leaves == node
+    idx = np.flatnonzero(own)
+    if len(idx) < MIN_NODE_FACES:
+        return []
+    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
+    crossing = own[fa] != own[fb]
+    border = np.zeros(len(leaves), bool)
+    border[fa[crossing]] = True
+    border[fb[crossing]] = True
+    border = border[idx]
+    if not border.any() or radius <= 0:
+        return []
+    sub = surface.matrix[idx][:, idx]
+    d = csgraph.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    d = np.where(np.isfinite(d), d, 0.0)
+    area = surface.area[idx]
+    finger_area = np.bincount(leaves[fingers], surface.area[fingers])
+    smallest = float(finger_area[finger_area > 0].min())
+    for level in np.arange(radius, d.max() - MISSED_FINGER_LENGTH * radius, 0.5 * radius):
+        beyond = d > level
+        comp = _components(sub, beyond)
+        pieces = [beyond & (comp == k) for k in np.unique(comp[beyond])]
+        pieces = [q for q in pieces if area[q].sum() >= MISSED_FINGER_SHARE * smallest
+                  and d[q].max() >= level + MISSED_FINGER_LENGTH * radius]
+        if len(pieces) < 2:
             continue
-        palm = _palm(surface, leaves, hand, finger_faces)
-        if palm is None:
+        pieces.sort(key=lambda q: -float(area[q].sum()))
+        out = []
+        for q in pieces[1:]:
+            mask = np.zeros(len(leaves), bool)
+            mask[idx[q]] = True
+            out.append(mask)
+        return out
+    return []
+
+
+def _missed_fingers(surface, leaves, node, fingers):
+    """Face masks of the fingers level 1 left in the palm `node` (a middle finger between
+    two found ones, its part merged into the palm): pieces of the node that stick out past
+    the found fingers' roots, seen from the node's border (the wrist)."""
+    own = leaves == node
+    idx = np.flatnonzero(own)
+    if len(idx) < MIN_NODE_FACES:
+        return []
+    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
+    one, two = own[fa] & fingers[fb], own[fb] & fingers[fa]
+    which = np.r_[leaves[fb][one], leaves[fa][two]]
+    if not len(which):
+        return []
+    crossing = (own[fa] != own[fb]) & ~fingers[fa] & ~fingers[fb]
+    border = np.zeros(len(leaves), bool)
+    border[fa[crossing]] = True
+    border[fb[crossing]] = True
+    border = border[idx]
+    if not border.any():
+        return []
+    sub = surface.matrix[idx][:, idx]
+    d = csgraph.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    d = np.where(np.isfinite(d), d, -1.0)
+    pos = np.full(len(leaves), -1, np.int64)
+    pos[idx] = np.arange(len(idx))
+    root_face = pos[np.r_[fa[one], fb[two]]]
+    _, finger = np.unique(which, return_inverse=True)
+    ring = np.r_[length[one], length[two]]
+    finger_radius = float(np.median(np.bincount(finger, ring))) / (2 * np.pi)
+    root_level = np.bincount(finger, d[root_face]) / np.bincount(finger)
+    beyond = d > root_level.max() + MISSED_FINGER_BEYOND * finger_radius
+    if not beyond.any():
+        return []
+    comp = _components(sub, beyond)
+    area = surface.area[idx]
+    finger_area = np.bincount(leaves[fingers], surface.area[fingers])
+    smallest = float(finger_area[finger_area > 0].min())
+    base = _components(sub, d > float(np.median(root_level)))
+    out = []
+    for k in np.unique(comp[beyond]):
+        piece = beyond & (comp == k)
+        if d[piece].max() < root_level.max() + MISSED_FINGER_LENGTH * finger_radius:
             continue
-        node = len(parent)
-        leaves[palm] = node
-        parent.append(hand)
-        level.append(level[hand] + 1)
-        kinds.append("palm")
-        if level[node] + 1 <= depth:
-            for f in fingers:
-                if f not in parent:  # a finger without children of its own
-                    parent[f] = node
-                    level[f] = level[node] + 1
+        grown = base == base[np.flatnonzero(piece)[0]]
+        if area[grown].sum() < MISSED_FINGER_SHARE * smallest or \
+                area[grown].sum() > 0.5 * area.sum():
+            continue
+        mask = np.zeros(len(leaves), bool)
+        mask[idx[grown]] = True
+        out.append(mask)
+    return out
 
 
 def _palm(surface, leaves, node, fingers):

@@ -239,11 +239,14 @@ def test_articulated_creatures(index, max_ri, max_joint):
 
 
 def test_fingers_of_a_hand_hang_below_their_arm():
-    # Creature 21: three limbs with hands of three fingers. Level 1 (depth 1) makes each
-    # finger a part and leaves the arms in the body; at depth >= 2 each hand's fingers and
-    # the arm they sit on are one level-1 part, the fingers nodes below the arm's deepest
-    # segment the depth allows. Measured: 3 parts (9 at depth 1), 9 fingers, leaf RI 0.039
-    # (level 1 0.123), median joint-centre error 0.011 of the limb's length.
+    # Creature 21: three limbs with hands of 4, 4 and 3 fingers. Level 1 (depth 1) makes
+    # each finger it finds (9: both middle fingers stay in their palms) a part and leaves
+    # the arms in the body; at depth >= 2 each hand's fingers and the arm they sit on are
+    # one level-1 part, the fingers nodes below the arm's deepest segment the depth
+    # allows, the two missed fingers found in their palms and the third hand's palm cut
+    # from its forearm: every leaf found (21). Measured: 3 parts (9 at depth 1), 11
+    # fingers, leaf RI 0.036 (level 1 0.123), median joint-centre error 0.011 of the
+    # limb's length.
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
 
@@ -252,7 +255,9 @@ def test_fingers_of_a_hand_hang_below_their_arm():
     r = decompose(c.vertices, c.faces, depth=3)
     assert one.n_parts == 9 and r.n_parts == c.n_parts == 3
     fingers = [j.node for j in r.joints if j.kind == "finger"]
-    assert len(fingers) == 9
+    assert len(fingers) == 11
+    assert len(np.unique(r.leaves)) == len(np.unique(c.leaf_labels)) == 21
+    assert [j.kind for j in r.joints].count("palm") == 1
     assert all(r.level[f] == 3 and r.level[r.parent[f]] == 2 for f in fingers)
     for f in fingers:  # each finger lies in its arm's level-1 part
         top = r.parent[f]
@@ -260,9 +265,32 @@ def test_fingers_of_a_hand_hang_below_their_arm():
             top = r.parent[top]
         assert np.all(r.labels[r.leaves == f] == top)
     assert np.all(r.parent[1:] < np.arange(1, len(r.parent)))
-    assert rand_index_error(r.leaves, c.leaf_labels) <= 0.045
+    assert rand_index_error(r.leaves, c.leaf_labels) <= 0.04
     assert rand_index_error(r.labels, c.leaf_labels) <= 0.13
     assert np.median(joint_errors(c, r)) <= 0.02
+
+
+def test_palms_are_cut_from_their_forearms():
+    # Creature 0: two arms of two segments with hands of three fingers (one grouped from
+    # level-1 fingers, one found as sub-parts of a level-1 arm). Where the chain leaves
+    # forearm and palm one node, the rings from the fingers' roots narrow from the palm
+    # into the forearm: the palm is cut off a third of the way down (PALM_CUT), a node of
+    # its own. Measured: 15 leaves of 15, leaf RI 0.072 (0.077 without the palms), each
+    # palm 90-95% of the true one's faces.
+    from bench.articulated import articulated_creature
+    from bench.metrics import rand_index_error
+
+    c = articulated_creature(0)
+    r = decompose(c.vertices, c.faces, depth=3)
+    palms = [j.node for j in r.joints if j.kind == "palm"]
+    assert len(palms) == 2 and all(r.level[p] == 3 for p in palms)
+    assert len(np.unique(r.leaves)) == len(np.unique(c.leaf_labels)) == 15
+    assert rand_index_error(r.leaves, c.leaf_labels) <= 0.075
+    for p in palms:
+        truth = c.leaf_labels[r.leaves == p]
+        palm = int(np.argmax(np.bincount(truth)))
+        assert c.leaf_names[palm] == "palm"
+        assert np.mean(r.leaves[c.leaf_labels == palm] == p) >= 0.75
 
 
 def test_body_is_split_only_at_a_waist():
