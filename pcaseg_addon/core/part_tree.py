@@ -26,6 +26,12 @@ depth is then refined once, and its children in turn:
   node's widest ring (the tip of a plain tube is cut off by a whole cross-section, a finger
   of a palm by a fraction of it).
 
+- **Hands** (depth >= 2, after the tree is grown): below a node with fingers (children
+  of kind finger or sub-part), the palm is cut off the forearm where the rings from the
+  fingers' roots have narrowed into the arm (PALM_WIDENING, PALM_CUT); a finger level 1
+  left in the palm (MISSED_FINGER_*) and a second finger in a finger's part become finger
+  nodes of their own.
+
 - **The body at its waists** (depth >= 2): where the body is a chain of tubes (an ant's
   head and thorax), the same profile from one end of its longest geodesic path splits it
   at every narrowing (BODY_TUBE_RATIO, BODY_NARROWING, BODY_MIN_SHARE); the body keeps its
@@ -177,10 +183,11 @@ ARM_MAX_BINS = 600
 # A hand's palm (after the tree is grown, below the node that a hand's fingers leave): the
 # rings of equal geodesic distance from the fingers' roots are at least PALM_WIDENING wider
 # than the arm's thinnest ring before they reach the node's border (the generator's
-# palms: 1.3-1.7 times the wrist), and narrow into the arm; the palm is cut where they have come down to PALM_CUT of the
-# way from the arm's ring to the widest ring at the roots (the generator's true wrists:
-# 0.27-0.4 of the way, the rings narrow smoothly through them), if the arm beyond is at
-# least PALM_MIN_ARM_RADII of its radius long (else the node is the palm already).
+# palms: 1.3-1.7 times the wrist), and narrow into the arm; the palm is cut where they
+# have come down to PALM_CUT of the way from the arm's ring to the widest ring at the
+# roots (the generator's true wrists: 0.27-0.4 of the way, the rings narrow smoothly
+# through them), if the arm beyond is at least PALM_MIN_ARM_RADII of its radius long (else
+# the node is the palm already). No PSB model has such a node (PSB leaves unchanged).
 PALM_WIDENING = 0.25
 PALM_CUT = 0.35
 PALM_MIN_ARM_RADII = 1.0
@@ -204,7 +211,7 @@ class Joint:
     normal: np.ndarray
     radius: float
     # How the node was found: "part" (level 1), "sub-part", "narrowing", "widening",
-    # "bend", "length", "finger" or "waist" (a piece of the body).
+    # "bend", "length", "finger", "palm" or "waist" (a piece of the body).
     kind: str = "part"
 
     def __getitem__(self, key):
@@ -580,7 +587,9 @@ def _split_palms(surface, leaves, parent, level, kinds, depth):
             continue
         weight = np.r_[surface.edge_length[one], surface.edge_length[two]]
         hand = int(np.argmax(np.bincount(across, weight)))
+        childless = [f for f in fingers if f not in parent]
         palm = _palm(surface, leaves, hand, finger_faces) if level[hand] < depth else None
+        holder = x  # the new fingers' parent: their siblings'
         if palm is not None:
             node = len(parent)
             leaves[palm] = node
@@ -588,22 +597,20 @@ def _split_palms(surface, leaves, parent, level, kinds, depth):
             level.append(level[hand] + 1)
             kinds.append("palm")
             if level[node] + 1 <= depth:
-                for f in fingers:
-                    if f not in parent:  # a finger without children of its own
-                        parent[f] = node
-                        level[f] = level[node] + 1
+                holder = node
+                for f in childless:
+                    parent[f] = node
+                    level[f] = level[node] + 1
             hand = node
-        found = []
         rims = [surface.edge_length[(leaves[fa] == f) != (leaves[fb] == f)].sum()
                 for f in fingers]
         finger_radius = float(np.median(rims)) / (2 * np.pi)
-        for f in fingers:
-            if f not in parent:  # a finger without children of its own
-                found += _fingers_in_one(surface, leaves, f, finger_faces, finger_radius)
+        found = [mask for f in childless
+                 for mask in _fingers_in_one(surface, leaves, f, finger_faces, finger_radius)]
         for mask in found + _missed_fingers(surface, leaves, hand, finger_faces):
             leaves[mask] = len(parent)
-            parent.append(parent[fingers[0]])
-            level.append(level[fingers[0]])
+            parent.append(holder)
+            level.append(level[holder] + 1)
             kinds.append("finger")
 
 
