@@ -602,6 +602,11 @@ def _split_palms(surface, leaves, parent, level, kinds, depth):
                     parent[f] = node
                     level[f] = level[node] + 1
             hand = node
+        if all(kinds[f] != "finger" for f in fingers):
+            # Sub-parts only (level 1 found no fingers there): a head's ears, a teddy's
+            # muzzle are no fingers (with these looks PSB Teddy 0.092, Vase 0.260 against
+            # 0.089, 0.253).
+            continue
         rims = [surface.edge_length[(leaves[fa] == f) != (leaves[fb] == f)].sum()
                 for f in fingers]
         finger_radius = float(np.median(rims)) / (2 * np.pi)
