@@ -461,15 +461,20 @@ def _split_body(surface, leaves):
     pieces = [q for q in pieces if area[q].sum() >= BODY_MIN_SHARE * area.sum()]
     if len(pieces) < 2:
         return []
-    # The body keeps its largest piece.
-    pieces.sort(key=lambda q: -float(area[q].sum()))
+    return _all_but_largest(pieces, area, idx, len(leaves))  # the body keeps the largest
+
+
+
+def _all_but_largest(pieces, area, idx, n_faces):
+    """Masks over all n_faces of the pieces (masks over idx) but the one of most area,
+    largest first."""
+    pieces = sorted(pieces, key=lambda q: -float(area[q].sum()))
     out = []
     for q in pieces[1:]:
-        mask = np.zeros(len(leaves), bool)
+        mask = np.zeros(n_faces, bool)
         mask[idx[q]] = True
         out.append(mask)
     return out
-
 
 def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
     """Move `finger` below the node of its part's subtree that it shares the longest
@@ -757,13 +762,7 @@ def _fingers_in_one(surface, leaves, node, fingers, radius):
                   and d[q].max() >= level + MISSED_FINGER_LENGTH * radius]
         if len(pieces) < 2:
             continue
-        pieces.sort(key=lambda q: -float(area[q].sum()))
-        out = []
-        for q in pieces[1:]:
-            mask = np.zeros(len(leaves), bool)
-            mask[idx[q]] = True
-            out.append(mask)
-        return out
+        return _all_but_largest(pieces, area, idx, len(leaves))
     return []
 
 

@@ -89,14 +89,9 @@ def test_cores_defaults_to_the_machine_and_is_checked():
         parameters.resolve(cores=0)
 
 
-@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
-@pytest.mark.parametrize("sees_everything", [False, True])
-def test_parts_cleaned_side_by_side_match_the_parts_cleaned_in_turn(sees_everything,
-                                                                    monkeypatch):
-    """Each part's clean-up done alone in a worker is kept where no earlier part changed
-    what it depended on, and done again in turn where one did (forced here by a part that
-    depends on every face): either way the labels of cleaning the parts one by one."""
-    from pcaseg_addon.core import boundary
+def _creature_for_cleanup():
+    """A five-limbed creature's mesh, dual graph, centroids, oriented normals and true
+    labels: the clean-up's inputs."""
     from pcaseg_addon.core.dual_graph import build_dual_graph, orient_normals
     from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
 
@@ -105,7 +100,19 @@ def test_parts_cleaned_side_by_side_match_the_parts_cleaned_in_turn(sees_everyth
     area, centroid, normal = face_geometry(mesh)
     graph = build_dual_graph(mesh, mesh.vertices, centroid)
     normal = orient_normals(graph, normal, centroid, area)
-    labels = np.asarray(c.labels, np.int64)[:len(area)].copy()
+    return mesh, graph, centroid, normal, np.asarray(c.labels, np.int64)[:len(area)].copy()
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+@pytest.mark.parametrize("sees_everything", [False, True])
+def test_parts_cleaned_side_by_side_match_the_parts_cleaned_in_turn(sees_everything,
+                                                                    monkeypatch):
+    """Each part's clean-up done alone in a worker is kept where no earlier part changed
+    what it depended on, and done again in turn where one did (forced here by a part that
+    depends on every face): either way the labels of cleaning the parts one by one."""
+    from pcaseg_addon.core import boundary
+
+    mesh, graph, centroid, normal, labels = _creature_for_cleanup()
     assert labels.max() >= 3
     in_turn = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal)
     monkeypatch.setattr(cores, "MIN_NODES", 0)
@@ -148,15 +155,8 @@ def test_a_part_spoilt_by_an_earlier_one_is_known_before_its_worker_ends(monkeyp
     _merge_alone would clean it again (a face it saw, or a neighbour, changed), and with
     every worker still busy the labels are those of cleaning the parts in turn."""
     from pcaseg_addon.core import boundary
-    from pcaseg_addon.core.dual_graph import build_dual_graph, orient_normals
-    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
 
-    c = make_creature(n_limbs=5, seed=3, resolution=16)
-    mesh, _ = prepare_mesh(c.vertices, c.faces)
-    area, centroid, normal = face_geometry(mesh)
-    graph = build_dual_graph(mesh, mesh.vertices, centroid)
-    normal = orient_normals(graph, normal, centroid, area)
-    labels = np.asarray(c.labels, np.int64)[:len(area)].copy()
+    mesh, graph, centroid, normal, labels = _creature_for_cleanup()
     cost, length = boundary.edge_cut_costs(graph, mesh.vertices, centroid, normal)
     rng = np.random.default_rng(0)
     width = boundary.DEFAULT_BAND_WIDTH
