@@ -464,7 +464,6 @@ def _split_body(surface, leaves):
     return _all_but_largest(pieces, area, idx, len(leaves))  # the body keeps the largest
 
 
-
 def _all_but_largest(pieces, area, idx, n_faces):
     """Masks over all n_faces of the pieces (masks over idx) but the one of most area,
     largest first."""
@@ -475,6 +474,7 @@ def _all_but_largest(pieces, area, idx, n_faces):
         mask[idx[q]] = True
         out.append(mask)
     return out
+
 
 def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
     """Move `finger` below the node of its part's subtree that it shares the longest
