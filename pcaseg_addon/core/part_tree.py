@@ -268,6 +268,21 @@ class _Surface:
         return (by_slices(self.tick, len(fa), lambda rows: flags[fa[rows]]),
                 by_slices(self.tick, len(fb), lambda rows: flags[fb[rows]]))
 
+    def border(self, own, blind=None):
+        """(m,) the faces of `own` on a dual edge that leaves it, not to a `blind` face."""
+        own_a, own_b = self.across(own)
+        crossing = own_a != own_b
+        del own_a, own_b
+        if blind is not None:
+            blind_a, blind_b = self.across(blind)
+            crossing &= ~blind_a & ~blind_b
+            del blind_a, blind_b
+        self.tick()
+        border = np.zeros(len(own), bool)
+        border[self.face_a[crossing]] = True
+        border[self.face_b[crossing]] = True
+        return border & own
+
     def restrict(self, idx):
         """matrix[idx][:, idx] for sorted idx (the same arrays), in linear passes over the
         entries with a tick between them: the entries between two faces of idx, in order,
@@ -740,16 +755,11 @@ def _fingers_in_one(surface, leaves, node, fingers, radius):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return []
-    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
-    crossing = own[fa] != own[fb]
-    border = np.zeros(len(leaves), bool)
-    border[fa[crossing]] = True
-    border[fb[crossing]] = True
-    border = border[idx]
+    border = surface.border(own)[idx]
     if not border.any() or radius <= 0:
         return []
-    sub = surface.matrix[idx][:, idx]
-    d = csgraph.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    sub = surface.restrict(idx)
+    d = surface.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
     d = np.where(np.isfinite(d), d, 0.0)
     area = surface.area[idx]
     finger_area = np.bincount(leaves[fingers], surface.area[fingers])
@@ -779,15 +789,11 @@ def _missed_fingers(surface, leaves, node, fingers):
     which = np.r_[leaves[fb][one], leaves[fa][two]]
     if not len(which):
         return []
-    crossing = (own[fa] != own[fb]) & ~fingers[fa] & ~fingers[fb]
-    border = np.zeros(len(leaves), bool)
-    border[fa[crossing]] = True
-    border[fb[crossing]] = True
-    border = border[idx]
+    border = surface.border(own, fingers)[idx]
     if not border.any():
         return []
-    sub = surface.matrix[idx][:, idx]
-    d = csgraph.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    sub = surface.restrict(idx)
+    d = surface.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
     d = np.where(np.isfinite(d), d, -1.0)
     pos = np.full(len(leaves), -1, np.int64)
     pos[idx] = np.arange(len(idx))
@@ -844,16 +850,12 @@ def _palm(surface, leaves, node, fingers):
     source[fb[two]] = True
     pos = np.full(len(leaves), -1, np.int64)
     pos[idx] = np.arange(len(idx))
-    sub = surface.matrix[idx][:, idx]
+    sub = surface.restrict(idx)
     width = ARM_BIN_RADII * finger_radius
     if width <= 0:
         return None
     d, near, perimeter, line = _rings_from(surface, sub, idx, pos[source], width)
-    border = np.zeros(len(leaves), bool)
-    crossing = (own[fa] != own[fb]) & ~fingers[fa] & ~fingers[fb]
-    border[fa[crossing]] = True
-    border[fb[crossing]] = True
-    border = border[idx]
+    border = surface.border(own, fingers)[idx]
     if not (border & near).any():
         return None
     far = float(d[near].max())
@@ -925,16 +927,7 @@ def _refine(surface, leaves, node, salient_parts, not_border):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return []
-    fa, fb = surface.face_a, surface.face_b
-    own_a, own_b = surface.across(own)
-    blind_a, blind_b = surface.across(not_border)
-    crossing = (own_a != own_b) & ~blind_a & ~blind_b
-    del own_a, own_b, blind_a, blind_b
-    surface.tick()
-    border = np.zeros(len(leaves), bool)
-    border[fa[crossing]] = True
-    border[fb[crossing]] = True
-    border &= own
+    border = surface.border(own, not_border)
     sub = surface.restrict(idx)
     surface.tick()
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
