@@ -268,6 +268,17 @@ class _Surface:
         return (by_slices(self.tick, len(fa), lambda rows: flags[fa[rows]]),
                 by_slices(self.tick, len(fb), lambda rows: flags[fb[rows]]))
 
+    def contact(self, own, other):
+        """Where the faces `own` touch the faces `other`: (the dual edges between them, the
+        `own` face and the `other` face of each), in a fixed order."""
+        own_a, own_b = self.across(own)
+        other_a, other_b = self.across(other)
+        ab, ba = np.flatnonzero(own_a & other_b), np.flatnonzero(own_b & other_a)
+        del own_a, own_b, other_a, other_b
+        self.tick()
+        fa, fb = self.face_a, self.face_b
+        return np.r_[ab, ba], np.r_[fa[ab], fb[ba]], np.r_[fb[ab], fa[ba]]
+
     def border(self, own, blind=None):
         """(m,) the faces of `own` on a dual edge that leaves it, not to a `blind` face."""
         own_a, own_b = self.across(own)
@@ -496,14 +507,8 @@ def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
     border with (a hand's palm), or that node's nearest ancestor shallow enough."""
     own = leaves == finger
     inside = in_subtree(np.array(parent), parent[finger])[leaves] & ~fingers
-    own_a, own_b = surface.across(own)
-    inside_a, inside_b = surface.across(inside)
-    ab, ba = own_a & inside_b, own_b & inside_a
-    del own_a, own_b, inside_a, inside_b
-    surface.tick()
-    across = np.r_[surface.face_b[ab], surface.face_a[ba]]
-    across = leaves[across]
-    weight = np.r_[surface.edge_length[ab], surface.edge_length[ba]]
+    edges, _, other = surface.contact(own, inside)
+    across, weight = leaves[other], surface.edge_length[edges]
     if not len(across):
         return
     node = int(np.argmax(np.bincount(across, weight)))
@@ -707,11 +712,10 @@ def _split_palms(surface, leaves, parent, level, kinds, depth):
         for f in fingers:
             finger_faces |= in_subtree(tree_parent, f)[leaves]
         inside = in_subtree(tree_parent, x)[leaves] & ~finger_faces
-        one, two = finger_faces[fa] & inside[fb], finger_faces[fb] & inside[fa]
-        across = np.r_[leaves[fb][one], leaves[fa][two]]
-        if not len(across):
+        edges, _, other = surface.contact(finger_faces, inside)
+        if not len(edges):
             continue
-        weight = np.r_[surface.edge_length[one], surface.edge_length[two]]
+        across, weight = leaves[other], surface.edge_length[edges]
         hand = int(np.argmax(np.bincount(across, weight)))
         childless = [f for f in fingers if f not in parent]
         palm = _palm(surface, leaves, hand, finger_faces) if level[hand] < depth else None
@@ -784,11 +788,10 @@ def _missed_fingers(surface, leaves, node, fingers):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return []
-    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
-    one, two = own[fa] & fingers[fb], own[fb] & fingers[fa]
-    which = np.r_[leaves[fb][one], leaves[fa][two]]
-    if not len(which):
+    edges, root_face, other = surface.contact(own, fingers)
+    if not len(edges):
         return []
+    which = leaves[other]
     border = surface.border(own, fingers)[idx]
     if not border.any():
         return []
@@ -797,9 +800,9 @@ def _missed_fingers(surface, leaves, node, fingers):
     d = np.where(np.isfinite(d), d, -1.0)
     pos = np.full(len(leaves), -1, np.int64)
     pos[idx] = np.arange(len(idx))
-    root_face = pos[np.r_[fa[one], fb[two]]]
+    root_face = pos[root_face]
     _, finger = np.unique(which, return_inverse=True)
-    ring = np.r_[length[one], length[two]]
+    ring = surface.edge_length[edges]
     finger_radius = float(np.median(np.bincount(finger, ring))) / (2 * np.pi)
     root_level = np.bincount(finger, d[root_face]) / np.bincount(finger)
     beyond = d > root_level.max() + MISSED_FINGER_BEYOND * finger_radius
@@ -833,21 +836,17 @@ def _palm(surface, leaves, node, fingers):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return None
-    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
-    one, two = own[fa] & fingers[fb], own[fb] & fingers[fa]
-    which = np.r_[leaves[fb][one], leaves[fa][two]]
-    ring = np.r_[length[one], length[two]]
-    mid = np.r_[surface.edge_mid[one], surface.edge_mid[two]]
-    if not len(which):
+    edges, root_face, other = surface.contact(own, fingers)
+    if not len(edges):
         return None
+    which, ring, mid = leaves[other], surface.edge_length[edges], surface.edge_mid[edges]
     _, finger = np.unique(which, return_inverse=True)
     perimeters = np.bincount(finger, ring)
     finger_radius = float(np.median(perimeters)) / (2 * np.pi)
     roots = np.stack([np.bincount(finger, ring * mid[:, j]) for j in range(3)], 1) \
         / np.maximum(perimeters, 1e-300)[:, None]
     source = np.zeros(len(leaves), bool)
-    source[fa[one]] = True
-    source[fb[two]] = True
+    source[root_face] = True
     pos = np.full(len(leaves), -1, np.int64)
     pos[idx] = np.arange(len(idx))
     sub = surface.restrict(idx)
