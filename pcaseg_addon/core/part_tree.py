@@ -26,6 +26,12 @@ depth is then refined once, and its children in turn:
   node's widest ring (the tip of a plain tube is cut off by a whole cross-section, a finger
   of a palm by a fraction of it).
 
+- **Hands** (depth >= 2, after the tree is grown): below a node with fingers (children
+  of kind finger or sub-part), the palm is cut off the forearm where the rings from the
+  fingers' roots have narrowed into the arm (PALM_WIDENING, PALM_CUT); a finger level 1
+  left in the palm (MISSED_FINGER_*) and a second finger in a finger's part become finger
+  nodes of their own.
+
 - **The body at its waists** (depth >= 2): where the body is a chain of tubes (an ant's
   head and thorax), the same profile from one end of its longest geodesic path splits it
   at every narrowing (BODY_TUBE_RATIO, BODY_NARROWING, BODY_MIN_SHARE); the body keeps its
@@ -191,6 +197,24 @@ ARM_RISE_RADII = 2.0
 ARM_BIN_RADII = 0.25
 ARM_SMOOTHING_RADII = 1.0
 ARM_MAX_BINS = 600
+# A hand's palm (after the tree is grown, below the node that a hand's fingers leave): the
+# rings of equal geodesic distance from the fingers' roots are at least PALM_WIDENING wider
+# than the arm's thinnest ring before they reach the node's border (the generator's
+# palms: 1.3-1.7 times the wrist), and narrow into the arm; the palm is cut where they
+# have come down to PALM_CUT of the way from the arm's ring to the widest ring at the
+# roots (the generator's true wrists: 0.27-0.4 of the way, the rings narrow smoothly
+# through them), if the arm beyond is at least PALM_MIN_ARM_RADII of its radius long (else
+# the node is the palm already). No PSB model has such a node (PSB leaves unchanged).
+PALM_WIDENING = 0.25
+PALM_CUT = 0.35
+PALM_MIN_ARM_RADII = 1.0
+# A finger level 1 left in the palm: a piece of the palm beyond the found fingers' roots
+# (seen from the wrist) by MISSED_FINGER_BEYOND finger radii that reaches
+# MISSED_FINGER_LENGTH radii beyond them, at least MISSED_FINGER_SHARE of the smallest
+# found finger's area; it is cut where the found fingers' roots are (their median).
+MISSED_FINGER_BEYOND = 1.0
+MISSED_FINGER_LENGTH = 2.0
+MISSED_FINGER_SHARE = 0.3
 
 
 @dataclass
@@ -204,7 +228,7 @@ class Joint:
     normal: np.ndarray
     radius: float
     # How the node was found: "part" (level 1), "sub-part", "narrowing", "widening",
-    # "bend", "length", "finger" or "waist" (a piece of the body).
+    # "bend", "length", "finger", "palm" or "waist" (a piece of the body).
     kind: str = "part"
 
     def __getitem__(self, key):
@@ -243,6 +267,32 @@ class _Surface:
         fa, fb = self.face_a, self.face_b
         return (by_slices(self.tick, len(fa), lambda rows: flags[fa[rows]]),
                 by_slices(self.tick, len(fb), lambda rows: flags[fb[rows]]))
+
+    def contact(self, own, other):
+        """Where the faces `own` touch the faces `other`: (the dual edges between them, the
+        `own` face and the `other` face of each), in a fixed order."""
+        own_a, own_b = self.across(own)
+        other_a, other_b = self.across(other)
+        ab, ba = np.flatnonzero(own_a & other_b), np.flatnonzero(own_b & other_a)
+        del own_a, own_b, other_a, other_b
+        self.tick()
+        fa, fb = self.face_a, self.face_b
+        return np.r_[ab, ba], np.r_[fa[ab], fb[ba]], np.r_[fb[ab], fa[ba]]
+
+    def border(self, own, blind=None):
+        """(m,) the faces of `own` on a dual edge that leaves it, not to a `blind` face."""
+        own_a, own_b = self.across(own)
+        crossing = own_a != own_b
+        del own_a, own_b
+        if blind is not None:
+            blind_a, blind_b = self.across(blind)
+            crossing &= ~blind_a & ~blind_b
+            del blind_a, blind_b
+        self.tick()
+        border = np.zeros(len(own), bool)
+        border[self.face_a[crossing]] = True
+        border[self.face_b[crossing]] = True
+        return border & own
 
     def restrict(self, idx):
         """matrix[idx][:, idx] for sorted idx (the same arrays), in linear passes over the
@@ -354,6 +404,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         _hang_finger(surface, leaves, parent, level, finger, depth, not_border)
     grow([f for f in premade if level[f] < depth])
     if depth >= 2:
+        _split_palms(surface, leaves, parent, level, kinds, depth)
         tick()
         for mask in _split_body(surface, leaves):
             tick()
@@ -436,11 +487,16 @@ def _split_body(surface, leaves):
     pieces = [q for q in pieces if area[q].sum() >= BODY_MIN_SHARE * area.sum()]
     if len(pieces) < 2:
         return []
-    # The body keeps its largest piece.
-    pieces.sort(key=lambda q: -float(area[q].sum()))
+    return _all_but_largest(pieces, area, idx, len(leaves))  # the body keeps the largest
+
+
+def _all_but_largest(pieces, area, idx, n_faces):
+    """Masks over all n_faces of the pieces (masks over idx) but the one of most area,
+    largest first."""
+    pieces = sorted(pieces, key=lambda q: -float(area[q].sum()))
     out = []
     for q in pieces[1:]:
-        mask = np.zeros(len(leaves), bool)
+        mask = np.zeros(n_faces, bool)
         mask[idx[q]] = True
         out.append(mask)
     return out
@@ -451,14 +507,8 @@ def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
     border with (a hand's palm), or that node's nearest ancestor shallow enough."""
     own = leaves == finger
     inside = in_subtree(np.array(parent), parent[finger])[leaves] & ~fingers
-    own_a, own_b = surface.across(own)
-    inside_a, inside_b = surface.across(inside)
-    ab, ba = own_a & inside_b, own_b & inside_a
-    del own_a, own_b, inside_a, inside_b
-    surface.tick()
-    across = np.r_[surface.face_b[ab], surface.face_a[ba]]
-    across = leaves[across]
-    weight = np.r_[surface.edge_length[ab], surface.edge_length[ba]]
+    edges, _, other = surface.contact(own, inside)
+    across, weight = leaves[other], surface.edge_length[edges]
     if not len(across):
         return
     node = int(np.argmax(np.bincount(across, weight)))
@@ -551,25 +601,8 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
     sub = surface.restrict(idx)
     width = ARM_BIN_RADII * finger_radius
     n_bins = ARM_MAX_BINS
-    surface.tick()
-    d = surface.dijkstra(sub, directed=True, indices=pos[source], min_only=True,
-                         limit=n_bins * width)
-    surface.tick()
-    near = np.isfinite(d)
-    b = np.minimum((np.where(near, d, 0.0) / width).astype(np.int64), n_bins - 1)
-    a = np.where(near, surface.area[idx], 0.0)
-    surface.tick()
+    d, near, perimeter, line = _rings_from(surface, sub, idx, pos[source], width)
     x = surface.centroid[idx]
-    sigma = ARM_SMOOTHING_RADII / ARM_BIN_RADII
-    bin_area = np.bincount(b, a, n_bins)
-    perimeter = _smooth(bin_area / width, sigma)
-    weight = np.maximum(_smooth(bin_area, sigma), 1e-300)
-    surface.tick()
-    line = []
-    for j in range(3):
-        line.append(_smooth(np.bincount(b, a * x[:, j], n_bins), sigma))
-        surface.tick()
-    line = np.stack(line, 1) / weight[:, None]
     # Past the palm's first rings (where those round each finger's root have merged).
     spread = float(np.linalg.norm(roots - roots.mean(0), axis=1).max())
     start = min(n_bins - 1, int(np.ceil(spread / width)))
@@ -592,20 +625,9 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
     arm_radius = float(thinnest[c - start]) / (2 * np.pi)
     if (c + 0.5) * width - spread < ARM_MIN_RADII * arm_radius:
         return None
-    level = (c + 0.5) * width
-    reach = max(1, int(round(arm_radius / width)))
-    direction = line[min(n_bins - 1, c + reach)] - line[max(0, c - reach)]
-    norm = np.linalg.norm(direction)
-    if norm <= 0:
+    arm = _before_ring(surface, d, near, x, line, c, width, arm_radius)
+    if arm is None:
         return None
-    direction /= norm
-    band = near & (np.abs(d - level) <= arm_radius)
-    surface.tick()
-    # One product over the body's faces (a BLAS call: on a thread while the caller reports).
-    toward = quietly(surface.tick, lambda: (x - line[c]) @ direction < 0)
-    surface.tick()
-    arm = near & np.where(band, toward, d < level)
-    surface.tick()
     # The piece at the fingers, with whatever it cuts off from the rest of the body.
     comp = _components(sub, arm, surface.tick, surface.cores)
     surface.tick()
@@ -622,6 +644,246 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
         return None
     out = np.zeros(len(labels), bool)
     out[idx[keep]] = True
+    return out
+
+
+def _rings_from(surface, sub, idx, sources, width):
+    """Rings of equal geodesic distance from the faces `sources` (positions in idx) over
+    the faces idx (dual graph `sub`), binned `width` wide out to ARM_MAX_BINS bins and
+    smoothed over ARM_SMOOTHING_RADII / ARM_BIN_RADII bins: (distance, reached, perimeter,
+    centre line). Ticks between the steps over all of idx."""
+    n_bins = ARM_MAX_BINS
+    surface.tick()
+    d = surface.dijkstra(sub, directed=True, indices=sources, min_only=True,
+                         limit=n_bins * width)
+    surface.tick()
+    near = np.isfinite(d)
+    b = np.minimum((np.where(near, d, 0.0) / width).astype(np.int64), n_bins - 1)
+    a = np.where(near, surface.area[idx], 0.0)
+    surface.tick()
+    x = surface.centroid[idx]
+    sigma = ARM_SMOOTHING_RADII / ARM_BIN_RADII
+    bin_area = np.bincount(b, a, n_bins)
+    perimeter = _smooth(bin_area / width, sigma)
+    weight = np.maximum(_smooth(bin_area, sigma), 1e-300)
+    surface.tick()
+    line = []
+    for j in range(3):
+        line.append(_smooth(np.bincount(b, a * x[:, j], n_bins), sigma))
+        surface.tick()
+    line = np.stack(line, 1) / weight[:, None]
+    return d, near, perimeter, line
+
+
+def _before_ring(surface, d, near, x, line, c, width, radius):
+    """Faces (reached) before the ring of bin c of _rings_from, cut within `radius` of
+    it across the centre line (a ring of equal distance copies the slant of the roots), or
+    None."""
+    level = (c + 0.5) * width
+    reach = max(1, int(round(radius / width)))
+    direction = line[min(len(line) - 1, c + reach)] - line[max(0, c - reach)]
+    norm = np.linalg.norm(direction)
+    if norm <= 0:
+        return None
+    direction /= norm
+    band = near & (np.abs(d - level) <= radius)
+    surface.tick()
+    # One product over the faces (a BLAS call: on a thread while the caller reports).
+    toward = quietly(surface.tick, lambda: (x - line[c]) @ direction < 0)
+    surface.tick()
+    before = near & np.where(band, toward, d < level)
+    surface.tick()
+    return before
+
+
+def _split_palms(surface, leaves, parent, level, kinds, depth):
+    """Cut each hand's palm off the arm it ends (a node of its own below the node it was
+    in, the fingers below it as far as `depth` allows). A hand is a node's children of
+    kind finger or sub-part, at least HAND_MIN_FINGERS; its palm is in the node their
+    roots touch most. Edits leaves, parent, level and kinds in place."""
+    fa, fb = surface.face_a, surface.face_b
+    for x in range(len(parent)):
+        fingers = [f for f in range(len(parent))
+                   if parent[f] == x and kinds[f] in ("finger", "sub-part")]
+        if len(fingers) < HAND_MIN_FINGERS:
+            continue
+        tree_parent = np.array(parent)
+        finger_faces = np.zeros(len(leaves), bool)
+        for f in fingers:
+            finger_faces |= in_subtree(tree_parent, f)[leaves]
+        inside = in_subtree(tree_parent, x)[leaves] & ~finger_faces
+        edges, _, other = surface.contact(finger_faces, inside)
+        if not len(edges):
+            continue
+        across, weight = leaves[other], surface.edge_length[edges]
+        hand = int(np.argmax(np.bincount(across, weight)))
+        childless = [f for f in fingers if f not in parent]
+        palm = _palm(surface, leaves, hand, finger_faces) if level[hand] < depth else None
+        holder = x  # the new fingers' parent: their siblings'
+        if palm is not None:
+            node = len(parent)
+            leaves[palm] = node
+            parent.append(hand)
+            level.append(level[hand] + 1)
+            kinds.append("palm")
+            if level[node] + 1 <= depth:
+                holder = node
+                for f in childless:
+                    parent[f] = node
+                    level[f] = level[node] + 1
+            hand = node
+        if all(kinds[f] != "finger" for f in fingers):
+            # Sub-parts only (level 1 found no fingers there): a head's ears, a teddy's
+            # muzzle are no fingers (with these looks PSB Teddy 0.092, Vase 0.260 against
+            # 0.089, 0.253).
+            continue
+        rims = [surface.edge_length[(leaves[fa] == f) != (leaves[fb] == f)].sum()
+                for f in fingers]
+        finger_radius = float(np.median(rims)) / (2 * np.pi)
+        found = [mask for f in childless
+                 for mask in _fingers_in_one(surface, leaves, f, finger_faces, finger_radius)]
+        for mask in found + _missed_fingers(surface, leaves, hand, finger_faces):
+            leaves[mask] = len(parent)
+            parent.append(holder)
+            level.append(level[holder] + 1)
+            kinds.append("finger")
+
+
+def _fingers_in_one(surface, leaves, node, fingers, radius):
+    """Face masks of the fingers beyond the first one in the finger `node` (level 1 made
+    two fingers one part): the rings from its root split into pieces that each reach
+    MISSED_FINGER_LENGTH finger radii (`radius`: the hand's median) further, each at
+    least MISSED_FINGER_SHARE of the smallest finger; the node keeps its root and its
+    largest piece."""
+    own = leaves == node
+    idx = np.flatnonzero(own)
+    if len(idx) < MIN_NODE_FACES:
+        return []
+    border = surface.border(own)[idx]
+    if not border.any() or radius <= 0:
+        return []
+    sub = surface.restrict(idx)
+    d = surface.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    d = np.where(np.isfinite(d), d, 0.0)
+    area = surface.area[idx]
+    finger_area = np.bincount(leaves[fingers], surface.area[fingers])
+    smallest = float(finger_area[finger_area > 0].min())
+    for level in np.arange(radius, d.max() - MISSED_FINGER_LENGTH * radius, 0.5 * radius):
+        beyond = d > level
+        comp = _components(sub, beyond)
+        pieces = [beyond & (comp == k) for k in np.unique(comp[beyond])]
+        pieces = [q for q in pieces if area[q].sum() >= MISSED_FINGER_SHARE * smallest
+                  and d[q].max() >= level + MISSED_FINGER_LENGTH * radius]
+        if len(pieces) < 2:
+            continue
+        return _all_but_largest(pieces, area, idx, len(leaves))
+    return []
+
+
+def _missed_fingers(surface, leaves, node, fingers):
+    """Face masks of the fingers level 1 left in the palm `node` (a middle finger between
+    two found ones, its part merged into the palm): pieces of the node that stick out past
+    the found fingers' roots, seen from the node's border (the wrist)."""
+    own = leaves == node
+    idx = np.flatnonzero(own)
+    if len(idx) < MIN_NODE_FACES:
+        return []
+    edges, root_face, other = surface.contact(own, fingers)
+    if not len(edges):
+        return []
+    which = leaves[other]
+    border = surface.border(own, fingers)[idx]
+    if not border.any():
+        return []
+    sub = surface.restrict(idx)
+    d = surface.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    d = np.where(np.isfinite(d), d, -1.0)
+    pos = np.full(len(leaves), -1, np.int64)
+    pos[idx] = np.arange(len(idx))
+    root_face = pos[root_face]
+    _, finger = np.unique(which, return_inverse=True)
+    ring = surface.edge_length[edges]
+    finger_radius = float(np.median(np.bincount(finger, ring))) / (2 * np.pi)
+    root_level = np.bincount(finger, d[root_face]) / np.bincount(finger)
+    beyond = d > root_level.max() + MISSED_FINGER_BEYOND * finger_radius
+    if not beyond.any():
+        return []
+    comp = _components(sub, beyond)
+    area = surface.area[idx]
+    finger_area = np.bincount(leaves[fingers], surface.area[fingers])
+    smallest = float(finger_area[finger_area > 0].min())
+    base = _components(sub, d > float(np.median(root_level)))
+    out = []
+    for k in np.unique(comp[beyond]):
+        piece = beyond & (comp == k)
+        if d[piece].max() < root_level.max() + MISSED_FINGER_LENGTH * finger_radius:
+            continue
+        grown = base == base[np.flatnonzero(piece)[0]]
+        if area[grown].sum() < MISSED_FINGER_SHARE * smallest or \
+                area[grown].sum() > 0.5 * area.sum():
+            continue
+        mask = np.zeros(len(leaves), bool)
+        mask[idx[grown]] = True
+        out.append(mask)
+    return out
+
+
+def _palm(surface, leaves, node, fingers):
+    """(m,) mask of `node`'s faces that are a palm below the faces `fingers` (the arm
+    keeps the rest), or None when the rings from the fingers' roots do not narrow into
+    an arm."""
+    own = leaves == node
+    idx = np.flatnonzero(own)
+    if len(idx) < MIN_NODE_FACES:
+        return None
+    edges, root_face, other = surface.contact(own, fingers)
+    if not len(edges):
+        return None
+    which, ring, mid = leaves[other], surface.edge_length[edges], surface.edge_mid[edges]
+    _, finger = np.unique(which, return_inverse=True)
+    perimeters = np.bincount(finger, ring)
+    finger_radius = float(np.median(perimeters)) / (2 * np.pi)
+    roots = np.stack([np.bincount(finger, ring * mid[:, j]) for j in range(3)], 1) \
+        / np.maximum(perimeters, 1e-300)[:, None]
+    source = np.zeros(len(leaves), bool)
+    source[root_face] = True
+    pos = np.full(len(leaves), -1, np.int64)
+    pos[idx] = np.arange(len(idx))
+    sub = surface.restrict(idx)
+    width = ARM_BIN_RADII * finger_radius
+    if width <= 0:
+        return None
+    d, near, perimeter, line = _rings_from(surface, sub, idx, pos[source], width)
+    border = surface.border(own, fingers)[idx]
+    if not (border & near).any():
+        return None
+    far = float(d[near].max())
+    spread = float(np.linalg.norm(roots - roots.mean(0), axis=1).max())
+    start = int(np.ceil(spread / width))
+    # Up to the first ring that reaches the node's border, less the smoothing's reach
+    # (beyond, the rings are cut by the border's slant).
+    reach = 2 * ARM_SMOOTHING_RADII * finger_radius
+    end = min(len(perimeter), int((d[border & near].min() - reach) / width))
+    if end - start < 3:
+        return None
+    p = perimeter[:end]
+    thinnest = float(p[start:].min())
+    widest = float(p[:start + 1].max())
+    if widest < (1.0 + PALM_WIDENING) * thinnest:
+        return None
+    c = int(np.flatnonzero(p <= thinnest + PALM_CUT * (widest - thinnest))[0])
+    arm_radius = thinnest / (2 * np.pi)
+    if far - (c + 0.5) * width < PALM_MIN_ARM_RADII * arm_radius:
+        return None
+    palm = _before_ring(surface, d, near, surface.centroid[idx], line, c, width,
+                        arm_radius)
+    if palm is None:
+        return None
+    palm = _tidy(sub, palm, border)
+    if palm is None:
+        return None
+    out = np.zeros(len(leaves), bool)
+    out[idx[palm]] = True
     return out
 
 
@@ -664,16 +926,7 @@ def _refine(surface, leaves, node, salient_parts, not_border):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return []
-    fa, fb = surface.face_a, surface.face_b
-    own_a, own_b = surface.across(own)
-    blind_a, blind_b = surface.across(not_border)
-    crossing = (own_a != own_b) & ~blind_a & ~blind_b
-    del own_a, own_b, blind_a, blind_b
-    surface.tick()
-    border = np.zeros(len(leaves), bool)
-    border[fa[crossing]] = True
-    border[fb[crossing]] = True
-    border &= own
+    border = surface.border(own, not_border)
     sub = surface.restrict(idx)
     surface.tick()
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
