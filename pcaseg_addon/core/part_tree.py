@@ -106,6 +106,16 @@ CROSS_SECTION_RADII = 2.0
 # steady curl gives 0.5, so it is the corners' BEND_DEGREES that keeps a tentacle whole
 # (the PSB Octopus leaves 0.051, level 1 0.050).
 BEND_LOCALITY = 0.4
+# Where the chords turn less than BEND_DEGREES (the rings round an elbow off over a radius,
+# so the generator's 30 degrees read 22-25), the angle between the straight pieces fitted a
+# radius clear of the corner (as _kink fits them) counts, if each piece is straight: its
+# halves' chords turn by under STRAIGHT_DEGREES. A kink is a turn within a radius of the
+# corner; a curling tentacle turns all along (the PSB Octopus': 25-35 degrees between
+# pieces every 3-5 radii), so its pieces bend too. Measured: 3 -> articulated leaf count
+# right on 13 of 30 (12 without; creature 1 right), PSB leaves as before but Ant 84 0.0206
+# against 0.0194; 4 -> Octopus 121 and 122 cut once more each (Octopus leaves 0.062 against
+# 0.059); 7 -> 13 of 30 too, more joints found (84 of 94 against 81) but Octopus cut more.
+STRAIGHT_DEGREES = 3.0
 # A tube at least this many radii long from its border to its first narrowing is cut
 # halfway first (straight elbows and knees).
 LENGTH_RADII = 8.0
@@ -1057,6 +1067,8 @@ def joint_candidates(profile, first=False, narrowing=NARROWING):
             turn = _turn(c, i, a)
             if turn >= BEND_DEGREES and _turn(c, i, max(1, a // 2)) >= BEND_LOCALITY * turn:
                 kind = "bend"
+            elif _straight_turn(c, r, w, i, a) >= BEND_DEGREES:
+                kind = "bend"
         if kind is None and i >= start:
             # The end of a neck: the limb is as thin as it ever was since the border up to
             # here and widens beyond by WIDENING within JOINT_REACH radii (a head on its
@@ -1148,6 +1160,39 @@ def _turn(centre, i, a):
     return float(np.degrees(np.arccos(np.clip(before @ after / norm, -1.0, 1.0))))
 
 
+def _pieces(c, r, w, i, a):
+    """The straight pieces on each side of bin i: lines fitted to the centre line from
+    KINK_CLEARANCE radii to `a` bins away, as (mean, axis) each, and each piece's own turn
+    (degrees, the angle between its halves' chords); None when a side is too short."""
+    n = len(c)
+    clear = max(1, int(round(KINK_CLEARANCE * r[i] / w)))
+    pieces = [c[max(0, i - a):max(0, i - clear + 1)], c[min(n, i + clear):min(n, i + a + 1)]]
+    if min(len(q) for q in pieces) < 2:
+        return None
+    axes, own = [], []
+    for q in pieces:
+        mean = q.mean(axis=0)
+        _, _, vt = np.linalg.svd(q - mean, full_matrices=False)
+        axis = vt[0] if vt[0] @ (q[-1] - q[0]) >= 0 else -vt[0]
+        axes.append((mean, axis))
+        m = len(q) // 2
+        own.append(_turn(q, m, min(m, len(q) - 1 - m)) if len(q) >= 3 else 0.0)
+    return axes, own
+
+
+def _straight_turn(c, r, w, i, a):
+    """Angle (degrees) between the straight pieces on each side of bin i, 0 unless both
+    are straight (their own turn under STRAIGHT_DEGREES): a kink between straight bones,
+    not a steady curl."""
+    found = _pieces(c, r, w, i, a)
+    if found is None:
+        return 0.0
+    ((_, u), (_, v)), own = found
+    if max(own) >= STRAIGHT_DEGREES:
+        return 0.0
+    return float(np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))))
+
+
 def _split_at_joint(surface, sub, idx, border, profile):
     """Mask (over idx) of the node's part beyond its first joint, or None."""
     found = joint_candidates(profile, first=True)
@@ -1200,17 +1245,10 @@ def _kink(profile, i, point, direction):
     t = (np.arange(n) + 0.5) * w
     reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
     a = _corners(c, profile.perimeter, r, w, t, n * w, reach).get(i, int(reach[i]))
-    clear = max(1, int(round(KINK_CLEARANCE * r[i] / w)))
-    pieces = [c[max(0, i - a):max(0, i - clear + 1)], c[min(n, i + clear):min(n, i + a + 1)]]
-    if min(len(q) for q in pieces) < 2:
+    found = _pieces(c, r, w, i, a)
+    if found is None:
         return point, direction, i
-    axes = []
-    for q in pieces:
-        mean = q.mean(axis=0)
-        _, _, vt = np.linalg.svd(q - mean, full_matrices=False)
-        axis = vt[0] if vt[0] @ (q[-1] - q[0]) >= 0 else -vt[0]
-        axes.append((mean, axis))
-    (p1, u), (p2, v) = axes
+    (p1, u), (p2, v) = found[0]
     cross = 1.0 - (u @ v) ** 2
     if cross < 1e-6:
         return point, direction, i

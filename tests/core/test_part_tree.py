@@ -216,6 +216,29 @@ def test_bend_close_to_the_border_is_a_bend():
         assert np.hypot(*tree.joints[1].centre[:2]) < 0.03
 
 
+def _centre_line(turn_at, n=100, width=0.2):
+    """A smoothed centre line of bins `width` radii long whose direction turns by
+    turn_at(s) degrees at arc length s (radii)."""
+    s = (np.arange(n) + 0.5) * width
+    angle = np.radians(turn_at(s))
+    line = np.cumsum(np.stack([np.sin(angle), np.zeros(n), np.cos(angle)], 1), 0) * width
+    return np.stack([part_tree._smooth(line[:, j], 2.0) for j in range(3)], 1)
+
+
+def test_a_rounded_elbow_is_a_bend_and_a_curl_is_not():
+    # An elbow of 30 degrees rounded over 1.5 radii: the chords from its corner, 2.5 radii
+    # each, read 24 degrees (under BEND_DEGREES, as the articulated creatures' elbows), the
+    # straight pieces a radius clear of it 30. A tentacle curling by 10 degrees a radius
+    # turns as much over the chords, but its pieces are no straight bones: no bend.
+    r, width, i, a = np.ones(100), 0.2, 50, 12
+    elbow = _centre_line(lambda s: 30 * np.clip((s - 9.25) / 1.5, 0, 1))
+    assert part_tree._turn(elbow, i, a) < part_tree.BEND_DEGREES
+    assert part_tree._straight_turn(elbow, r, width, i, a) == pytest.approx(30, abs=1.5)
+    curl = _centre_line(lambda s: 10 * s)
+    assert part_tree._turn(curl, i, a) == pytest.approx(24, abs=1)
+    assert part_tree._straight_turn(curl, r, width, i, a) == 0.0
+
+
 def test_chain_of_joints_follows_depth():
     n = 140
     axis = bent_axis(1.0, 1.4, 60, n)
@@ -237,10 +260,13 @@ def test_node_names():
 # leaf RI 0.018, 0.010, 0.022, 0.023 and 0.012 (level 1 against the same leaves 0.038,
 # 0.019, 0.038, 0.059 and 0.046), median joint-centre error 0.037, 0.031, 0.035, 0.056 and
 # 0.025 of the limb's length (25: three limbs of three segments 3-4 radii long each; 27:
-# five limbs, four with hands of 3-4 fingers).
+# five limbs, four with hands of 3-4 fingers). Creature 1 (its knee rounded: the chords
+# read 22 degrees, the straight pieces 27-32) since STRAIGHT_DEGREES: leaf RI 0.028
+# (0.032 before, level 1 0.075), joint error 0.031 (0.049).
 @pytest.mark.parametrize("index, max_ri, max_joint", [(4, 0.025, 0.05), (16, 0.015, 0.045),
                                                       (23, 0.03, 0.05), (25, 0.03, 0.07),
-                                                      (27, 0.015, 0.03), (13, 0.02, 0.045)])
+                                                      (27, 0.015, 0.03), (13, 0.02, 0.045),
+                                                      (1, 0.03, 0.04)])
 def test_articulated_creatures(index, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
