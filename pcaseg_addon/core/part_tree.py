@@ -278,6 +278,32 @@ class _Surface:
         return (by_slices(self.tick, len(fa), lambda rows: flags[fa[rows]]),
                 by_slices(self.tick, len(fb), lambda rows: flags[fb[rows]]))
 
+    def contact(self, own, other):
+        """Where the faces `own` touch the faces `other`: (the dual edges between them, the
+        `own` face and the `other` face of each), in a fixed order."""
+        own_a, own_b = self.across(own)
+        other_a, other_b = self.across(other)
+        ab, ba = np.flatnonzero(own_a & other_b), np.flatnonzero(own_b & other_a)
+        del own_a, own_b, other_a, other_b
+        self.tick()
+        fa, fb = self.face_a, self.face_b
+        return np.r_[ab, ba], np.r_[fa[ab], fb[ba]], np.r_[fb[ab], fa[ba]]
+
+    def border(self, own, blind=None):
+        """(m,) the faces of `own` on a dual edge that leaves it, not to a `blind` face."""
+        own_a, own_b = self.across(own)
+        crossing = own_a != own_b
+        del own_a, own_b
+        if blind is not None:
+            blind_a, blind_b = self.across(blind)
+            crossing &= ~blind_a & ~blind_b
+            del blind_a, blind_b
+        self.tick()
+        border = np.zeros(len(own), bool)
+        border[self.face_a[crossing]] = True
+        border[self.face_b[crossing]] = True
+        return border & own
+
     def restrict(self, idx):
         """matrix[idx][:, idx] for sorted idx (the same arrays), in linear passes over the
         entries with a tick between them: the entries between two faces of idx, in order,
@@ -471,11 +497,16 @@ def _split_body(surface, leaves):
     pieces = [q for q in pieces if area[q].sum() >= BODY_MIN_SHARE * area.sum()]
     if len(pieces) < 2:
         return []
-    # The body keeps its largest piece.
-    pieces.sort(key=lambda q: -float(area[q].sum()))
+    return _all_but_largest(pieces, area, idx, len(leaves))  # the body keeps the largest
+
+
+def _all_but_largest(pieces, area, idx, n_faces):
+    """Masks over all n_faces of the pieces (masks over idx) but the one of most area,
+    largest first."""
+    pieces = sorted(pieces, key=lambda q: -float(area[q].sum()))
     out = []
     for q in pieces[1:]:
-        mask = np.zeros(len(leaves), bool)
+        mask = np.zeros(n_faces, bool)
         mask[idx[q]] = True
         out.append(mask)
     return out
@@ -486,14 +517,8 @@ def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
     border with (a hand's palm), or that node's nearest ancestor shallow enough."""
     own = leaves == finger
     inside = in_subtree(np.array(parent), parent[finger])[leaves] & ~fingers
-    own_a, own_b = surface.across(own)
-    inside_a, inside_b = surface.across(inside)
-    ab, ba = own_a & inside_b, own_b & inside_a
-    del own_a, own_b, inside_a, inside_b
-    surface.tick()
-    across = np.r_[surface.face_b[ab], surface.face_a[ba]]
-    across = leaves[across]
-    weight = np.r_[surface.edge_length[ab], surface.edge_length[ba]]
+    edges, _, other = surface.contact(own, inside)
+    across, weight = leaves[other], surface.edge_length[edges]
     if not len(across):
         return
     node = int(np.argmax(np.bincount(across, weight)))
@@ -697,11 +722,10 @@ def _split_palms(surface, leaves, parent, level, kinds, depth):
         for f in fingers:
             finger_faces |= in_subtree(tree_parent, f)[leaves]
         inside = in_subtree(tree_parent, x)[leaves] & ~finger_faces
-        one, two = finger_faces[fa] & inside[fb], finger_faces[fb] & inside[fa]
-        across = np.r_[leaves[fb][one], leaves[fa][two]]
-        if not len(across):
+        edges, _, other = surface.contact(finger_faces, inside)
+        if not len(edges):
             continue
-        weight = np.r_[surface.edge_length[one], surface.edge_length[two]]
+        across, weight = leaves[other], surface.edge_length[edges]
         hand = int(np.argmax(np.bincount(across, weight)))
         childless = [f for f in fingers if f not in parent]
         palm = _palm(surface, leaves, hand, finger_faces) if level[hand] < depth else None
@@ -745,16 +769,11 @@ def _fingers_in_one(surface, leaves, node, fingers, radius):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return []
-    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
-    crossing = own[fa] != own[fb]
-    border = np.zeros(len(leaves), bool)
-    border[fa[crossing]] = True
-    border[fb[crossing]] = True
-    border = border[idx]
+    border = surface.border(own)[idx]
     if not border.any() or radius <= 0:
         return []
-    sub = surface.matrix[idx][:, idx]
-    d = csgraph.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    sub = surface.restrict(idx)
+    d = surface.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
     d = np.where(np.isfinite(d), d, 0.0)
     area = surface.area[idx]
     finger_area = np.bincount(leaves[fingers], surface.area[fingers])
@@ -767,13 +786,7 @@ def _fingers_in_one(surface, leaves, node, fingers, radius):
                   and d[q].max() >= level + MISSED_FINGER_LENGTH * radius]
         if len(pieces) < 2:
             continue
-        pieces.sort(key=lambda q: -float(area[q].sum()))
-        out = []
-        for q in pieces[1:]:
-            mask = np.zeros(len(leaves), bool)
-            mask[idx[q]] = True
-            out.append(mask)
-        return out
+        return _all_but_largest(pieces, area, idx, len(leaves))
     return []
 
 
@@ -785,26 +798,21 @@ def _missed_fingers(surface, leaves, node, fingers):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return []
-    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
-    one, two = own[fa] & fingers[fb], own[fb] & fingers[fa]
-    which = np.r_[leaves[fb][one], leaves[fa][two]]
-    if not len(which):
+    edges, root_face, other = surface.contact(own, fingers)
+    if not len(edges):
         return []
-    crossing = (own[fa] != own[fb]) & ~fingers[fa] & ~fingers[fb]
-    border = np.zeros(len(leaves), bool)
-    border[fa[crossing]] = True
-    border[fb[crossing]] = True
-    border = border[idx]
+    which = leaves[other]
+    border = surface.border(own, fingers)[idx]
     if not border.any():
         return []
-    sub = surface.matrix[idx][:, idx]
-    d = csgraph.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
+    sub = surface.restrict(idx)
+    d = surface.dijkstra(sub, directed=True, indices=np.flatnonzero(border), min_only=True)
     d = np.where(np.isfinite(d), d, -1.0)
     pos = np.full(len(leaves), -1, np.int64)
     pos[idx] = np.arange(len(idx))
-    root_face = pos[np.r_[fa[one], fb[two]]]
+    root_face = pos[root_face]
     _, finger = np.unique(which, return_inverse=True)
-    ring = np.r_[length[one], length[two]]
+    ring = surface.edge_length[edges]
     finger_radius = float(np.median(np.bincount(finger, ring))) / (2 * np.pi)
     root_level = np.bincount(finger, d[root_face]) / np.bincount(finger)
     beyond = d > root_level.max() + MISSED_FINGER_BEYOND * finger_radius
@@ -838,33 +846,25 @@ def _palm(surface, leaves, node, fingers):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return None
-    fa, fb, length = surface.face_a, surface.face_b, surface.edge_length
-    one, two = own[fa] & fingers[fb], own[fb] & fingers[fa]
-    which = np.r_[leaves[fb][one], leaves[fa][two]]
-    ring = np.r_[length[one], length[two]]
-    mid = np.r_[surface.edge_mid[one], surface.edge_mid[two]]
-    if not len(which):
+    edges, root_face, other = surface.contact(own, fingers)
+    if not len(edges):
         return None
+    which, ring, mid = leaves[other], surface.edge_length[edges], surface.edge_mid[edges]
     _, finger = np.unique(which, return_inverse=True)
     perimeters = np.bincount(finger, ring)
     finger_radius = float(np.median(perimeters)) / (2 * np.pi)
     roots = np.stack([np.bincount(finger, ring * mid[:, j]) for j in range(3)], 1) \
         / np.maximum(perimeters, 1e-300)[:, None]
     source = np.zeros(len(leaves), bool)
-    source[fa[one]] = True
-    source[fb[two]] = True
+    source[root_face] = True
     pos = np.full(len(leaves), -1, np.int64)
     pos[idx] = np.arange(len(idx))
-    sub = surface.matrix[idx][:, idx]
+    sub = surface.restrict(idx)
     width = ARM_BIN_RADII * finger_radius
     if width <= 0:
         return None
     d, near, perimeter, line = _rings_from(surface, sub, idx, pos[source], width)
-    border = np.zeros(len(leaves), bool)
-    crossing = (own[fa] != own[fb]) & ~fingers[fa] & ~fingers[fb]
-    border[fa[crossing]] = True
-    border[fb[crossing]] = True
-    border = border[idx]
+    border = surface.border(own, fingers)[idx]
     if not (border & near).any():
         return None
     far = float(d[near].max())
@@ -936,16 +936,7 @@ def _refine(surface, leaves, node, salient_parts, not_border):
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
         return []
-    fa, fb = surface.face_a, surface.face_b
-    own_a, own_b = surface.across(own)
-    blind_a, blind_b = surface.across(not_border)
-    crossing = (own_a != own_b) & ~blind_a & ~blind_b
-    del own_a, own_b, blind_a, blind_b
-    surface.tick()
-    border = np.zeros(len(leaves), bool)
-    border[fa[crossing]] = True
-    border[fb[crossing]] = True
-    border &= own
+    border = surface.border(own, not_border)
     sub = surface.restrict(idx)
     surface.tick()
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
