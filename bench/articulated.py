@@ -1,6 +1,6 @@
 """The part tree on articulated creatures with known leaves and joints.
 
-    python -m bench.articulated [--count 30] [--depth 3] [--jobs 2] [--csv OUT]
+    python -m bench.articulated [--count 30] [--depth 4] [--jobs 2] [--csv OUT]
 
 Creature i (bench/creatures.py): 2-5 limbs of two or three segments bending by 30-60
 degrees at their joints, every third with hands of 3-5 fingers, a head on a neck on every
@@ -11,6 +11,13 @@ found in the same level-1 part, over that limb's length (1.0 when the part has n
 The summary also gives how many joints were found at all, the median error of those, and
 the figures of the 20 creatures without hands (on the 10 with hands level 1 already fails:
 their fingers come out as parts of their own and the arm stays in the body).
+
+Depth 4 by default: in the tree's chain (a node keeps the part before its joint, a child
+takes the rest) a limb of three segments with a hand needs level 4 for its palm (the segments
+at levels 1-3, the palm at 4; its fingers hang beside the palm at depth 4, below it at 5),
+a two-segment arm with a hand 3, a limb without a hand its segment count. Creatures 6, 15
+and 18 have such arms (at depth 4 they gain 4, 2 and 4 leaves over depth 3). At depth 5
+only 9 gains its last leaf, and 0, 12 and 27 over-split (docs/part-tree.md).
 """
 
 import argparse
@@ -89,7 +96,7 @@ def evaluate_one(args):
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m bench.articulated", description=__doc__.split("\n\n")[0])
     parser.add_argument("--count", type=int, default=30)
-    parser.add_argument("--depth", type=int, default=3)
+    parser.add_argument("--depth", type=int, default=4)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--csv", default=None)
     args = parser.parse_args(argv)

@@ -185,9 +185,13 @@ TREE_BASE_PATCHES = 32
 # palm: 2.5-8 on the generator's, whose palms are up to twice as wide as the fingers
 # need; limbs of a body: 3.3 at the closest the generator makes, mostly 5-20), whose radii
 # are within FINGER_RADII_RATIO of each other, and which point within FINGER_SPREAD
-# degrees of their mean direction ...
+# degrees of their mean direction ... (10, not 8: where level 1 left a middle finger in
+# the palm, its neighbours are two spacings apart, 8.1 radii on creature 12; limbs closer
+# than that are told from fingers by the arm below them, not by their spacing.
+# Measured with ARM_MIN_RADII 2: articulated leaf count right on 15 of 30 against 14, PSB
+# leaves unchanged, nothing grouped there.)
 HAND_MIN_FINGERS = 2
-FINGER_SPACING = 8.0
+FINGER_SPACING = 10.0
 FINGER_SPREAD = 60.0
 FINGER_RADII_RATIO = 2.0
 # ... and the body around them is an arm: the rings of equal geodesic distance from the
@@ -196,10 +200,15 @@ FINGER_RADII_RATIO = 2.0
 # perimeter; an elbow's or a palm's bulge after a wrist: under 1.6). The arm is cut where
 # its rings start to widen (ARM_WIDENING_START over the thinnest of the ARM_RISE_RADII
 # before), and
-# is at most ARM_MAX_SHARE of the body's area.
+# is at most ARM_MAX_SHARE of the body's area. The arm is measured from past the palm's
+# first rings to where the rise into the shoulder starts, so it reads short: a stubby
+# two-bone arm (creature 24's: upper arm and forearm 1.6 radii each) reads 2.5 radii, a
+# forearm alone is 3-4. (3 before: the hands of 12 and 24 were not grouped, their arms
+# stayed in the body; with 2, 24 gets every leaf, leaf RI 0.011 against 0.104, and 12
+# 11 of 16; PSB leaves unchanged at depth 2 and 4.)
 ARM_WIDENING = 1.0
 ARM_WIDENING_START = 0.2
-ARM_MIN_RADII = 3.0
+ARM_MIN_RADII = 2.0
 ARM_MAX_SHARE = 0.4
 ARM_RISE_RADII = 2.0
 # The arm's profile is binned at ARM_BIN_RADII of a finger's radius and smoothed over

@@ -279,6 +279,29 @@ def test_articulated_creatures(index, max_ri, max_joint):
     assert np.median(joint_errors(c, r)) <= max_joint
 
 
+# Hands at bench.articulated's depth 4. 12 and 24: level 1 finds their fingers (24: 3 and
+# 3; 12: 3 and 2, a middle finger left in the palm) but before ARM_MIN_RADII 2 and
+# FINGER_SPACING 10 one hand of each was not grouped (its arm read 2.5 and 3.0 radii long;
+# 12's two fingers 8.1 radii apart), its arm left in the body. Measured at depth 4: every
+# leaf (16, 15), leaf RI 0.017 and 0.011 (0.229 and 0.104 before; level 1 0.043, 0.033),
+# median joint-centre error 0.029 and 0.034. 6: two arms of three segments with hands,
+# whose palms need level 4 (segments at 1-3): 29 of 31 leaves at depth 4 against 25 at
+# depth 3, leaf RI 0.019 (0.022).
+@pytest.mark.parametrize("index, leaves, max_ri, max_joint", [(12, 16, 0.02, 0.035),
+                                                              (24, 15, 0.015, 0.04),
+                                                              (6, 29, 0.021, 0.02)])
+def test_hands_at_depth_4(index, leaves, max_ri, max_joint):
+    from bench.articulated import articulated_creature, joint_errors
+    from bench.metrics import rand_index_error
+
+    c = articulated_creature(index)
+    r = decompose(c.vertices, c.faces, depth=4)
+    assert len(np.unique(r.leaves)) == leaves <= len(np.unique(c.leaf_labels))
+    assert r.n_parts == c.n_parts
+    assert rand_index_error(r.leaves, c.leaf_labels) <= max_ri
+    assert np.median(joint_errors(c, r)) <= max_joint
+
+
 def test_fingers_of_a_hand_hang_below_their_arm():
     # Creature 21: three limbs with hands of 4, 4 and 3 fingers. Level 1 (depth 1) makes
     # each finger it finds (9: both middle fingers stay in their palms) a part and leaves
