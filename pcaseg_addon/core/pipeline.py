@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.spatial import cKDTree
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
@@ -24,6 +24,22 @@ PRESETS = parameters.PRESETS
 SMALL_PIECE_SHARE = 0.1
 # Below this relative variation of mu, nothing protrudes (a sphere): all of it is body.
 MIN_PROTRUSION_CONTRAST = 0.05
+# A closed piece that fills at least this share of its convex hull has no salient part:
+# parts join a body along concave creases (the minima rule), which a convex shape has
+# none of. The protrusion still varies on one, by the dual graph's own error (up to 38%
+# on a 16x8 UV sphere of quads, whose dual graph is a grid of four neighbours), and the
+# labelling found one or two caps on UV spheres of 16x8 to 128x64 faces, on a 32x16 one
+# now a cap and now none from noise of 1e-6 (one CPU against another). Measured over
+# face centres (python -m bench.evaluate's models and the paper's): UV spheres 1.00-1.10;
+# the most convex pieces with parts, the paper's cage-deformed cactus 0.94 and PSB
+# Bearings 321-323 0.91, then Mech 341-344 0.78-0.83, every other 0.70 or less.
+CONVEX_SHARE = 0.95
+# A piece is closed when its faces' vector area sums to under this share of its area
+# (exactly 0 on a closed surface); only then is its volume its own.
+CLOSED_VECTOR_AREA = 0.01
+# The convex hull is taken over at most this many face centres (every k-th), enough to
+# tell 0.95 from 0.91 and a few milliseconds at any size.
+HULL_POINTS = 20000
 # The body test: a body under this share of the largest part's area is the seam where
 # regions met, not a body (keep_the_body). Measured: Spot 0.00, the Venus 0.02, the cactus
 # 0.11, PSB Glasses, Busts, Vases 362/363, Bearing 344 and Fish 224 0.00-0.07; the
@@ -425,6 +441,13 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     # Both the clean-up's concavity test and the hollow test need outward normals.
     normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig, tick=tracker.beat)
     tracker.beat()
+    if whole and labels.max() > 0:
+        share = convex_share(area_orig, centroid_orig, normal_orig)
+        tracker.beat()
+        if share >= CONVEX_SHARE:
+            messages.append(f"The mesh is convex (it fills {min(share, 1.0):.0%} of its convex "
+                            "hull): nothing protrudes, the whole mesh is the main body.")
+            return np.zeros(m, np.int64), p, proj, ratio, axes
 
     costs = []  # the clean-up's edge costs, once
 
@@ -477,6 +500,23 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         # (In the tree it cost articulated creature 16 a leaf.)
         labels = keep_the_body(labels, area_orig, p)
     return _compact(labels), p, proj, ratio, axes
+
+
+def convex_share(area, centroid, normal):
+    """The share of its convex hull a closed piece fills (its volume over the hull's, about
+    1 for a convex one); 0 for an open or flat one. `normal`: unit normals pointing out."""
+    vector_area = np.abs((area[:, None] * normal).sum(0)).max()
+    total = area.sum()
+    if len(area) < 4 or vector_area > CLOSED_VECTOR_AREA * total:
+        return 0.0
+    # The divergence theorem about the centre: exact for a closed surface of planar faces.
+    volume = (area * np.einsum("ij,ij->i", normal, centroid - centroid.mean(0))).sum() / 3
+    points = centroid[::max(1, -(-len(centroid) // HULL_POINTS))]
+    try:
+        hull = ConvexHull(points).volume
+    except QhullError:  # all in a plane or a line
+        return 0.0
+    return volume / hull if hull > 0 else 0.0
 
 
 def keep_the_body(labels, area, p):

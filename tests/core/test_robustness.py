@@ -159,6 +159,50 @@ def test_huge_and_tiny_coordinates(creature, scale):
     assert np.array_equal(r.labels, plain.labels)
 
 
+def uv_sphere(segments=32, rings=16):
+    """Blender's UV sphere: a pole at each end, rings - 1 rings of quads between fans."""
+    theta = np.pi * np.arange(1, rings) / rings
+    phi = 2 * np.pi * np.arange(segments) / segments
+    ring = np.stack([np.outer(np.sin(theta), np.cos(phi)), np.outer(np.sin(theta), np.sin(phi)),
+                     np.outer(np.cos(theta), np.ones(segments))], -1).reshape(-1, 3)
+    v = np.r_[[[0, 0, 1]], ring, [[0, 0, -1]]]
+    a = np.arange(segments)
+    b = (a + 1) % segments
+    first, last = 1, 1 + (rings - 2) * segments
+    fans = [[0, first + j, first + i] for i, j in zip(a, b)] + \
+           [[len(v) - 1, last + i, last + j] for i, j in zip(a, b)]
+    quads = [[r + j, r + i, r + segments + i, r + segments + j]
+             for r in range(1, last, segments) for i, j in zip(a, b)]
+    return v, fans + quads
+
+
+@pytest.mark.parametrize("segments, rings", [(16, 8), (32, 16), (64, 32), (128, 64)])
+@pytest.mark.parametrize("triangulated", [False, True])
+def test_uv_spheres_are_all_body_whatever_the_noise(segments, rings, triangulated):
+    """The protrusion varies over a UV sphere by its dual graph's error alone (38% at
+    16x8 quads); noise of 1e-6, one CPU's rounding against another's, once made a 32x16
+    sphere now a cap and now none."""
+    v, f = uv_sphere(segments, rings)
+    if triangulated:
+        f = [g for q in f for g in ([q] if len(q) == 3 else [q[:3], [q[0], q[2], q[3]]])]
+    rng = np.random.default_rng(segments)
+    for noise in (0.0, 1e-6, 1e-6):
+        r = decompose(v + rng.normal(0, noise, v.shape), f, depth=1)
+        assert r.n_parts == 0, (noise, np.bincount(r.labels))
+        assert any("main body" in m for m in r.messages)
+
+
+def test_a_convex_blob_with_a_cap_is_one_body_a_bump_on_it_is_not():
+    v, f = uv_sphere(64, 32)
+    squashed = v * [1.0, 0.8, 0.6]
+    r = decompose(squashed, f, depth=1)
+    assert r.n_parts == 0 and any("convex" in m for m in r.messages)
+    # A thumb on the same blob makes it concave where it joins: a part.
+    bump = np.exp(-((v - [1, 0, 0]) ** 2).sum(1) / 0.02)
+    r = decompose(squashed * (1 + 1.2 * bump[:, None]), f, depth=1)
+    assert r.n_parts == 1
+
+
 def test_flat_mesh():
     v, f = grid(16)
     r = decompose(v, f)
