@@ -244,6 +244,8 @@ def test_flat_and_symmetric_meshes(addon):
     sphere = bpy.context.active_object
     assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
     assert len(sphere.pcaseg.parts) == 1 and "body" in sphere.pcaseg.report.lower()
+    # Not by luck: on one CPU's rounding this sphere once came out with a cap.
+    assert "convex" in sphere.pcaseg.report
     sphere.select_set(False)
     bpy.ops.mesh.primitive_grid_add(x_subdivisions=8, y_subdivisions=8)
     assert bpy.ops.pcaseg.decompose() == {"FINISHED"}
