@@ -60,8 +60,10 @@ MAX_JAGGED_P95 = 1.150
 TREE_DEPTH = 2
 # Issue 11's fourth round (Bearing 341/343's shaft a part): 0.1499 and 0.1079 before the
 # waists, 0.1481 and 0.1040 with them (Bearing 0.472 -> 0.225).
-MAX_LEAF_RI_ALL = 0.1485
-MAX_LEAF_RI_LIMBS = 0.1045
+# A level-1 part's border only where it meets the body, not another part (issue 12 part
+# A): 0.1450 and 0.1031 (Ant 81 0.052 -> 0.017, Bust 304, Bearing 344, Vase 362 better).
+MAX_LEAF_RI_ALL = 0.1455
+MAX_LEAF_RI_LIMBS = 0.1035
 LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy", "Ant")
 MAX_LEAVES_WORSE = 0.01
 
