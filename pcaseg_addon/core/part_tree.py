@@ -413,8 +413,9 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
                 # a profile from both makes no rings of the limb. Measured: articulated
                 # creature 18 29 leaves of 34 against 24 (its arm was not split at all),
                 # PSB leaves 0.1450 against 0.1480 at depth 2 (Ant 81 0.017 against 0.052:
-                # its neck found; Bust 304 0.119 against 0.191, Bearing 344 0.024 against
-                # 0.118, Vase 362 0.123 against 0.143; Armadillo 284 +0.0005).
+                # its head cut where the neck widens; Bust 304 0.119 against 0.191,
+                # Bearing 344 0.024 against 0.118, Vase 362 0.123 against 0.143;
+                # Armadillo 284 +0.0005).
                 blind = blind | ((leaves != 0) & (leaves != node))
             tick()
             children = _refine(surface, leaves, node, salient_parts, blind)
