@@ -116,6 +116,12 @@ BEND_LOCALITY = 0.4
 # against 0.0194; 4 -> Octopus 121 and 122 cut once more each (Octopus leaves 0.062 against
 # 0.059); 7 -> 13 of 30 too, more joints found (84 of 94 against 81) but Octopus cut more.
 STRAIGHT_DEGREES = 3.0
+# ... or where the corner holds KINK_SHARE of the whole centre line's turning (the angle
+# between its directions TANGENT_RADII before and after each ring, summed from the first
+# cross-section to a radius from the tip) within KINK_CLEARANCE radii of it: a limb turns
+# at its one to three joints, a tentacle all along.
+KINK_SHARE = 0.25
+TANGENT_RADII = 0.5
 # A tube at least this many radii long from its border to its first narrowing is cut
 # halfway first (straight elbows and knees).
 LENGTH_RADII = 8.0
@@ -1042,6 +1048,7 @@ def joint_candidates(profile, first=False, narrowing=NARROWING):
     t = (np.arange(n) + 0.5) * w
     length = n * w
     corners = _corners(c, p, r, w, t, length, bend_reach)
+    kink_share = _kink_share(c, p, r, w, t, length) if corners else None
     start = int(np.searchsorted(t, r[0]))
     found = []
     for i in range(1, n - 1):
@@ -1060,7 +1067,7 @@ def joint_candidates(profile, first=False, narrowing=NARROWING):
             turn = _turn(c, i, a)
             if turn >= BEND_DEGREES and _turn(c, i, max(1, a // 2)) >= BEND_LOCALITY * turn:
                 kind = "bend"
-            elif _straight_turn(c, r, w, i, a) >= BEND_DEGREES:
+            elif _straight_turn(c, r, w, i, a, kink_share(i)) >= BEND_DEGREES:
                 kind = "bend"
         if kind is None and i >= start:
             # The end of a neck: the limb is as thin as it ever was since the border up to
@@ -1173,15 +1180,40 @@ def _pieces(c, r, w, i, a):
     return axes, own
 
 
-def _straight_turn(c, r, w, i, a):
-    """Angle (degrees) between the straight pieces on each side of bin i, 0 unless both
-    are straight (their own turn under STRAIGHT_DEGREES): a kink between straight bones,
-    not a steady curl."""
+def _kink_share(centre, perimeter, radius, width, t, length):
+    """share(i): the part of the centre line's whole turning (between its first
+    cross-section and a radius from the tip, as _corners searches) that lies within
+    KINK_CLEARANCE radii of bin i. The turning is the angle between the centre line's
+    directions over TANGENT_RADII on each side, bin to bin."""
+    n = len(centre)
+    lo = _cross_section_start(perimeter, radius, width)
+    hi = int(np.searchsorted(t, length - radius[-1])) - 1
+    h = max(1, int(round(TANGENT_RADII * float(np.median(radius)) / width)))
+    j = np.arange(n)
+    tangent = centre[np.minimum(j + h, n - 1)] - centre[np.maximum(j - h, 0)]
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1), 1e-300)[:, None]
+    turning = np.zeros(n)
+    turning[:-1] = np.degrees(np.arccos(np.clip((tangent[:-1] * tangent[1:]).sum(1), -1.0, 1.0)))
+    turning[:lo] = 0.0
+    turning[max(hi, 0):] = 0.0
+    total = float(turning.sum())
+
+    def share(i):
+        clear = max(1, int(round(KINK_CLEARANCE * radius[i] / width)))
+        return float(turning[max(0, i - clear):i + clear].sum()) / total if total > 0 else 0.0
+    return share
+
+
+def _straight_turn(c, r, w, i, a, share=0.0):
+    """Angle (degrees) between the straight pieces on each side of bin i, 0 unless the
+    bend is a kink between straight bones, not a steady curl: both pieces straight (their
+    own turn under STRAIGHT_DEGREES) or the corner holding KINK_SHARE of the centre
+    line's whole turning (`share`, from _kink_share)."""
     found = _pieces(c, r, w, i, a)
     if found is None:
         return 0.0
     ((_, u), (_, v)), own = found
-    if max(own) >= STRAIGHT_DEGREES:
+    if max(own) >= STRAIGHT_DEGREES and share < KINK_SHARE:
         return 0.0
     return float(np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))))
 

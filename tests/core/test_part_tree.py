@@ -239,6 +239,29 @@ def test_a_rounded_elbow_is_a_bend_and_a_curl_is_not():
     assert part_tree._straight_turn(curl, r, width, i, a) == 0.0
 
 
+def test_a_kink_holds_the_limbs_turning_and_a_curl_spreads_it():
+    # The same elbow with its forearm turning 10 degrees more 2.75 radii further on (a
+    # forearm is no ruler: creatures 26 and 29's read 5-9 degrees between their
+    # halves): the pieces are not straight to STRAIGHT_DEGREES, but the turn within a
+    # radius of the corner is most of the centre line's (measured 0.29-0.65 on the
+    # articulated creatures' rounded elbows), so the pieces' angle counts. A tentacle
+    # curling by 10 degrees a radius turns as much within a radius of any corner, and
+    # ten times that along it (PSB Octopus 121-122: 0.07-0.21).
+    r, width, i, a = np.ones(100), 0.2, 50, 12
+    n, t = len(r), (np.arange(100) + 0.5) * width
+    p = np.full(n, 2 * np.pi)
+    elbow = _centre_line(lambda s: 30 * np.clip((s - 9.25) / 1.5, 0, 1)
+                         + 10 * np.clip((s - 12) / 0.5, 0, 1))
+    share = part_tree._kink_share(elbow, p, r, width, t, n * width)(i)
+    assert share >= part_tree.KINK_SHARE
+    assert part_tree._straight_turn(elbow, r, width, i, a) == 0.0
+    assert part_tree._straight_turn(elbow, r, width, i, a, share) == pytest.approx(32, abs=3)
+    curl = _centre_line(lambda s: 10 * s)
+    share = part_tree._kink_share(curl, p, r, width, t, n * width)(i)
+    assert share < 0.15
+    assert part_tree._straight_turn(curl, r, width, i, a, share) == 0.0
+
+
 def test_chain_of_joints_follows_depth():
     n = 140
     axis = bent_axis(1.0, 1.4, 60, n)
@@ -262,11 +285,16 @@ def test_node_names():
 # 0.025 of the limb's length (25: three limbs of three segments 3-4 radii long each; 27:
 # five limbs, four with hands of 3-4 fingers). Creature 1 (its knee rounded: the chords
 # read 22 degrees, the straight pieces 27-32) since STRAIGHT_DEGREES: leaf RI 0.028
-# (0.032 before, level 1 0.075), joint error 0.031 (0.049).
+# (0.032 before, level 1 0.075), joint error 0.031 (0.049). Creatures 26 (an elbow 3
+# radii out, the chords 22 degrees, the forearm's halves 5 apart) and 29 (1.8 radii out,
+# 23 degrees, 9 apart) since KINK_SHARE (the corner holds 0.29 and 0.47 of the centre
+# line's turning): leaf RI 0.019 and 0.009 (level 1 0.039 and 0.016), joint error 0.038
+# and 0.022.
 @pytest.mark.parametrize("index, max_ri, max_joint", [(4, 0.025, 0.05), (16, 0.015, 0.045),
                                                       (23, 0.03, 0.05), (25, 0.03, 0.07),
                                                       (27, 0.015, 0.03), (13, 0.02, 0.045),
-                                                      (1, 0.03, 0.04)])
+                                                      (1, 0.03, 0.04), (26, 0.025, 0.045),
+                                                      (29, 0.015, 0.03)])
 def test_articulated_creatures(index, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
