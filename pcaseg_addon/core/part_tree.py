@@ -88,10 +88,12 @@ MIN_BEND_REACH = 1.0
 # lies on the fillet where the limb flares into the body, aslant where the limb leaves it
 # aslant (measured on the articulated creatures: rings up to 60% wider than the limb's,
 # their centres up to a radius off its axis, for up to 2 radii). The centre line's
-# corners are searched from the border itself when the border is a clean cross-section
-# (its ring within CROSS_SECTION_EXCESS of the thinnest over the next CROSS_SECTION_RADII:
-# a short upper arm's elbow 1.5-2 radii from the border is a corner then), else from a
-# radius from the border. (From the first ring within 10% of the thinnest ahead, wherever
+# corners are searched from the first ring within a radius of the border that is a clean
+# cross-section (within CROSS_SECTION_EXCESS of the thinnest over the next
+# CROSS_SECTION_RADII: a short upper arm's elbow 1.5-2 radii from the border is a corner
+# then), else from a radius from the border. (From the border or a radius in, nothing
+# between: creature 7's border ring was 14% wider, its ring 0.4 radii in 9%, and its elbow
+# 2 radii out had no room for a corner.) (From the first ring within 10% of the thinnest ahead, wherever
 # it is: a tapering Fourleg leg started 9.7 radii in and lost its bends, leaves 0.2263
 # against 0.2207 on PSB 382.) Alike, the rings within a radius of the border are no
 # wider side of a narrowing (between the fillet and the bulge on the outside of a bend,
@@ -1100,13 +1102,16 @@ def _longest_run(flags):
 
 
 def _cross_section_start(perimeter, radius, width):
-    """0 when the node's border is a clean cross-section of it (its ring within
-    CROSS_SECTION_EXCESS of the thinnest over the next CROSS_SECTION_RADII), else the bin
-    a radius from the border (the fillet's rings are no cross-sections)."""
+    """The first bin within a radius of the node's border whose ring is a clean
+    cross-section of it (within CROSS_SECTION_EXCESS of the thinnest over the next
+    CROSS_SECTION_RADII), else the bin a radius from the border (the fillet's rings are no
+    cross-sections)."""
     ahead = max(1, int(round(CROSS_SECTION_RADII * radius[0] / width)))
-    if perimeter[0] <= (1.0 + CROSS_SECTION_EXCESS) * perimeter[:ahead + 1].min():
-        return 0
-    return min(len(perimeter) - 1, int(radius[0] / width))
+    last = min(len(perimeter) - 1, int(radius[0] / width))
+    for j in range(last):
+        if perimeter[j] <= (1.0 + CROSS_SECTION_EXCESS) * perimeter[j:j + ahead + 1].min():
+            return j
+    return last
 
 
 def _corners(centre, perimeter, radius, width, t, length, reach):

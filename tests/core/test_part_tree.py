@@ -289,12 +289,14 @@ def test_node_names():
 # radii out, the chords 22 degrees, the forearm's halves 5 apart) and 29 (1.8 radii out,
 # 23 degrees, 9 apart) since KINK_SHARE (the corner holds 0.29 and 0.47 of the centre
 # line's turning): leaf RI 0.019 and 0.009 (level 1 0.039 and 0.016), joint error 0.038
-# and 0.022.
+# and 0.022. Creature 7 (its fourth limb's border ring 14% wider than the limb, the next
+# clean ring 0.4 radii in, the elbow 2 radii out) since the corners start at the first
+# clean ring: leaf RI 0.015 (level 1 0.036), joint error 0.032.
 @pytest.mark.parametrize("index, max_ri, max_joint", [(4, 0.025, 0.05), (16, 0.015, 0.045),
                                                       (23, 0.03, 0.05), (25, 0.03, 0.07),
                                                       (27, 0.015, 0.03), (13, 0.02, 0.045),
                                                       (1, 0.03, 0.04), (26, 0.025, 0.045),
-                                                      (29, 0.015, 0.03)])
+                                                      (29, 0.015, 0.03), (7, 0.02, 0.04)])
 def test_articulated_creatures(index, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
