@@ -12,7 +12,9 @@ depth is then refined once, and its children in turn:
   it has been since the border starts to widen by WIDENING; a *bend* (elbow, knee) is a
   corner of the centre line (of its Douglas-Peucker simplification, so that short upper
   arms and forearms are measured only along themselves) that turns by at least
-  BEND_DEGREES (a steady curl, a tentacle's, is none). Only rings that are one loop count
+  BEND_DEGREES, or whose straight pieces do where the corner is a kink (the pieces
+  straight, STRAIGHT_DEGREES, or the corner holding KINK_SHARE of the centre line's
+  turning; a steady curl, a tentacle's, is none). Only rings that are one loop count
   (not the fingers of a palm, not the two arms of a mug's handle). A straight tube
   LENGTH_RADII long up to its first narrowing is cut halfway first (a straight elbow or
   knee). The first joint from the border splits the node: the node keeps the part before
@@ -1114,6 +1116,13 @@ def _cross_section_start(perimeter, radius, width):
     return last
 
 
+def _corner_span(perimeter, radius, width, t, length):
+    """(first, last) bin where the centre line's corners are sought: from its first
+    cross-section (_cross_section_start) to a radius from the tip."""
+    return (_cross_section_start(perimeter, radius, width),
+            int(np.searchsorted(t, length - radius[-1])) - 1)
+
+
 def _corners(centre, perimeter, radius, width, t, length, reach):
     """{bin: reach} of the corners of the centre line between its first cross-section
     (_cross_section_start) and a radius from the tip: the vertices of its Douglas-Peucker simplification with a
@@ -1121,8 +1130,7 @@ def _corners(centre, perimeter, radius, width, t, length, reach):
     neighbouring corners (at most `reach`), so the turn at an elbow is measured along
     the upper arm and the forearm only, however short they are."""
     n = len(centre)
-    lo = _cross_section_start(perimeter, radius, width)
-    hi = int(np.searchsorted(t, length - radius[-1])) - 1
+    lo, hi = _corner_span(perimeter, radius, width, t, length)
     if hi - lo < 2:
         return {}
     tolerance = CORNER_TOLERANCE * float(np.median(radius))
@@ -1191,8 +1199,7 @@ def _kink_share(centre, perimeter, radius, width, t, length):
     KINK_CLEARANCE radii of bin i. The turning is the angle between the centre line's
     directions over TANGENT_RADII on each side, bin to bin."""
     n = len(centre)
-    lo = _cross_section_start(perimeter, radius, width)
-    hi = int(np.searchsorted(t, length - radius[-1])) - 1
+    lo, hi = _corner_span(perimeter, radius, width, t, length)
     h = max(1, int(round(TANGENT_RADII * float(np.median(radius)) / width)))
     j = np.arange(n)
     tangent = centre[np.minimum(j + h, n - 1)] - centre[np.maximum(j - h, 0)]
