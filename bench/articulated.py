@@ -16,8 +16,9 @@ Depth 4 by default: in the tree's chain (a node keeps the part before its joint,
 takes the rest) a limb of three segments with a hand needs level 4 for its palm (the segments
 at levels 1-3, the palm at 4; its fingers hang beside the palm at depth 4, below it at 5),
 a two-segment arm with a hand 3, a limb without a hand its segment count. Creatures 6, 15
-and 18 have such arms (at depth 4 they gain 4, 2 and 4 leaves over depth 3). At depth 5
-only 9 gains its last leaf, and 0, 12 and 27 over-split (docs/part-tree.md).
+and 18 have such arms (at depth 4 they gain 5, 3 and 4 leaves over depth 3). At depth 5
+9 and 12 come out right only by an over-split making up for a miss, and 0 and 27
+over-split (docs/part-tree.md).
 """
 
 import argparse
