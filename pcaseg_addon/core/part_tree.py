@@ -426,7 +426,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     if depth >= 2:
         _split_palms(surface, leaves, parent, level, kinds, depth)
         tick()
-        for mask in _split_body(surface, leaves):
+        for mask in _split_body(surface, leaves, labels):
             tick()
             leaves[mask] = len(parent)
             kinds.append("waist")
@@ -448,7 +448,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     return PartTree(leaves, parent, level, joints, np.asarray(labels, np.int64))
 
 
-def _split_body(surface, leaves):
+def _split_body(surface, leaves, labels):
     """Face masks of the pieces of the body beyond its waists (possibly none): the body
     keeps its largest piece."""
     own = leaves == 0
@@ -460,19 +460,26 @@ def _split_body(surface, leaves):
     comp = quietly(surface.tick, csgraph.connected_components, sub, directed=False)[1]
     main = comp == np.argmax(np.bincount(comp))
     surface.tick()
-    # One end of the body's longest geodesic path (two sweeps).
-    seed = int(np.flatnonzero(main)[0])
-    d = surface.dijkstra(sub, indices=seed)
-    d[~np.isfinite(d)] = -1
-    end = int(np.argmax(d))
-    border = np.zeros(len(idx), bool)
-    border[end] = True
+    # A body that meets one level-1 part (a bearing's shaft beyond its pin) is profiled
+    # from there, as a limb is from its parent, and needs no tube test (a stem is no blob
+    # whose rings from a far end narrow anywhere).
+    stem = _one_part_border(surface, labels, own)
+    if stem is not None:
+        border = stem[idx]
+    else:
+        # One end of the body's longest geodesic path (two sweeps).
+        seed = int(np.flatnonzero(main)[0])
+        d = surface.dijkstra(sub, indices=seed)
+        d[~np.isfinite(d)] = -1
+        end = int(np.argmax(d))
+        border = np.zeros(len(idx), bool)
+        border[end] = True
     surface.tick()
     profile = _profile(surface, sub, idx, border)
     if profile is None:
         return []
     length = len(profile.perimeter) * profile.width
-    if length ** 2 < BODY_TUBE_RATIO * float(surface.area[idx].sum()):
+    if stem is None and length ** 2 < BODY_TUBE_RATIO * float(surface.area[idx].sum()):
         return []
     found = [i for i, kind in joint_candidates(profile, narrowing=BODY_NARROWING)
              if kind in BODY_KINDS]
@@ -508,6 +515,18 @@ def _split_body(surface, leaves):
     if len(pieces) < 2:
         return []
     return _all_but_largest(pieces, area, idx, len(leaves))  # the body keeps the largest
+
+
+def _one_part_border(surface, labels, own):
+    """The body's faces (over all faces) where it meets its level-1 part when it meets
+    exactly one, else None: such a body is profiled from there like a limb."""
+    labels = np.asarray(labels, np.int64)
+    la, lb = surface.across(labels)
+    touching = np.unique(np.r_[lb[la == 0], la[lb == 0]])
+    if len(touching[touching > 0]) != 1:
+        return None
+    border = surface.border(own)
+    return border if border.any() else None
 
 
 def _all_but_largest(pieces, area, idx, n_faces):

@@ -40,8 +40,9 @@ def tube(radius, axis, around=24, cap=True):
     return vertices, np.array(faces)
 
 
-def tree_of_tube(radius, axis, depth=2, base_rows=2, around=24):
-    """build_tree on a tube whose first `base_rows` rings of faces are the 'body'."""
+def tree_of_tube(radius, axis, depth=2, base_rows=2, around=24, stem=False):
+    """build_tree on a tube whose first `base_rows` rings of faces are the 'body' (with
+    `stem`, the level-1 part and the rest the body)."""
     from pcaseg_addon.core.dual_graph import build_dual_graph
     from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
 
@@ -51,6 +52,8 @@ def tree_of_tube(radius, axis, depth=2, base_rows=2, around=24):
     graph = build_dual_graph(mesh, mesh.vertices, centroid)
     labels = np.ones(len(faces), np.int64)
     labels[: 2 * around * base_rows] = 0
+    if stem:
+        labels = 1 - labels
     mid = 0.5 * (mesh.vertices[graph.vertex_a] + mesh.vertices[graph.vertex_b])
     length = np.linalg.norm(mesh.vertices[graph.vertex_a] - mesh.vertices[graph.vertex_b], axis=1)
     tree = part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length, centroid, area,
@@ -386,6 +389,24 @@ def test_body_is_split_only_at_a_waist():
         one, _ = tree_of_tube(radius, straight_axis(length, n), depth=1, base_rows=n,
                               around=48)
         assert len(one.parent) == 1
+
+
+def test_a_body_with_one_part_is_split_at_its_waist_from_the_part():
+    """A body that meets one level-1 part (PSB Bearing 341/342: a shaft beyond its pin) is
+    profiled from that part's border, like a limb, and split where it narrows however
+    short it is for its girth (L^2 / A about 0.9 here, under BODY_TUBE_RATIO: profiled from
+    one end of its longest path, as a body of several parts is, it stays whole)."""
+    n = 40
+    z = np.linspace(0, 2, n)
+    radius = np.where(z < 0.3, 0.1, 0.3 - 0.1 * np.exp(-(((z - 1.2) / 0.12) ** 2)))
+    tree, centroid = tree_of_tube(radius, straight_axis(2.0, n), depth=2, base_rows=6,
+                                  around=48, stem=True)
+    assert tree.parent.tolist() == [-1, 0, 0] and tree.level.tolist() == [0, 1, 2]
+    assert tree.joints[1].kind == "waist" and abs(tree.joints[1].centre[2] - 1.2) < 0.15
+    assert (tree.labels[tree.leaves == 2] == 0).all()
+    one, _ = tree_of_tube(radius, straight_axis(2.0, n), depth=1, base_rows=6, around=48,
+                          stem=True)
+    assert len(one.parent) == 2
 
 
 def test_node_names_of_the_body_pieces():

@@ -59,8 +59,10 @@ MAX_JAGGED_P95 = 1.150
 # body split at its waists (issue 12c, Ant 82-84): 0.1611 and 0.104 (Ant 0.042 against 0.075).
 TREE_DEPTH = 2
 # Issue 11's fourth round (Bearing 341/343's shaft a part): 0.1499 and 0.1079 before the
-# waists, 0.1481 and 0.1040 with them (Bearing 0.472 -> 0.225).
-MAX_LEAF_RI_ALL = 0.1485
+# waists, 0.1481 and 0.1040 with them (Bearing 0.472 -> 0.225). A body that meets one
+# level-1 part profiled from that part's border (issue 12 part C: Bearing 341/342's shafts
+# cut at their groove, 0.302/0.288 -> 0.090/0.078, Bearing 0.225 -> 0.119): 0.1426.
+MAX_LEAF_RI_ALL = 0.1430
 MAX_LEAF_RI_LIMBS = 0.1045
 LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy", "Ant")
 MAX_LEAVES_WORSE = 0.01
