@@ -21,7 +21,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
-from .cores import by_slices, no_tick, quietly
+from .cores import by_slices, no_tick, quietly, release
 
 # Band half-width, in units of the part's radius at its border.
 DEFAULT_BAND_WIDTH = PRESETS["default"]["band_width"]
@@ -78,19 +78,24 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
         ahead = cores.each(_clean_alone, [(labels, part, graph, cost, length, band_width)
                                           for part in parts], size=len(labels))
     original = labels.copy() if ahead is not None else None
-    for part in parts:
-        tick = None if progress is None else functools.partial(progress, (part - 1) / n_parts)
-        if ahead is None:
-            clean_part_border(labels, part, graph, cost, length, band_width, tick)
-        elif not ahead[part - 1].ready() and _spoilt(labels, original, part, graph, length,
-                                                     band_width, tick):
-            # Its result done alone will not do: cleaned here now, not after waiting for it.
-            clean_part_border(labels, part, graph, cost, length, band_width, tick)
-        else:
-            _merge_alone(labels, original, part, ahead[part - 1].result(), graph, cost,
-                         length, band_width, tick)
-        if progress is not None:
-            progress(part / n_parts)
+    try:
+        for part in parts:
+            tick = None if progress is None else functools.partial(progress, (part - 1) / n_parts)
+            if ahead is None:
+                clean_part_border(labels, part, graph, cost, length, band_width, tick)
+            elif not ahead[part - 1].ready() and _spoilt(labels, original, part, graph, length,
+                                                         band_width, tick):
+                # Its result done alone will not do: cleaned here now, not after waiting for
+                # it (its worker is stopped).
+                ahead[part - 1].release()
+                clean_part_border(labels, part, graph, cost, length, band_width, tick)
+            else:
+                _merge_alone(labels, original, part, ahead[part - 1].result(), graph, cost,
+                             length, band_width, tick)
+            if progress is not None:
+                progress(part / n_parts)
+    finally:
+        release(ahead or [])  # every worker collected before this returns, also on cancel
     return labels
 
 

@@ -16,6 +16,12 @@ arguments go to the worker and its result comes back, and no interpreter is star
 forking a GUI application is unsafe), on small inputs or if a worker cannot be started,
 every call runs in the caller: the same results on one core. With one core and someone
 listening to the progress, a long call still runs in a worker, one at a time.
+
+Every worker is collected before the call that started it returns (also when the caller
+cancels or fails, or leaves a result it no longer needs): a pool whose results have all
+been taken or given up (`release()`) is shut down and its processes joined, those still
+busy terminated. A pool left to itself (shutdown(wait=False)) outlived a Blender 4.3
+batch run: a forked worker, orphaned, waited for work forever.
 """
 
 import itertools
@@ -30,6 +36,8 @@ from ..parameters import machine_cores as available
 
 # Seconds between progress reports while the caller waits for a worker.
 HEARTBEAT = 0.05
+# Seconds a worker whose results are all in may take to exit before it is terminated.
+EXIT_SECONDS = 2.0
 # Calls on graphs smaller than this run in the caller: forking a worker (10-50 ms for a
 # process holding 1 GB) would cost more than the call.
 MIN_NODES = 200_000
@@ -159,7 +167,11 @@ class Cores:
     def map(self, fn, arg_list, size=0):
         """[fn(a) for a in arg_list], on up to `n` workers at a time (one pool: a worker
         takes the next call as soon as it is free)."""
-        return [job.result() for job in self.each(fn, arg_list, size)]
+        jobs = self.each(fn, arg_list, size)
+        try:
+            return [job.result() for job in jobs]
+        finally:
+            release(jobs)
 
     def each(self, fn, arg_list, size=0):
         """map's calls, started: one handle per call, whose `.result()` waits for it and
@@ -175,9 +187,19 @@ class Cores:
         return [_InWorker(f, fn, (a,), {}, self.heartbeat) for f, a in zip(futures, arg_list)]
 
 
+def release(jobs):
+    """Give up the results of `jobs` (handles from Cores.start, .each, .beside) not yet
+    taken: their workers are stopped and collected, now or when the pool's last result is
+    taken. For a `finally:` after the jobs' results were (or were not) needed."""
+    for job in jobs:
+        job.release()
+
+
 def _forked(calls, workers):
     """Submit calls [(fn, args, kwargs)] to a pool of `workers` processes forked from this
-    one; their futures. Raises OSError, RuntimeError or ValueError if no worker starts."""
+    one; their futures, sharing one _Pool (`.pool` of each) that collects the workers when
+    every future's result was taken or given up. Raises OSError, RuntimeError or
+    ValueError if no worker starts."""
     import concurrent.futures.process
     import multiprocessing
 
@@ -196,12 +218,56 @@ def _forked(calls, workers):
             warnings.simplefilter("ignore", DeprecationWarning)
             pool = concurrent.futures.ProcessPoolExecutor(
                 workers, mp_context=multiprocessing.get_context("fork"))
-            futures = [pool.submit(_run, i) for i in ids]  # the workers fork at the first
-        pool.shutdown(wait=False)
+            try:
+                futures = [pool.submit(_run, i) for i in ids]  # the workers fork at the first
+            except BaseException:
+                _Pool(pool, []).close()
+                raise
     finally:
         for i in ids:
             del _CALLS[i]
+    owner = _Pool(pool, futures)
+    for future in futures:
+        future.pool = owner
     return futures
+
+
+class _Pool:
+    """One ProcessPoolExecutor and its futures: when each future's result was taken or given
+    up (done_with), the pool is shut down and its workers joined (terminated if any is
+    still busy, or does not exit within EXIT_SECONDS)."""
+
+    def __init__(self, executor, futures):
+        self.executor = executor
+        self.futures = list(futures)
+        self.left = len(self.futures)
+        self.closed = False
+
+    def done_with(self, future):
+        self.left -= 1
+        if self.left <= 0:
+            self.close()
+
+    def close(self):
+        if self.closed:
+            return
+        self.closed = True
+        executor = self.executor
+        processes = list((getattr(executor, "_processes", None) or {}).values())
+        manager = getattr(executor, "_executor_manager_thread", None)
+        given_up = [future.cancel() or future.done() for future in self.futures]
+        if not all(given_up):
+            for process in processes:  # a result no one will take: stop its worker
+                process.terminate()
+        executor.shutdown(wait=False, cancel_futures=True)  # the idle workers exit
+        deadline = time.monotonic() + EXIT_SECONDS
+        for process in processes:
+            process.join(max(0.0, deadline - time.monotonic()))
+            if process.is_alive():
+                process.kill()
+                process.join()
+        if manager is not None:
+            manager.join(EXIT_SECONDS)
 
 
 class _Later:
@@ -215,6 +281,9 @@ class _Later:
 
     def ready(self):
         return False
+
+    def release(self):
+        pass
 
 
 class _OnThread:
@@ -245,25 +314,48 @@ class _OnThread:
             raise self.error
         return self.out
 
+    def release(self):
+        pass  # a thread cannot be stopped; it ends with its call (daemon, never left over)
+
 
 class _InWorker:
+    """A call in a forked worker; its pool is collected when every call's result was taken
+    (result) or given up (release); a cancel or failure while waiting stops the pool."""
+
     def __init__(self, future, fn, args, kwargs, heartbeat):
         self.future, self.heartbeat = future, heartbeat
         self.fallback = (fn, args, kwargs)
+        self.taken = False
 
     def ready(self):
         return self.future.done()
 
+    def release(self):
+        if not self.taken:
+            self.taken = True
+            self.future.pool.done_with(self.future)
+
     def result(self):
         from concurrent.futures.process import BrokenProcessPool
 
-        while True:
-            try:
-                return self.future.result(timeout=HEARTBEAT)
-            except TimeoutError:  # concurrent.futures.TimeoutError is this from Python 3.11
-                if self.heartbeat is not None:
-                    self.heartbeat()
-            except BrokenProcessPool:
-                # The worker died (killed, out of memory): the call runs here instead.
-                fn, args, kwargs = self.fallback
-                return fn(*args, **kwargs)
+        if self.taken:
+            raise RuntimeError("a worker's result is taken once")
+        try:
+            while True:
+                try:
+                    out = self.future.result(timeout=HEARTBEAT)
+                    break
+                except TimeoutError:  # concurrent.futures.TimeoutError is this from 3.11 on
+                    if self.heartbeat is not None:
+                        self.heartbeat()
+                except BrokenProcessPool:
+                    # The worker died (killed, out of memory): the call runs here instead.
+                    self.release()
+                    fn, args, kwargs = self.fallback
+                    return fn(*args, **kwargs)
+        except BaseException:
+            self.future.pool.close()  # cancelled or failed: no other result is wanted
+            self.release()
+            raise
+        self.release()
+        return out

@@ -103,10 +103,14 @@ def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
     # protrusion, does not depend on it; mu itself then does not either.)
     first = first_base(cells.area, cells.centroid)
     exact = cores.start(geodesic_rows, matrix, [cells.seed[first]], size=m)
-    mu_cells, base, row = _sampled_mu(
-        cells.matrix, cells.area, cells.centroid, k,
-        None if progress is None else lambda f: progress(split + (1 - split) * f), first_row=True)
-    exact_row = exact.result()[0][cells.seed]
+    try:
+        mu_cells, base, row = _sampled_mu(
+            cells.matrix, cells.area, cells.centroid, k,
+            None if progress is None else lambda f: progress(split + (1 - split) * f),
+            first_row=True)
+        exact_row = exact.result()[0][cells.seed]
+    finally:
+        exact.release()  # its worker collected, also on cancel
     scale = float(cells.area @ exact_row) / max(float(cells.area @ row), 1e-300)
     return cells.interpolate(mu_cells, centroid,
                              tick=None if progress is None else lambda: progress(1.0)) * scale

@@ -364,3 +364,41 @@ def test_two_cores_in_the_operators_thread_give_the_one_core_labels(addon, monke
     np.testing.assert_array_equal(two.labels, one.labels)
     np.testing.assert_array_equal(two.protrusion, one.protrusion)
     np.testing.assert_array_equal(face_values(obj.data, PART), one.labels)
+
+
+def test_no_worker_process_is_left_after_a_two_core_decompose(addon, monkeypatch):
+    """Every worker forked from this Blender (from the operator's thread) is collected
+    before the job ends, also those whose results the clean-up gives up (every part spoilt
+    by an earlier one and its worker still busy, forced here): a worker left to itself
+    outlived Blender 4.3."""
+    import multiprocessing
+    import time
+
+    from processes import children
+
+    from pcaseg_addon.blender import run
+    from pcaseg_addon.core import boundary, cores, protrusion
+
+    if not cores.can_fork():
+        pytest.skip("worker processes need fork (Linux)")
+    monkeypatch.setattr(protrusion, "FINE_MAX_FACES", 1000)
+    monkeypatch.setattr(protrusion, "PATCH_CELLS", 300)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    obj = creature_object(n_limbs=4, seed=1)
+    before = set(children())
+    alone = boundary._clean_alone
+
+    def slow(args):
+        time.sleep(60)  # in the worker: the job does not wait for it
+        return alone(args)
+
+    for forced in (False, True):
+        if forced:
+            monkeypatch.setattr(boundary, "_clean_alone", slow)
+            monkeypatch.setattr(boundary, "_spoilt", lambda *args, **kwargs: True)
+        job = run.Job([obj], dict(cores=2, depth=2)).start()
+        job.wait()
+        assert not job.errors
+        job.finish()
+        assert multiprocessing.active_children() == []
+        assert set(children()) <= before

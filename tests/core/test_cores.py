@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from bench.creatures import make_creature
+from processes import children
 from pcaseg_addon import parameters
 from pcaseg_addon.core import Cancelled, cores, decompose, protrusion
 
@@ -178,3 +179,72 @@ def test_a_part_spoilt_by_an_earlier_one_is_known_before_its_worker_ends(monkeyp
     side_by_side = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal,
                                              cores=cores.Cores(2))
     assert np.array_equal(in_turn, side_by_side)
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_no_worker_is_left_after_a_decomposition(small_patch_graph, monkeypatch):
+    """Every worker is collected before decompose returns: after a plain run, after one
+    whose clean-up gives up a worker's result (a part spoilt by an earlier one) and after a
+    cancel while a worker runs. (A pool left to itself orphaned a Blender 4.3 worker.)"""
+    import multiprocessing
+
+    c = small_patch_graph
+    before = set(children())
+    decompose(c.vertices, c.faces, cores=2)
+    assert multiprocessing.active_children() == [] and set(children()) <= before
+    monkeypatch.setattr(cores._InWorker, "ready", lambda self: False)
+    decompose(c.vertices, c.faces, cores=2, depth=2)
+    assert multiprocessing.active_children() == [] and set(children()) <= before
+
+    seen = []
+
+    def progress(fraction, stage):
+        seen.append(stage)
+        return not (stage == "protrusion" and seen.count("protrusion") > 3)
+
+    with pytest.raises(Cancelled):
+        decompose(c.vertices, c.faces, cores=2, progress=progress)
+    assert multiprocessing.active_children() == [] and set(children()) <= before
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_a_given_up_worker_is_stopped_and_collected(monkeypatch):
+    """A result given up while its worker still runs: the worker is terminated when the
+    pool's other results are in, not left to finish on its own."""
+    import multiprocessing
+    import time
+
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    jobs = cores.Cores(2).each(time.sleep, [30.0, 0.0], size=1)
+    assert jobs[1].result() is None
+    t0 = time.monotonic()
+    cores.release(jobs)
+    assert time.monotonic() - t0 < 10  # terminated, not waited for (no timing: a bound)
+    assert multiprocessing.active_children() == []
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_the_clean_up_collects_the_workers_whose_results_it_gives_up(monkeypatch):
+    """Parts spoilt by earlier ones are cleaned in the caller at once; their workers, still
+    busy, are stopped and collected before clean_boundaries returns."""
+    import multiprocessing
+    import time
+
+    from pcaseg_addon.core import boundary
+
+    mesh, graph, centroid, normal, labels = _creature_for_cleanup()
+    in_turn = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    alone = boundary._clean_alone
+
+    def slow(args):
+        time.sleep(60)  # in the worker: the caller does not wait for it
+        return alone(args)
+
+    monkeypatch.setattr(boundary, "_clean_alone", slow)
+    monkeypatch.setattr(boundary, "_spoilt", lambda *args, **kwargs: True)
+    before = set(children())
+    side_by_side = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal,
+                                             cores=cores.Cores(2))
+    assert np.array_equal(in_turn, side_by_side)
+    assert multiprocessing.active_children() == [] and set(children()) <= before
