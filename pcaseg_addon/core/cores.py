@@ -121,8 +121,7 @@ def _run(call_id):
 
 class Cores:
     """`n` cores for one decomposition; `heartbeat()` is called every HEARTBEAT seconds
-    while waiting for a worker (it raises to cancel; the worker then finishes its call on
-    its own and exits)."""
+    while waiting for a worker (it raises to cancel; the worker is then stopped)."""
 
     def __init__(self, n=1, heartbeat=None):
         self.n = max(1, int(n))
