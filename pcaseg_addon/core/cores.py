@@ -335,6 +335,7 @@ class _InWorker:
             self.future.pool.done_with(self.future)
 
     def result(self):
+        from concurrent.futures import TimeoutError as Waiting  # the builtin from 3.11 on
         from concurrent.futures.process import BrokenProcessPool
 
         if self.taken:
@@ -344,7 +345,7 @@ class _InWorker:
                 try:
                     out = self.future.result(timeout=HEARTBEAT)
                     break
-                except TimeoutError:  # concurrent.futures.TimeoutError is this from 3.11 on
+                except Waiting:
                     if self.heartbeat is not None:
                         self.heartbeat()
                 except BrokenProcessPool:
