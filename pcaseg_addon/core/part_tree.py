@@ -12,7 +12,9 @@ depth is then refined once, and its children in turn:
   it has been since the border starts to widen by WIDENING; a *bend* (elbow, knee) is a
   corner of the centre line (of its Douglas-Peucker simplification, so that short upper
   arms and forearms are measured only along themselves) that turns by at least
-  BEND_DEGREES (a steady curl, a tentacle's, is none). Only rings that are one loop count
+  BEND_DEGREES, or whose straight pieces do where the corner is a kink (the pieces
+  straight, STRAIGHT_DEGREES, or the corner holding KINK_SHARE of the centre line's
+  turning; a steady curl, a tentacle's, is none). Only rings that are one loop count
   (not the fingers of a palm, not the two arms of a mug's handle). A straight tube
   LENGTH_RADII long up to its first narrowing is cut halfway first (a straight elbow or
   knee). The first joint from the border splits the node: the node keeps the part before
@@ -88,10 +90,12 @@ MIN_BEND_REACH = 1.0
 # lies on the fillet where the limb flares into the body, aslant where the limb leaves it
 # aslant (measured on the articulated creatures: rings up to 60% wider than the limb's,
 # their centres up to a radius off its axis, for up to 2 radii). The centre line's
-# corners are searched from the border itself when the border is a clean cross-section
-# (its ring within CROSS_SECTION_EXCESS of the thinnest over the next CROSS_SECTION_RADII:
-# a short upper arm's elbow 1.5-2 radii from the border is a corner then), else from a
-# radius from the border. (From the first ring within 10% of the thinnest ahead, wherever
+# corners are searched from the first ring within a radius of the border that is a clean
+# cross-section (within CROSS_SECTION_EXCESS of the thinnest over the next
+# CROSS_SECTION_RADII: a short upper arm's elbow 1.5-2 radii from the border is a corner
+# then), else from a radius from the border. (From the border or a radius in, nothing
+# between: creature 7's border ring was 14% wider, its ring 0.4 radii in 9%, and its elbow
+# 2 radii out had no room for a corner.) (From the first ring within 10% of the thinnest ahead, wherever
 # it is: a tapering Fourleg leg started 9.7 radii in and lost its bends, leaves 0.2263
 # against 0.2207 on PSB 382.) Alike, the rings within a radius of the border are no
 # wider side of a narrowing (between the fillet and the bulge on the outside of a bend,
@@ -116,6 +120,12 @@ BEND_LOCALITY = 0.4
 # against 0.0194; 4 -> Octopus 121 and 122 cut once more each (Octopus leaves 0.062 against
 # 0.059); 7 -> 13 of 30 too, more joints found (84 of 94 against 81) but Octopus cut more.
 STRAIGHT_DEGREES = 3.0
+# ... or where the corner holds KINK_SHARE of the whole centre line's turning (the angle
+# between its directions TANGENT_RADII before and after each ring, summed from the first
+# cross-section to a radius from the tip) within KINK_CLEARANCE radii of it: a limb turns
+# at its one to three joints, a tentacle all along.
+KINK_SHARE = 0.25
+TANGENT_RADII = 0.5
 # A tube at least this many radii long from its border to its first narrowing is cut
 # halfway first (straight elbows and knees).
 LENGTH_RADII = 8.0
@@ -1042,6 +1052,7 @@ def joint_candidates(profile, first=False, narrowing=NARROWING):
     t = (np.arange(n) + 0.5) * w
     length = n * w
     corners = _corners(c, p, r, w, t, length, bend_reach)
+    kink_share = _kink_share(c, p, r, w, t, length) if corners else None
     start = int(np.searchsorted(t, r[0]))
     found = []
     for i in range(1, n - 1):
@@ -1060,7 +1071,7 @@ def joint_candidates(profile, first=False, narrowing=NARROWING):
             turn = _turn(c, i, a)
             if turn >= BEND_DEGREES and _turn(c, i, max(1, a // 2)) >= BEND_LOCALITY * turn:
                 kind = "bend"
-            elif _straight_turn(c, r, w, i, a) >= BEND_DEGREES:
+            elif _straight_turn(c, r, w, i, a, kink_share(i)) >= BEND_DEGREES:
                 kind = "bend"
         if kind is None and i >= start:
             # The end of a neck: the limb is as thin as it ever was since the border up to
@@ -1093,13 +1104,23 @@ def _longest_run(flags):
 
 
 def _cross_section_start(perimeter, radius, width):
-    """0 when the node's border is a clean cross-section of it (its ring within
-    CROSS_SECTION_EXCESS of the thinnest over the next CROSS_SECTION_RADII), else the bin
-    a radius from the border (the fillet's rings are no cross-sections)."""
+    """The first bin within a radius of the node's border whose ring is a clean
+    cross-section of it (within CROSS_SECTION_EXCESS of the thinnest over the next
+    CROSS_SECTION_RADII), else the bin a radius from the border (the fillet's rings are no
+    cross-sections)."""
     ahead = max(1, int(round(CROSS_SECTION_RADII * radius[0] / width)))
-    if perimeter[0] <= (1.0 + CROSS_SECTION_EXCESS) * perimeter[:ahead + 1].min():
-        return 0
-    return min(len(perimeter) - 1, int(radius[0] / width))
+    last = min(len(perimeter) - 1, int(radius[0] / width))
+    for j in range(last):
+        if perimeter[j] <= (1.0 + CROSS_SECTION_EXCESS) * perimeter[j:j + ahead + 1].min():
+            return j
+    return last
+
+
+def _corner_span(perimeter, radius, width, t, length):
+    """(first, last) bin where the centre line's corners are sought: from its first
+    cross-section (_cross_section_start) to a radius from the tip."""
+    return (_cross_section_start(perimeter, radius, width),
+            int(np.searchsorted(t, length - radius[-1])) - 1)
 
 
 def _corners(centre, perimeter, radius, width, t, length, reach):
@@ -1109,8 +1130,7 @@ def _corners(centre, perimeter, radius, width, t, length, reach):
     neighbouring corners (at most `reach`), so the turn at an elbow is measured along
     the upper arm and the forearm only, however short they are."""
     n = len(centre)
-    lo = _cross_section_start(perimeter, radius, width)
-    hi = int(np.searchsorted(t, length - radius[-1])) - 1
+    lo, hi = _corner_span(perimeter, radius, width, t, length)
     if hi - lo < 2:
         return {}
     tolerance = CORNER_TOLERANCE * float(np.median(radius))
@@ -1173,15 +1193,39 @@ def _pieces(c, r, w, i, a):
     return axes, own
 
 
-def _straight_turn(c, r, w, i, a):
-    """Angle (degrees) between the straight pieces on each side of bin i, 0 unless both
-    are straight (their own turn under STRAIGHT_DEGREES): a kink between straight bones,
-    not a steady curl."""
+def _kink_share(centre, perimeter, radius, width, t, length):
+    """share(i): the part of the centre line's whole turning (between its first
+    cross-section and a radius from the tip, as _corners searches) that lies within
+    KINK_CLEARANCE radii of bin i. The turning is the angle between the centre line's
+    directions over TANGENT_RADII on each side, bin to bin."""
+    n = len(centre)
+    lo, hi = _corner_span(perimeter, radius, width, t, length)
+    h = max(1, int(round(TANGENT_RADII * float(np.median(radius)) / width)))
+    j = np.arange(n)
+    tangent = centre[np.minimum(j + h, n - 1)] - centre[np.maximum(j - h, 0)]
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1), 1e-300)[:, None]
+    turning = np.zeros(n)
+    turning[:-1] = np.degrees(np.arccos(np.clip((tangent[:-1] * tangent[1:]).sum(1), -1.0, 1.0)))
+    turning[:lo] = 0.0
+    turning[max(hi, 0):] = 0.0
+    total = float(turning.sum())
+
+    def share(i):
+        clear = max(1, int(round(KINK_CLEARANCE * radius[i] / width)))
+        return float(turning[max(0, i - clear):i + clear].sum()) / total if total > 0 else 0.0
+    return share
+
+
+def _straight_turn(c, r, w, i, a, share=0.0):
+    """Angle (degrees) between the straight pieces on each side of bin i, 0 unless the
+    bend is a kink between straight bones, not a steady curl: both pieces straight (their
+    own turn under STRAIGHT_DEGREES) or the corner holding KINK_SHARE of the centre
+    line's whole turning (`share`, from _kink_share)."""
     found = _pieces(c, r, w, i, a)
     if found is None:
         return 0.0
     ((_, u), (_, v)), own = found
-    if max(own) >= STRAIGHT_DEGREES:
+    if max(own) >= STRAIGHT_DEGREES and share < KINK_SHARE:
         return 0.0
     return float(np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))))
 
