@@ -11,7 +11,7 @@ Blender whose Python has no scipy yet.
 """
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 
 def machine_cores():

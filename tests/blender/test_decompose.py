@@ -344,19 +344,25 @@ def test_unwelded_triangle_soup_is_decomposed_like_the_welded_mesh(addon):
     assert set(np.unique(w).tolist()) <= {0.0, 1.0}  # a soup vertex lies on one face only
 
 
-def test_two_cores_in_the_operators_thread_give_the_one_core_labels(addon, monkeypatch):
-    """Worker processes forked from this Blender (its Python, whatever sys.executable is),
-    from the thread the modal operator runs the core on: the same labels as one core."""
-    from pcaseg_addon.blender import run
+def creature_on_workers(monkeypatch):
+    """A small creature that takes the paths a big mesh takes: the patch graph and its
+    workers (skips where there is no fork)."""
     from pcaseg_addon.core import cores, protrusion
 
     if not cores.can_fork():
         pytest.skip("worker processes need fork (Linux)")
-    # The paths a big mesh takes, on a small one: the patch graph and its workers.
     monkeypatch.setattr(protrusion, "FINE_MAX_FACES", 1000)
     monkeypatch.setattr(protrusion, "PATCH_CELLS", 300)
     monkeypatch.setattr(cores, "MIN_NODES", 0)
-    obj = creature_object(n_limbs=4, seed=1)
+    return creature_object(n_limbs=4, seed=1)
+
+
+def test_two_cores_in_the_operators_thread_give_the_one_core_labels(addon, monkeypatch):
+    """Worker processes forked from this Blender (its Python, whatever sys.executable is),
+    from the thread the modal operator runs the core on: the same labels as one core."""
+    from pcaseg_addon.blender import run
+
+    obj = creature_on_workers(monkeypatch)
     one = run.decompose_object(obj, cores=1)
     job = run.Job([obj], dict(cores=2)).start()
     job.wait()
@@ -379,14 +385,9 @@ def test_no_worker_process_is_left_after_a_two_core_decompose(addon, monkeypatch
     from processes import children
 
     from pcaseg_addon.blender import run
-    from pcaseg_addon.core import boundary, cores, protrusion
+    from pcaseg_addon.core import boundary
 
-    if not cores.can_fork():
-        pytest.skip("worker processes need fork (Linux)")
-    monkeypatch.setattr(protrusion, "FINE_MAX_FACES", 1000)
-    monkeypatch.setattr(protrusion, "PATCH_CELLS", 300)
-    monkeypatch.setattr(cores, "MIN_NODES", 0)
-    obj = creature_object(n_limbs=4, seed=1)
+    obj = creature_on_workers(monkeypatch)
     before = set(children())
     alone = boundary._clean_alone
 
