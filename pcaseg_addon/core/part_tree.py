@@ -95,8 +95,8 @@ MIN_BEND_REACH = 1.0
 # CROSS_SECTION_RADII: a short upper arm's elbow 1.5-2 radii from the border is a corner
 # then), else from a radius from the border. (From the border or a radius in, nothing
 # between: creature 7's border ring was 14% wider, its ring 0.4 radii in 9%, and its elbow
-# 2 radii out had no room for a corner.) (From the first ring within 10% of the thinnest ahead, wherever
-# it is: a tapering Fourleg leg started 9.7 radii in and lost its bends, leaves 0.2263
+# 2 radii out had no room for a corner.) (From the first ring within 10% of the thinnest
+# ahead, wherever it is: a tapering Fourleg leg started 9.7 radii in and lost its bends, leaves 0.2263
 # against 0.2207 on PSB 382.) Alike, the rings within a radius of the border are no
 # wider side of a narrowing (between the fillet and the bulge on the outside of a bend,
 # rings 15-25% thinner than both made false wrists on creatures 13, 14 and 23).
