@@ -442,10 +442,10 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig, tick=tracker.beat)
     tracker.beat()
     if whole and labels.max() > 0:
-        share = convex_share(area_orig, centroid_orig, normal_orig)
+        filled = convex_share(area_orig, centroid_orig, normal_orig)
         tracker.beat()
-        if share >= CONVEX_SHARE:
-            messages.append(f"The mesh is convex (it fills {min(share, 1.0):.0%} of its convex "
+        if filled >= CONVEX_SHARE:
+            messages.append(f"The mesh is convex (it fills {min(filled, 1.0):.0%} of its convex "
                             "hull): nothing protrudes, the whole mesh is the main body.")
             return np.zeros(m, np.int64), p, proj, ratio, axes
 

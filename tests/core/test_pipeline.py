@@ -177,6 +177,21 @@ def test_progress_moves_evenly_and_ends_at_one():
         assert steps.max() <= 0.15, (iterations, steps.max())
 
 
+def test_the_clean_up_fills_its_share_of_the_bar():
+    """The clean-up reports over the whole share expected_work gives it (the convex test's
+    result once overwrote the piece's share, and the clean-up filled half of it)."""
+    from pcaseg_addon.core.pipeline import expected_work
+
+    c = make_creature(4, seed=1, resolution=16)
+    seen = []
+    r = decompose(c.vertices, c.faces, progress=lambda f, stage: seen.append((f, stage)))
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    expected = expected_work(len(mesh.vertices), mesh.n_faces, r.parameters["iterations"],
+                             r.parameters["n_base"], True, r.parameters["depth"])["boundary"]
+    cleaning = [f for f, stage in seen if stage == "boundary"]
+    assert max(cleaning) - min(cleaning) == pytest.approx(expected, rel=0.05)
+
+
 def test_expected_work_follows_the_iterations_faces_and_patches():
     from pcaseg_addon.core.pipeline import expected_work
 
