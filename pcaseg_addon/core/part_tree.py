@@ -244,6 +244,24 @@ PALM_MIN_ARM_RADII = 1.0
 MISSED_FINGER_BEYOND = 1.0
 MISSED_FINGER_LENGTH = 2.0
 MISSED_FINGER_SHARE = 0.3
+# Digits: at least DIGIT_COUNT level-1 parts that pass the hands' tests (spacing, radii,
+# direction) but have no arm below them (a hand's five fingers on a PSB hand, whose palm
+# and wrist are the body) are a hand's fingers, and a finger bends at its knuckles without
+# being cut there (the bend rule is off inside a digit): of the PSB Hand's 49 human
+# segmentations 41 have the fingers whole, 3 cut them at every knuckle. Four alike parts
+# are a body's limbs as often (the PSB Humans' arms and legs, the Armadillos', a chair's
+# legs pass the hands' tests as four), never five (an ant's six legs and an octopus'
+# tentacles pass as digits, thinner than MIN_JOINT_SCALE: they are not cut anyway). The
+# grouped hands' fingers (kind finger) keep their bends: where level 1 made a finger's
+# part reach into the palm its bend is the palm's edge (as digits, creature 24 lost two
+# of its 15 leaves).
+DIGIT_COUNT = 5
+# A digit under DIGIT_SHORT of its hand's median digit area was cut short by level 1 (its
+# base left in the palm: PSB 183's thumb, 0.43 of the median, 35% of its human segment);
+# it is grown back to where its rings widen into the palm, as an arm is cut from the
+# body (_arm: cut where the rise starts). The other PSB hands' shortest digits (their
+# thumbs or little fingers) are 0.6-0.72 of their median.
+DIGIT_SHORT = 0.5
 
 
 @dataclass
@@ -377,7 +395,7 @@ class _Surface:
 
 
 def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, depth,
-               salient_parts, fingers=(), tick=None, cores=None):
+               salient_parts, fingers=(), digits=(), tick=None, cores=None):
     """The tree below the level-1 `labels` (0 = body), down to level `depth`.
 
     face_a/face_b: dual edges; edge_mid/edge_length: their shared mesh edge's midpoint and
@@ -385,8 +403,10 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     labels 0..k of the pipeline run on the faces idx (one connected piece) as a body.
     fingers: face masks of nodes already known below a level-1 part (group_hands): each
     hangs below the node of its part's chain it touches most (as deep as `depth` allows)
-    and is refined after that chain. tick() is called between the long steps (it may
-    raise to cancel); `cores` (a cores.Cores) runs the long Dijkstras in a worker.
+    and is refined after that chain. digits: face masks of level-1 parts that are a
+    hand's fingers (group_hands): they are not cut at their bends (knuckles). tick() is
+    called between the long steps (it may raise to cancel); `cores` (a cores.Cores) runs
+    the long Dijkstras in a worker.
     """
     tick = tick or no_tick
     surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area, tick, cores)
@@ -397,6 +417,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     kinds = ["body"] + ["part"] * k
     premade = []
     not_border = np.zeros(len(leaves), bool)  # the fingers' roots are no node's border
+    digit_parts = {int(leaves[mask][0]) for mask in digits if mask.any()}
     for mask in fingers:
         premade.append(len(parent))
         parent.append(int(leaves[mask][0]))
@@ -428,7 +449,8 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
                 # Armadillo 284 +0.0005).
                 blind = blind | ((leaves != 0) & (leaves != node))
             tick()
-            children = _refine(surface, leaves, node, salient_parts, blind)
+            children = _refine(surface, leaves, node, salient_parts, blind,
+                               bends=top not in digit_parts)
             tick()
             for mask, kind in children:
                 child = len(parent)
@@ -579,8 +601,10 @@ def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
 
 def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area, tick=None,
                 cores=None):
-    """Level-1 `labels` with each hand's fingers joined to the arm they sit on, and the
-    fingers' face masks (nodes below the arm, for build_tree's `fingers`).
+    """Level-1 `labels` with each hand's fingers joined to the arm they sit on, the
+    fingers' face masks (nodes below the arm, for build_tree's `fingers`) and the face
+    masks of the level-1 parts that are a hand's fingers with no arm found below them
+    (DIGIT_COUNT of them: build_tree's `digits`).
 
     Level 1 makes every finger of a hand a part of its own and leaves the arm in the body
     (the arm does not stick out of the body as far as the fingers stick out of it). At
@@ -593,7 +617,7 @@ def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area, t
     labels = np.asarray(labels, np.int64)
     k = int(labels.max()) if len(labels) else 0
     if k < HAND_MIN_FINGERS:
-        return labels, []
+        return labels, [], []
     surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area, tick, cores)
     tree_parent = np.zeros(k + 1, np.int64)
     tree_parent[0] = -1
@@ -615,7 +639,7 @@ def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area, t
     _, hand = csgraph.connected_components(sp.csr_matrix(near), directed=False)
     out = labels.copy()
     body = labels == 0
-    masks = []
+    masks, digits = [], []
     for h in range(int(hand.max()) + 1):
         members = np.flatnonzero(hand == h)
         if len(members) < HAND_MIN_FINGERS:
@@ -632,12 +656,33 @@ def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area, t
         arm = _arm(surface, labels, body, parts, centre[members], float(np.median(radius[members])))
         surface.tick()
         if arm is None:
+            if len(parts) >= DIGIT_COUNT:
+                digits += [labels == p for p in parts]
+                for p, stump in _short_digits(surface, labels, body, parts, centre[members],
+                                              radius[members]):
+                    out[stump] = p
+                    body &= ~stump
+                    digits[-len(parts) + list(parts).index(p)] |= stump
             continue
         k += 1
         masks += [labels == p for p in parts]
         out[arm | np.isin(labels, parts)] = k
         body &= ~arm
-    return out, masks
+    return out, masks, digits
+
+
+def _short_digits(surface, labels, body, parts, roots, radii):
+    """(part, mask of the body's faces that are its base) of each digit of `parts` cut
+    short by level 1 (under DIGIT_SHORT of the digits' median area: its base is in the
+    palm): the base reaches from its root to where its rings widen into the palm, as a
+    hand's arm does into the body (_arm)."""
+    area = np.array([surface.area[labels == p].sum() for p in parts])
+    out = []
+    for j in np.flatnonzero(area < DIGIT_SHORT * np.median(area)):
+        stump = _arm(surface, labels, body, parts[j:j + 1], roots[j:j + 1], float(radii[j]))
+        if stump is not None:
+            out.append((int(parts[j]), stump))
+    return out
 
 
 def _arm(surface, labels, body, parts, roots, finger_radius):
@@ -978,9 +1023,10 @@ def subtree_mask(leaves, parent, node):
 
 # --- refinement of one node ---------------------------------------------------------------
 
-def _refine(surface, leaves, node, salient_parts, not_border):
+def _refine(surface, leaves, node, salient_parts, not_border, bends=True):
     """Face masks of the children of `node` (possibly none). The faces of `not_border`
-    (fingers) make no border of the node where it touches them."""
+    (fingers) make no border of the node where it touches them; without `bends` (a
+    finger's knuckles) the node is not cut at a bend."""
     own = leaves == node
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
@@ -991,7 +1037,7 @@ def _refine(surface, leaves, node, salient_parts, not_border):
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
     surface.tick()
     if profile is not None and np.median(profile.radius) >= MIN_JOINT_SCALE * surface.scale:
-        split = _split_at_joint(surface, sub, idx, border[idx], profile)
+        split = _split_at_joint(surface, sub, idx, border[idx], profile, bends)
         surface.tick()
         if split is not None:
             child, kind = split
@@ -1080,9 +1126,9 @@ def _smooth(values, sigma):
     return np.convolve(padded, kernel, mode="valid")
 
 
-def joint_candidates(profile, first=False, narrowing=NARROWING):
+def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True):
     """(bin, kind) of every joint of a profile (or only the first), nearest the border
-    first; kind is 'narrowing' or 'bend'."""
+    first; kind is 'narrowing', 'bend' (only with `bends`) or 'widening'."""
     p, c, r, w = profile.perimeter, profile.centre, profile.radius, profile.width
     n = len(p)
     window = np.maximum(1, np.round(NARROWING_WINDOW * r / w)).astype(np.int64)
@@ -1090,7 +1136,7 @@ def joint_candidates(profile, first=False, narrowing=NARROWING):
     bend_reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
     t = (np.arange(n) + 0.5) * w
     length = n * w
-    corners = _corners(c, p, r, w, t, length, bend_reach)
+    corners = _corners(c, p, r, w, t, length, bend_reach) if bends else {}
     kink_share = _kink_share(c, p, r, w, t, length) if corners else None
     start = int(np.searchsorted(t, r[0]))
     found = []
@@ -1269,9 +1315,10 @@ def _straight_turn(c, r, w, i, a, share=0.0):
     return float(np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))))
 
 
-def _split_at_joint(surface, sub, idx, border, profile):
-    """Mask (over idx) of the node's part beyond its first joint, or None."""
-    found = joint_candidates(profile, first=True)
+def _split_at_joint(surface, sub, idx, border, profile, bends=True):
+    """Mask (over idx) of the node's part beyond its first joint (a bend only with
+    `bends`), or None."""
+    found = joint_candidates(profile, first=True, bends=bends)
     if not found:
         return None
     i, kind = found[0]

@@ -354,17 +354,31 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
     tracker.beat()
     length = graph.edge_length(vertices, tracker.beat)
     tracker.beat()
-    fingers = []
+    fingers, digits = [], []
     if depth >= 2:
-        labels, fingers = part_tree.group_hands(labels, graph.face_a, graph.face_b, mid,
-                                                length, centroid_orig, area_orig,
-                                                tracker.beat, cores)
+        before = labels
+        labels, fingers, digits = part_tree.group_hands(labels, graph.face_a, graph.face_b,
+                                                        mid, length, centroid_orig, area_orig,
+                                                        tracker.beat, cores)
         tracker.beat()
+        # A digit grown back into the palm was cut across the rings' centre line; its new
+        # border is cleaned as level 1's are (the plane's cut zigzags through the faces:
+        # PSB 183's thumb 1.27, the benchmark's 95th percentile over 1.15).
+        grown = [mask for mask in digits if (before[mask] == 0).any()]
+        if grown and params["boundary_cleanup"]:
+            cost, edge_length = boundary.edge_cut_costs(graph, vertices, centroid_orig,
+                                                        normal_orig, tick=tracker.beat)
+            labels = labels.copy()
+            for mask in grown:
+                part = int(labels[mask][0])
+                boundary.clean_part_border(labels, part, graph, cost, edge_length,
+                                           params["band_width"], tracker.beat)
+                mask[:] = labels == part
         labels = _number_by_area(labels, area_orig, centroid_orig, tracker.beat)
         tracker.beat()
     return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
                                 centroid_orig, area_orig, depth, salient_parts, fingers,
-                                tracker.beat, cores)
+                                digits, tracker.beat, cores)
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,

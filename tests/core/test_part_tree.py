@@ -445,3 +445,28 @@ def test_node_names_of_the_body_pieces():
     level = np.array([0, 1, 1, 2, 2, 3])
     assert part_tree.node_names(parent, level) == [
         "Body", "Part 1", "Part 2", "Part 1.1", "Body.1", "Body.1.1"]
+
+
+@pytest.mark.shared_data
+def test_a_hands_five_fingers_are_digits(shared_data):
+    # PSB 182 and 183 (hands: palm and wrist the body, no arm): the five fingers pass the
+    # hands' tests but have no arm below them, so they are digits. 182's thumb is not cut
+    # at its last knuckle (a bend: the tree's leaves were its level 1 and that one cut,
+    # RI 0.2369 against 0.2329 now). 183's thumb, cut short by level 1 (1,081 faces, 0.43
+    # of the fingers' median; its human segment 35% in it), grows back to where its rings
+    # widen into the palm, its border cleaned as level 1's (RI 0.1083 -> 0.0657). At depth 1
+    # both are the paper's parts.
+    from bench.evaluate import load_model
+    from bench.metrics import rand_index_error
+
+    v, f, truths = load_model(shared_data / "psb", 182)
+    r = decompose(v, f, depth=2)
+    assert len(np.unique(r.leaves)) == r.n_parts + 1 == 7
+    assert np.mean([rand_index_error(r.leaves, t) for t in truths]) <= 0.234
+    v, f, truths = load_model(shared_data / "psb", 183)
+    one, r = decompose(v, f, depth=1), decompose(v, f, depth=2)
+    assert one.n_parts == r.n_parts == 5
+    thumb = 1 + int(np.argmin(np.bincount(one.labels)[1:]))
+    assert np.sum(r.labels == r.labels[one.labels == thumb][0]) > 2 * np.sum(one.labels == thumb)
+    assert np.mean([rand_index_error(r.leaves, t) for t in truths]) <= 0.07
+    assert np.mean([rand_index_error(one.labels, t) for t in truths]) >= 0.105

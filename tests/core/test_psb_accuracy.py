@@ -64,10 +64,18 @@ TREE_DEPTH = 2
 # cut at their groove, 0.302/0.288 -> 0.090/0.078, Bearing 0.225 -> 0.119): 0.1426.
 # A level-1 part's border only where it meets the body, not another part (issue 12 part
 # A): 0.1450 and 0.1031 alone (Ant 81 0.052 -> 0.017, Bust 304, Bearing 344, Vase 362
-# better); with part C 0.1395 and 0.1032 (Bearing 0.096).
-MAX_LEAF_RI_ALL = 0.1400
-MAX_LEAF_RI_LIMBS = 0.1035
+# better); with part C 0.1395 and 0.1032 (Bearing 0.096). A hand's five fingers with no
+# arm are digits (session 8, part A): not cut at their knuckles (Hand 182's thumb, 0.2369
+# -> 0.2329) and one cut short by level 1 grown back into the palm (183's thumb, 0.1083
+# -> 0.0657, its border cleaned as level 1's): 0.1389 and 0.1019, Hand 0.1314.
+MAX_LEAF_RI_ALL = 0.1392
+MAX_LEAF_RI_LIMBS = 0.1022
 LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy", "Ant")
+# Hand's leaves below the paper's level 1, which is depth 1's (0.1421, guarded by the
+# level-1 bars above; at depth >= 2 group_hands rewrites level 1 where it grows a digit,
+# so the run's level-1 column is no yardstick for Hand).
+HAND_LEVEL_1_DEPTH_1 = 0.1421
+MAX_HAND_LEAVES = 0.1320
 MAX_LEAVES_WORSE = 0.01
 
 
@@ -100,6 +108,7 @@ def test_default_preset_on_the_benchmark(shared_data):
     not_better = {c: (round(rows[c][2]["RI"], 3), round(rows[c][0]["RI"], 3))
                   for c in LEAVES_BETTER if rows[c][2]["RI"] >= rows[c][0]["RI"]}
     assert not not_better, f"leaves not below level 1: {not_better}"
+    assert rows["Hand"][2]["RI"] <= MAX_HAND_LEAVES < HAND_LEVEL_1_DEPTH_1, rows["Hand"][2]
     much_worse = {c: (round(t["RI"], 3), round(s["RI"], 3)) for c, (s, _, t) in rows.items()
                   if t["RI"] > s["RI"] + MAX_LEAVES_WORSE}
     assert not much_worse, f"leaves worse than level 1 by more than {MAX_LEAVES_WORSE}: {much_worse}"
