@@ -38,7 +38,9 @@ depth is then refined once, and its children in turn:
   head and thorax), the same profile from one end of its longest geodesic path splits it
   at every narrowing (BODY_TUBE_RATIO, BODY_NARROWING, BODY_MIN_SHARE); the body keeps its
   largest piece, the others are level-2 nodes below it (BODY_PIECE_LEVEL: level 1 is the
-  paper's parts, `labels` unchanged), numbered after the level-1 parts.
+  paper's parts, `labels` unchanged), numbered after the level-1 parts. A piece that
+  carries two or more level-1 parts at its far end is an arm instead (ARM_CARRIED_SHARE):
+  a level-1 part with those parts as its fingers.
 
 Thresholds were set on the PSB development models (Hand 181-184, Human 1-4, Fourleg,
 Armadillo, Teddy, Ant, Octopus) and the articulated creatures of bench/articulated.py;
@@ -262,6 +264,15 @@ DIGIT_COUNT = 5
 # body (_arm: cut where the rise starts). The other PSB hands' shortest digits (their
 # thumbs or little fingers) are 0.6-0.72 of their median.
 DIGIT_SHORT = 0.5
+# A piece of the body beyond a waist that carries level-1 parts at its far end is an arm
+# whose hand level 1 did not group (creature 18: only its outer fingers found, four
+# spacings apart): at least HAND_MIN_FINGERS parts touch it, each meets the body only on
+# the piece (ARM_CARRIED_SHARE of its rim) beyond half its length from the waist. The
+# piece and the parts become one level-1 part, the parts its fingers (found 28 of 18's 28
+# joints, 21 before; leaves 35 of 34, 29 before). The PSB pieces carry none so: an ant's
+# thorax carries legs from 0.2-0.3 of its length (82, 83), 84's head an antenna at its
+# waist, a bearing's shaft one pin (341, 342): PSB unchanged.
+ARM_CARRIED_SHARE = 0.9
 
 
 @dataclass
@@ -395,7 +406,7 @@ class _Surface:
 
 
 def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, depth,
-               salient_parts, fingers=(), digits=(), tick=None, cores=None):
+               salient_parts, fingers=(), digits=(), pieces=None, tick=None, cores=None):
     """The tree below the level-1 `labels` (0 = body), down to level `depth`.
 
     face_a/face_b: dual edges; edge_mid/edge_length: their shared mesh edge's midpoint and
@@ -404,7 +415,8 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     fingers: face masks of nodes already known below a level-1 part (group_hands): each
     hangs below the node of its part's chain it touches most (as deep as `depth` allows)
     and is refined after that chain. digits: face masks of level-1 parts that are a
-    hand's fingers (group_hands): they are not cut at their bends (knuckles). tick() is
+    hand's fingers (group_hands): they are not cut at their bends (knuckles). pieces:
+    the body's pieces beyond its waists if known (arms_beyond_waists). tick() is
     called between the long steps (it may raise to cancel); `cores` (a cores.Cores) runs
     the long Dijkstras in a worker.
     """
@@ -468,7 +480,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     if depth >= 2:
         _split_palms(surface, leaves, parent, level, kinds, depth)
         tick()
-        for mask in _split_body(surface, leaves, labels):
+        for mask in _split_body(surface, leaves, labels) if pieces is None else pieces:
             tick()
             leaves[mask] = len(parent)
             kinds.append("waist")
@@ -669,6 +681,65 @@ def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area, t
         out[arm | np.isin(labels, parts)] = k
         body &= ~arm
     return out, masks, digits
+
+
+def arms_beyond_waists(labels, face_a, face_b, edge_mid, edge_length, centroid, area,
+                       tick=None, cores=None):
+    """(labels, finger masks, body pieces): each piece of the body beyond a waist that is
+    an arm (_carried) joined with the level-1 parts at its far end into one
+    level-1 part, those parts' face masks (build_tree's `fingers`), and the masks of the
+    other pieces (build_tree's `pieces`: the body's waists, measured once). Numbers may
+    have gaps afterwards."""
+    labels = np.asarray(labels, np.int64)
+    surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area, tick, cores)
+    pieces = _split_body(surface, labels, labels)
+    if not pieces or labels.max() < 1:
+        return labels, [], pieces
+    out, fingers, rest = labels.copy(), [], []
+    body_area = float(surface.area[labels == 0].sum())
+    k = int(labels.max())
+    for piece in pieces:
+        parts = _carried(surface, labels, piece)
+        if not parts or surface.area[piece].sum() > ARM_MAX_SHARE * body_area:
+            rest.append(piece)
+            continue
+        k += 1
+        fingers += [labels == p for p in parts]
+        out[piece | np.isin(labels, parts)] = k
+    return out, fingers, rest
+
+
+def _carried(surface, labels, piece):
+    """The level-1 parts that a piece of the body beyond a waist carries at its far end
+    when it is an arm whose hand was not grouped: at least HAND_MIN_FINGERS parts touch
+    it, each meets the body only there (ARM_CARRIED_SHARE of its rim) with its root
+    beyond half the piece's length from the waist. Else [] (an ant's thorax carries its
+    legs along it, a bearing's shaft one pin)."""
+    idx = np.flatnonzero(piece)
+    if len(idx) < MIN_NODE_FACES:
+        return []
+    edges, own, other = surface.contact(piece, labels > 0)
+    which = labels[other]
+    if len(np.unique(which)) < HAND_MIN_FINGERS:
+        return []
+    sub = surface.restrict(idx)
+    waist = surface.border(piece, labels > 0)[idx]
+    if not waist.any():
+        return []
+    d = surface.dijkstra(sub, directed=True, indices=np.flatnonzero(waist), min_only=True)
+    d = np.where(np.isfinite(d), d, 0.0)
+    length = float(d.max())
+    pos = np.full(len(labels), -1, np.int64)
+    pos[idx] = np.arange(len(idx))
+    ring = surface.edge_length[edges]
+    parts = [int(p) for p in np.unique(which)]
+    for p in parts:
+        mine = which == p
+        rim = float(surface.edge_length[surface.contact(labels == p, labels == 0)[0]].sum())
+        if rim <= 0 or ring[mine].sum() < ARM_CARRIED_SHARE * rim \
+                or np.average(d[pos[own[mine]]], weights=ring[mine]) < 0.5 * length:
+            return []
+    return parts
 
 
 def _short_digits(surface, labels, body, parts, roots, radii):

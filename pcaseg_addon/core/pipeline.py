@@ -354,7 +354,7 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
     tracker.beat()
     length = graph.edge_length(vertices, tracker.beat)
     tracker.beat()
-    fingers, digits = [], []
+    fingers, digits, pieces = [], [], None
     if depth >= 2:
         before = labels
         labels, fingers, digits = part_tree.group_hands(labels, graph.face_a, graph.face_b,
@@ -374,11 +374,16 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
                 boundary.clean_part_border(labels, part, graph, cost, edge_length,
                                            params["band_width"], tracker.beat)
                 mask[:] = labels == part
+        labels, carried, pieces = part_tree.arms_beyond_waists(
+            labels, graph.face_a, graph.face_b, mid, length, centroid_orig, area_orig,
+            tracker.beat, cores)
+        fingers += carried
+        tracker.beat()
         labels = _number_by_area(labels, area_orig, centroid_orig, tracker.beat)
         tracker.beat()
     return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
                                 centroid_orig, area_orig, depth, salient_parts, fingers,
-                                digits, tracker.beat, cores)
+                                digits, pieces, tracker.beat, cores)
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,

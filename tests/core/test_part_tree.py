@@ -40,9 +40,9 @@ def tube(radius, axis, around=24, cap=True):
     return vertices, np.array(faces)
 
 
-def tree_of_tube(radius, axis, depth=2, base_rows=2, around=24, stem=False):
+def tree_of_tube(radius, axis, depth=2, base_rows=2, around=24, stem=False, digit=False):
     """build_tree on a tube whose first `base_rows` rings of faces are the 'body' (with
-    `stem`, the level-1 part and the rest the body)."""
+    `stem`, the level-1 part and the rest the body; with `digit`, the part a digit)."""
     from pcaseg_addon.core.dual_graph import build_dual_graph
     from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
 
@@ -57,7 +57,8 @@ def tree_of_tube(radius, axis, depth=2, base_rows=2, around=24, stem=False):
     mid = 0.5 * (mesh.vertices[graph.vertex_a] + mesh.vertices[graph.vertex_b])
     length = np.linalg.norm(mesh.vertices[graph.vertex_a] - mesh.vertices[graph.vertex_b], axis=1)
     tree = part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length, centroid, area,
-                                depth, lambda idx: np.zeros(len(idx), np.int64))
+                                depth, lambda idx: np.zeros(len(idx), np.int64),
+                                digits=[labels == 1] if digit else ())
     return tree, centroid
 
 
@@ -147,6 +148,22 @@ def test_bent_tube_splits_at_the_bend():
     assert np.linalg.norm(joint.centre - [0, 0, 1.0]) < 0.08  # the bend at z = 1
     assert joint.normal @ [np.sin(np.radians(35)), 0, np.cos(np.radians(35))] > 0.9
     assert 0.07 < joint.radius < 0.13
+
+
+def test_a_digit_is_not_cut_at_its_bend():
+    # A finger bends at its knuckles without being cut there (group_hands' digits); a
+    # narrowing still cuts it. (A tube bent by 70 degrees round 1.2 radii narrows on the
+    # inside of the bend by more than NARROWING: a digit is cut there too.)
+    n = 90
+    axis = bent_axis(1.0, 0.8, 50, n)
+    tree, _ = tree_of_tube(np.full(n, 0.1), axis, depth=2)
+    assert [j.kind for j in tree.joints] == ["part", "bend"]
+    tree, _ = tree_of_tube(np.full(n, 0.1), axis, depth=2, digit=True)
+    assert len(tree.parent) == 2
+    z = np.linspace(0, 1.1, 60)
+    wrist = 0.12 - 0.05 * np.exp(-0.5 * ((z - 0.55) / 0.08) ** 2)
+    tree, _ = tree_of_tube(wrist, straight_axis(1.1, 60), depth=2, digit=True)
+    assert [j.kind for j in tree.joints] == ["part", "narrowing"]
 
 
 def test_narrowing_splits_a_straight_tube():
@@ -326,10 +343,10 @@ def test_articulated_creatures(index, max_ri, max_joint):
 # with its palm one node. A level-1 part's border is where it meets the body only: 29 of
 # 34 leaves against 24, leaf RI 0.074 (0.084), median joint-centre error 0.023 (0.070).
 # (18 has 7 level-1 parts for 5: one hand's fingers 1 and 5 are parts, four spacings apart,
-# not grouped; the others are left in the body beyond a waist.)
+# not grouped; the others are left in the body beyond a waist: since arms_beyond_waists
+# below.)
 @pytest.mark.parametrize("index, leaves, parts, max_ri, max_joint", [
-    (12, 15, 3, 0.02, 0.035), (24, 15, 3, 0.015, 0.04), (6, 30, 5, 0.021, 0.025),
-    (18, 29, 7, 0.075, 0.03)])
+    (12, 15, 3, 0.02, 0.035), (24, 15, 3, 0.015, 0.04), (6, 30, 5, 0.021, 0.025)])
 def test_hands_at_depth_4(index, leaves, parts, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
@@ -340,6 +357,28 @@ def test_hands_at_depth_4(index, leaves, parts, max_ri, max_joint):
     assert r.n_parts == parts
     assert rand_index_error(r.leaves, c.leaf_labels) <= max_ri
     assert np.median(joint_errors(c, r)) <= max_joint
+
+
+def test_an_arm_beyond_a_waist_carries_its_fingers():
+    # Creature 18 (see above): one hand's outer fingers are level-1 parts, not grouped
+    # (four spacings apart), and the body's waist cuts off the arm's forearm, palm and
+    # middle fingers. A piece beyond a waist carrying two or more level-1 parts at its far
+    # end, touching nothing else, is an arm (arms_beyond_waists): the piece and the parts
+    # one level-1 part, the parts its fingers, the palm and the three middle fingers found
+    # in it. Measured at depth 4: 6 level-1 parts (7 before; true 5), 35 leaves of 34 (29
+    # before), leaf RI 0.068 (0.073), level-1 RI 0.128 (0.182), joints found 28 of 28
+    # (21), median joint-centre error 0.010 (0.026).
+    from bench.articulated import articulated_creature, joint_errors
+    from bench.metrics import rand_index_error
+
+    c = articulated_creature(18)
+    r = decompose(c.vertices, c.faces, depth=4)
+    assert r.n_parts == 6 and len(np.unique(r.leaves)) == 35
+    assert rand_index_error(r.leaves, c.leaf_labels) <= 0.07
+    assert rand_index_error(r.labels, c.leaf_labels) <= 0.13
+    errors = joint_errors(c, r)
+    assert np.all(np.asarray(errors) < 1.0) and np.median(errors) <= 0.015
+    assert not any(j.kind == "waist" for j in r.joints)
 
 
 def test_fingers_of_a_hand_hang_below_their_arm():
@@ -457,7 +496,7 @@ def test_a_hands_five_fingers_are_digits(shared_data):
     # widen into the palm, its border cleaned as level 1's (RI 0.1083 -> 0.0657). At depth 1
     # both are the paper's parts.
     from bench.evaluate import load_model
-    from bench.metrics import rand_index_error
+    from bench.metrics import SegmentationEvaluator, rand_index_error
 
     v, f, truths = load_model(shared_data / "psb", 182)
     r = decompose(v, f, depth=2)
@@ -470,3 +509,5 @@ def test_a_hands_five_fingers_are_digits(shared_data):
     assert np.sum(r.labels == r.labels[one.labels == thumb][0]) > 2 * np.sum(one.labels == thumb)
     assert np.mean([rand_index_error(r.leaves, t) for t in truths]) <= 0.07
     assert np.mean([rand_index_error(one.labels, t) for t in truths]) >= 0.105
+    # Its new border cleaned (the rings' cut across the centre line measured 1.27).
+    assert SegmentationEvaluator(v, f).border_jaggedness(r.labels).max() <= 1.07
