@@ -416,7 +416,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     hangs below the node of its part's chain it touches most (as deep as `depth` allows)
     and is refined after that chain. digits: face masks of level-1 parts that are a
     hand's fingers (group_hands): they are not cut at their bends (knuckles). pieces:
-    the body's pieces beyond its waists if known (arms_beyond_waists). tick() is
+    the body's pieces beyond its waists if known (group_hands). tick() is
     called between the long steps (it may raise to cancel); `cores` (a cores.Cores) runs
     the long Dijkstras in a worker.
     """
@@ -614,9 +614,11 @@ def _hang_finger(surface, leaves, parent, level, finger, depth, fingers):
 def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area, tick=None,
                 cores=None):
     """Level-1 `labels` with each hand's fingers joined to the arm they sit on, the
-    fingers' face masks (nodes below the arm, for build_tree's `fingers`) and the face
+    fingers' face masks (nodes below the arm, for build_tree's `fingers`), the face
     masks of the level-1 parts that are a hand's fingers with no arm found below them
-    (DIGIT_COUNT of them: build_tree's `digits`).
+    (DIGIT_COUNT of them: build_tree's `digits`) and the body's pieces beyond its waists
+    (build_tree's `pieces`; None when not measured). A piece that carries level-1 parts
+    at its far end is an arm too (_arms_beyond_waists), those parts its fingers.
 
     Level 1 makes every finger of a hand a part of its own and leaves the arm in the body
     (the arm does not stick out of the body as far as the fingers stick out of it). At
@@ -629,7 +631,7 @@ def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area, t
     labels = np.asarray(labels, np.int64)
     k = int(labels.max()) if len(labels) else 0
     if k < HAND_MIN_FINGERS:
-        return labels, [], []
+        return labels, [], [], None
     surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area, tick, cores)
     tree_parent = np.zeros(k + 1, np.int64)
     tree_parent[0] = -1
@@ -680,18 +682,19 @@ def group_hands(labels, face_a, face_b, edge_mid, edge_length, centroid, area, t
         masks += [labels == p for p in parts]
         out[arm | np.isin(labels, parts)] = k
         body &= ~arm
-    return out, masks, digits
+    surface.tick()
+    out, carried, pieces = _arms_beyond_waists(surface, out)
+    # A digit an arm carries is a finger of that arm, no level-1 part.
+    digits = [d for d in digits if not any((d & c).any() for c in carried)]
+    return out, masks + carried, digits, pieces
 
 
-def arms_beyond_waists(labels, face_a, face_b, edge_mid, edge_length, centroid, area,
-                       tick=None, cores=None):
+def _arms_beyond_waists(surface, labels):
     """(labels, finger masks, body pieces): each piece of the body beyond a waist that is
-    an arm (_carried) joined with the level-1 parts at its far end into one
-    level-1 part, those parts' face masks (build_tree's `fingers`), and the masks of the
-    other pieces (build_tree's `pieces`: the body's waists, measured once). Numbers may
-    have gaps afterwards."""
-    labels = np.asarray(labels, np.int64)
-    surface = _Surface(face_a, face_b, edge_mid, edge_length, centroid, area, tick, cores)
+    an arm (_carried) joined with the level-1 parts at its far end into one level-1 part,
+    those parts' face masks (build_tree's `fingers`), and the masks of the other pieces
+    (build_tree's `pieces`: the body's waists, measured once). Numbers may have gaps
+    afterwards."""
     pieces = _split_body(surface, labels, labels)
     if not pieces or labels.max() < 1:
         return labels, [], pieces

@@ -357,15 +357,16 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
     fingers, digits, pieces = [], [], None
     if depth >= 2:
         before = labels
-        labels, fingers, digits = part_tree.group_hands(labels, graph.face_a, graph.face_b,
-                                                        mid, length, centroid_orig, area_orig,
-                                                        tracker.beat, cores)
+        labels, fingers, digits, pieces = part_tree.group_hands(
+            labels, graph.face_a, graph.face_b, mid, length, centroid_orig, area_orig,
+            tracker.beat, cores)
         tracker.beat()
         # A digit grown back into the palm was cut across the rings' centre line; its new
         # border is cleaned as level 1's are (the plane's cut zigzags through the faces:
         # PSB 183's thumb 1.27, the benchmark's 95th percentile over 1.15).
         grown = [mask for mask in digits if (before[mask] == 0).any()]
         if grown and params["boundary_cleanup"]:
+            pieces = None  # the body changes: its waists are measured again (build_tree)
             cost, edge_length = boundary.edge_cut_costs(graph, vertices, centroid_orig,
                                                         normal_orig, tick=tracker.beat)
             labels = labels.copy()
@@ -374,11 +375,6 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
                 boundary.clean_part_border(labels, part, graph, cost, edge_length,
                                            params["band_width"], tracker.beat)
                 mask[:] = labels == part
-        labels, carried, pieces = part_tree.arms_beyond_waists(
-            labels, graph.face_a, graph.face_b, mid, length, centroid_orig, area_orig,
-            tracker.beat, cores)
-        fingers += carried
-        tracker.beat()
         labels = _number_by_area(labels, area_orig, centroid_orig, tracker.beat)
         tracker.beat()
     return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,

@@ -343,8 +343,8 @@ def test_articulated_creatures(index, max_ri, max_joint):
 # with its palm one node. A level-1 part's border is where it meets the body only: 29 of
 # 34 leaves against 24, leaf RI 0.074 (0.084), median joint-centre error 0.023 (0.070).
 # (18 has 7 level-1 parts for 5: one hand's fingers 1 and 5 are parts, four spacings apart,
-# not grouped; the others are left in the body beyond a waist: since arms_beyond_waists
-# below.)
+# not grouped; the others are left in the body beyond a waist: since group_hands' arms
+# beyond waists, below.)
 @pytest.mark.parametrize("index, leaves, parts, max_ri, max_joint", [
     (12, 15, 3, 0.02, 0.035), (24, 15, 3, 0.015, 0.04), (6, 30, 5, 0.021, 0.025)])
 def test_hands_at_depth_4(index, leaves, parts, max_ri, max_joint):
@@ -363,7 +363,7 @@ def test_an_arm_beyond_a_waist_carries_its_fingers():
     # Creature 18 (see above): one hand's outer fingers are level-1 parts, not grouped
     # (four spacings apart), and the body's waist cuts off the arm's forearm, palm and
     # middle fingers. A piece beyond a waist carrying two or more level-1 parts at its far
-    # end, touching nothing else, is an arm (arms_beyond_waists): the piece and the parts
+    # end, touching nothing else, is an arm (group_hands, _arms_beyond_waists): the piece and the parts
     # one level-1 part, the parts its fingers, the palm and the three middle fingers found
     # in it. Measured at depth 4: 6 level-1 parts (7 before; true 5), 35 leaves of 34 (29
     # before), leaf RI 0.068 (0.073), level-1 RI 0.128 (0.182), joints found 28 of 28
