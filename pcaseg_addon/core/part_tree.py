@@ -152,6 +152,15 @@ MIN_NODE_FACES = 100
 # the PSB leaves score 0.164 against 0.166 (Ant 0.076 against 0.078, Glasses 0.103
 # against 0.154, Octopus 0.059 against 0.054: its tentacles' tips become sub-parts).
 MIN_JOINT_SCALE = 0.08
+# ... unless it is a stubby limb, down to SHORT_LIMB_SCALE of the mesh's size and at most
+# SHORT_LIMB_RADII of its radii long (from its border to its tip): a thin limb that long is
+# a whip (an insect's leg 16-21 radii, a tentacle 21-30, a horse's lower leg 15-18 on the
+# PSB), bending or narrowing along its length where nobody cuts it; a short one bends at
+# an elbow (the articulated creatures' small limbs: 0.079-0.080 of the mesh's size, 6-11
+# radii long). Measured on the 76 PSB models: no limb between the two scales at most 12
+# radii long has a joint candidate (the nearest: Armadillo 283's 0.075 and 12.3 radii).
+SHORT_LIMB_SCALE = 0.075
+SHORT_LIMB_RADII = 12.0
 # Salient sub-parts: at least this share of the node's area ...
 MIN_SUBPART_SHARE = 0.02
 # ... and a neck under this share of the node's widest ring: the tip of a plain tube is
@@ -990,7 +999,7 @@ def _refine(surface, leaves, node, salient_parts, not_border):
     surface.tick()
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
     surface.tick()
-    if profile is not None and np.median(profile.radius) >= MIN_JOINT_SCALE * surface.scale:
+    if profile is not None and _jointed(profile, surface.scale):
         split = _split_at_joint(surface, sub, idx, border[idx], profile)
         surface.tick()
         if split is not None:
@@ -999,6 +1008,16 @@ def _refine(surface, leaves, node, salient_parts, not_border):
             mask[idx[child]] = True
             return [(mask, kind)]
     return _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
+
+
+def _jointed(profile, scale):
+    """Whether the node is thick enough for a joint along its length to be salient
+    (MIN_JOINT_SCALE, or SHORT_LIMB_SCALE for a stubby limb)."""
+    radius = float(np.median(profile.radius))
+    if radius >= MIN_JOINT_SCALE * scale:
+        return True
+    length = len(profile.radius) * profile.width
+    return radius >= SHORT_LIMB_SCALE * scale and length <= SHORT_LIMB_RADII * radius
 
 
 @dataclass

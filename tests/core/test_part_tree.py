@@ -265,6 +265,35 @@ def test_a_kink_holds_the_limbs_turning_and_a_curl_spreads_it():
     assert part_tree._straight_turn(curl, r, width, i, a, share) == 0.0
 
 
+def test_a_thin_limb_is_jointed_only_when_stubby():
+    # Between SHORT_LIMB_SCALE and MIN_JOINT_SCALE of the mesh's size a limb is split along
+    # its length only when it is at most SHORT_LIMB_RADII of its radii long: the
+    # articulated creatures' small limbs (0.079-0.080, 6-11 radii) are, the PSB ants' legs
+    # (0.075-0.079, 16-21 radii) and the octopus' tentacles (21-30) are not.
+    from types import SimpleNamespace
+
+    def limb(radius, radii_long, bins=50):
+        return SimpleNamespace(radius=np.full(bins, radius), width=radii_long * radius / bins)
+
+    assert part_tree._jointed(limb(0.08, 30), 1.0)
+    assert part_tree._jointed(limb(0.079, 10.6), 1.0)
+    assert not part_tree._jointed(limb(0.078, 16), 1.0)
+    assert not part_tree._jointed(limb(0.07, 6), 1.0)
+
+
+# Creatures 2 and 10: a small limb each (0.079 of the mesh's size, 6.3 and 8.6 radii long)
+# bent 2.8 and 4.5 radii out, cut since SHORT_LIMB_SCALE (9 of 11 leaves; the stub limb
+# that level 1 leaves in the body is the rest): 10's joint error 0.055 against 0.095.
+@pytest.mark.parametrize("index, max_joint", [(2, 0.03), (10, 0.06)])
+def test_small_stubby_limbs_are_cut_at_their_elbow(index, max_joint):
+    from bench.articulated import articulated_creature, joint_errors
+
+    c = articulated_creature(index)
+    r = decompose(c.vertices, c.faces, depth=3)
+    assert len(np.unique(r.leaves)) == 9
+    assert np.median(joint_errors(c, r)) <= max_joint
+
+
 def test_chain_of_joints_follows_depth():
     n = 140
     axis = bent_axis(1.0, 1.4, 60, n)
@@ -294,12 +323,15 @@ def test_node_names():
 # line's turning): leaf RI 0.019 and 0.009 (level 1 0.039 and 0.016), joint error 0.038
 # and 0.022. Creature 7 (its fourth limb's border ring 14% wider than the limb, the next
 # clean ring 0.4 radii in, the elbow 2 radii out) since the corners start at the first
-# clean ring: leaf RI 0.015 (level 1 0.036), joint error 0.032.
+# clean ring: leaf RI 0.015 (level 1 0.036), joint error 0.032. Creature 22 (a small limb
+# 0.080 of the mesh's size, 10.6 radii long, bent 5.4 radii out) since SHORT_LIMB_SCALE:
+# leaf RI 0.017 (level 1 0.043), joint error 0.028.
 @pytest.mark.parametrize("index, max_ri, max_joint", [(4, 0.025, 0.05), (16, 0.015, 0.045),
                                                       (23, 0.03, 0.05), (25, 0.03, 0.07),
                                                       (27, 0.015, 0.03), (13, 0.02, 0.045),
                                                       (1, 0.03, 0.04), (26, 0.025, 0.045),
-                                                      (29, 0.015, 0.03), (7, 0.02, 0.04)])
+                                                      (29, 0.015, 0.03), (7, 0.02, 0.04),
+                                                      (22, 0.02, 0.035)])
 def test_articulated_creatures(index, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
@@ -326,9 +358,11 @@ def test_articulated_creatures(index, max_ri, max_joint):
 # with its palm one node. A level-1 part's border is where it meets the body only: 29 of
 # 34 leaves against 24, leaf RI 0.074 (0.084), median joint-centre error 0.023 (0.070).
 # (18 has 7 level-1 parts for 5: one hand's fingers 1 and 5 are parts, four spacings apart,
-# not grouped; the others are left in the body beyond a waist.)
+# not grouped; the others are left in the body beyond a waist.) 6 every leaf (31) since
+# SHORT_LIMB_SCALE: a last segment with its palm, 0.078 of the mesh's size and 6.7 radii
+# long, is cut where the palm widens (joint error 0.017).
 @pytest.mark.parametrize("index, leaves, parts, max_ri, max_joint", [
-    (12, 15, 3, 0.02, 0.035), (24, 15, 3, 0.015, 0.04), (6, 30, 5, 0.021, 0.025),
+    (12, 15, 3, 0.02, 0.035), (24, 15, 3, 0.015, 0.04), (6, 31, 5, 0.021, 0.02),
     (18, 29, 7, 0.075, 0.03)])
 def test_hands_at_depth_4(index, leaves, parts, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
