@@ -1278,14 +1278,29 @@ def _straight_turn(c, r, w, i, a, share=0.0):
     """Angle (degrees) between the straight pieces on each side of bin i, 0 unless the
     bend is a kink between straight bones, not a steady curl: both pieces straight (their
     own turn under STRAIGHT_DEGREES) or the corner holding KINK_SHARE of the centre
-    line's whole turning (`share`, from _kink_share)."""
+    line's whole turning (`share`, from _kink_share). At a kink the angle between the
+    pieces' halves next to the corner counts too: creature 19's forearm tapers and curves
+    back, its pieces 22 degrees apart, their near halves 26 (the PSB Octopus' corners
+    hold 0.04-0.20 of their tentacle's turning: no kinks)."""
     found = _pieces(c, r, w, i, a)
     if found is None:
         return 0.0
     ((_, u), (_, v)), own = found
     if max(own) >= STRAIGHT_DEGREES and share < KINK_SHARE:
         return 0.0
-    return float(np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))))
+    turn = float(np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))))
+    if share >= KINK_SHARE:
+        # A kink's forearm may taper and curve back beyond it: the turn is where it leaves
+        # the elbow, between the pieces' halves next to the corner.
+        n = len(c)
+        clear = max(1, int(round(KINK_CLEARANCE * r[i] / w)))
+        before = c[max(0, i - a):max(0, i - clear + 1)]
+        after = c[min(n, i + clear):min(n, i + a + 1)]
+        near = (before[-1] - before[len(before) // 2], after[len(after) // 2] - after[0])
+        norm = np.linalg.norm(near[0]) * np.linalg.norm(near[1])
+        if norm > 0:
+            turn = max(turn, float(np.degrees(np.arccos(np.clip(near[0] @ near[1] / norm, -1.0, 1.0)))))
+    return turn
 
 
 def _split_at_joint(surface, sub, idx, border, profile):

@@ -265,6 +265,24 @@ def test_a_kink_holds_the_limbs_turning_and_a_curl_spreads_it():
     assert part_tree._straight_turn(curl, r, width, i, a, share) == 0.0
 
 
+def test_a_kinks_forearm_turns_where_it_leaves_the_elbow():
+    # The rounded elbow of 30 degrees with its forearm curving back by 15 degrees 1.5-2.5
+    # radii beyond it (creature 19: a tapering, curving forearm, its halves 13 apart):
+    # the chords read 20 degrees and the pieces' axes 23, but the corner holds most of
+    # the turning (a kink) and the pieces' halves next to it turn by 25.
+    r, width, i, a = np.ones(100), 0.2, 50, 12
+    n, t = len(r), (np.arange(100) + 0.5) * width
+    elbow = _centre_line(lambda s: 30 * np.clip((s - 9.25) / 1.5, 0, 1)
+                         - 15 * np.clip((s - 11.5) / 1.0, 0, 1))
+    share = part_tree._kink_share(elbow, np.full(n, 2 * np.pi), r, width, t, n * width)(i)
+    assert share >= part_tree.KINK_SHARE
+    assert part_tree._turn(elbow, i, a) < part_tree.BEND_DEGREES
+    ((_, u), (_, v)), _ = part_tree._pieces(elbow, r, width, i, a)
+    assert np.degrees(np.arccos(u @ v)) < part_tree.BEND_DEGREES
+    assert part_tree._straight_turn(elbow, r, width, i, a, share) >= part_tree.BEND_DEGREES
+    assert part_tree._straight_turn(elbow, r, width, i, a) == 0.0
+
+
 def test_a_thin_limb_is_jointed_only_when_stubby():
     # Between SHORT_LIMB_SCALE and MIN_JOINT_SCALE of the mesh's size a limb is split along
     # its length only when it is at most SHORT_LIMB_RADII of its radii long: the
@@ -325,13 +343,16 @@ def test_node_names():
 # clean ring 0.4 radii in, the elbow 2 radii out) since the corners start at the first
 # clean ring: leaf RI 0.015 (level 1 0.036), joint error 0.032. Creature 22 (a small limb
 # 0.080 of the mesh's size, 10.6 radii long, bent 5.4 radii out) since SHORT_LIMB_SCALE:
-# leaf RI 0.017 (level 1 0.043), joint error 0.028.
+# leaf RI 0.017 (level 1 0.043), joint error 0.028. Creature 19 (an elbow 2.7 radii out
+# whose forearm tapers and curves back: chords 18 degrees, pieces 22, their halves next
+# to the corner 26, the corner holding 0.48 of the turning) since the kink's turn is
+# taken where the forearm leaves it: leaf RI 0.029 (level 1 0.046), joint error 0.025.
 @pytest.mark.parametrize("index, max_ri, max_joint", [(4, 0.025, 0.05), (16, 0.015, 0.045),
                                                       (23, 0.03, 0.05), (25, 0.03, 0.07),
                                                       (27, 0.015, 0.03), (13, 0.02, 0.045),
                                                       (1, 0.03, 0.04), (26, 0.025, 0.045),
                                                       (29, 0.015, 0.03), (7, 0.02, 0.04),
-                                                      (22, 0.02, 0.035)])
+                                                      (22, 0.02, 0.035), (19, 0.03, 0.03)])
 def test_articulated_creatures(index, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
