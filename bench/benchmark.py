@@ -357,13 +357,26 @@ def print_core(rows):
             print(f"{r['size']:>5} {n} core{'s' if n > 1 else ' '} {run['gap']:5.2f} s  {before}\n"
                   f"{'':>20}-> {after}")
     print()
-    print("Seconds per stage (all cores; prep: wall time outside the named stages)")
-    print(f"{'size':>5} {'faces':>9} " + " ".join(f"{short.get(s, s):>6}" for s in STAGES[:-1])
+    print("Seconds per stage, one core and all cores of the same run, and their ratio (the "
+          "stages that gain nothing from more cores: ratio near 1; prep: wall time outside "
+          "the named stages)")
+    print(f"{'size':>5} {'cores':>5} " + " ".join(f"{short.get(s, s):>6}" for s in STAGES[:-1])
           + f" {'total':>7}")
     for r in ok:
-        st = _modes(r)[1]["stages"]
-        print(f"{r['size']:>5} {r['faces']:>9,} " + " ".join(_fmt(st.get(s), 6) for s in STAGES[:-1])
-              + f" {_fmt(_modes(r)[1]['total'])}")
+        one, every, n = _modes(r)
+        for name, run in (("1", one), (str(n), every)):
+            st = run["stages"]
+            print(f"{r['size']:>5} {name:>5} " + " ".join(_fmt(st.get(s), 6) for s in STAGES[:-1])
+                  + f" {_fmt(run['total'])}")
+        print(f"{r['size']:>5} {'ratio':>5} "
+              + " ".join(_fmt(_ratio(one["stages"].get(s), every["stages"].get(s)), 6)
+                         for s in STAGES[:-1])
+              + f" {_fmt(_ratio(one['total'], every['total']))}")
+
+
+def _ratio(a, b):
+    """a / b, or None when either is missing or b is too small to divide by."""
+    return a / b if isinstance(a, (int, float)) and isinstance(b, (int, float)) and b > 0.005 else None
 
 
 def growth(rows, mode=1):
