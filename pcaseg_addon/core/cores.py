@@ -105,6 +105,28 @@ def by_slices(tick, n, fn):
     return out
 
 
+def flatnonzero(tick, mask, offset=0, lead=()):
+    """np.r_[lead, np.flatnonzero(mask) + offset] (int64), the mask looked at in slices of
+    SLICE_ROWS with tick() after each: counted first, then filled into one array. Without
+    a tick, one call."""
+    lead = np.asarray(lead, np.intp)
+    if tick is None or tick is no_tick or len(mask) <= SLICE_ROWS:
+        return np.r_[lead, np.flatnonzero(mask) + offset]
+    starts = range(0, len(mask), SLICE_ROWS)
+    counts = [np.count_nonzero(mask[at:at + SLICE_ROWS]) for at in starts]
+    tick()
+    out = np.empty(len(lead) + sum(counts), np.intp)
+    out[:len(lead)] = lead
+    filled = len(lead)
+    for at, count in zip(starts, counts):
+        hit = np.flatnonzero(mask[at:at + SLICE_ROWS])
+        hit += at + offset
+        out[filled:filled + count] = hit
+        filled += count
+        tick()
+    return out
+
+
 def quietly(tick, fn, *args, **kwargs):
     """fn(*args, **kwargs) on a thread while the caller calls tick() every HEARTBEAT
     seconds: for one long call that releases the GIL (a sort, building a sparse matrix,

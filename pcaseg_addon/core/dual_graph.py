@@ -6,7 +6,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, no_tick, quietly
+from .cores import by_slices, flatnonzero, no_tick, quietly
 
 # csgraph drops explicit zeros, which would silently disconnect faces at zero-length edges;
 # zero-length dual edges get this share of the longest one.
@@ -136,7 +136,7 @@ def face_edge_pairs(mesh, tick=None):
     tick()
     changes = by_slices(tick, max(n - 1, 0),
                         lambda rows: key_sorted[1:][rows] != key_sorted[:-1][rows])
-    group_start = np.flatnonzero(np.r_[True, changes])
+    group_start = flatnonzero(tick, changes, offset=1, lead=[0])
     del changes
     tick()
     group_size = np.diff(np.r_[group_start, len(key_sorted)])

@@ -42,13 +42,20 @@ def steepest_ascent_basins(face_a, face_b, rank, tick=None):
     """Basin of every face: follow the highest higher neighbour until a local maximum."""
     tick = tick or no_tick
     m = len(rank)
-    src = np.r_[face_a, face_b]
+    # The uphill steps over each dual edge both ways (a to b, then b to a), gathered
+    # without first joining every edge's two directions (0.2 s at 1M faces, no tick).
+    uphill_ab = by_slices(tick, len(face_a), lambda rows: rank[face_b[rows]] < rank[face_a[rows]])
+    uphill_ba = by_slices(tick, len(face_a), lambda rows: rank[face_a[rows]] < rank[face_b[rows]])
     tick()
-    dst = np.r_[face_b, face_a]
+    a_up, b_up = face_a[uphill_ab], face_b[uphill_ab]
     tick()
-    up = by_slices(tick, len(src),
-                   lambda rows: rank[dst[rows]] < rank[src[rows]])
-    src, dst = src[up], dst[up]
+    b_down, a_down = face_b[uphill_ba], face_a[uphill_ba]
+    del uphill_ab, uphill_ba
+    tick()
+    src = np.r_[a_up, b_down]
+    tick()
+    dst = np.r_[b_up, a_down]
+    del a_up, b_up, b_down, a_down
     tick()
     parent = np.arange(m)
     dst_rank = by_slices(tick, len(dst), lambda rows: rank[dst[rows]])

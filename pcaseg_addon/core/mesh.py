@@ -319,7 +319,12 @@ def unique_rows(points, tick=None):
         np.any(ordered[1:] != ordered[:-1], axis=1, out=new[1:])
     tick()
     inverse = np.empty(len(points), np.int64)
-    inverse[order] = np.cumsum(new) - 1
+    rank = np.cumsum(new)
+    rank -= 1
+    tick()
+    inverse[order] = rank
+    del rank
+    tick()
     return ordered[new], inverse
 
 

@@ -542,7 +542,10 @@ def _one_part_border(surface, labels, own):
     exactly one, else None: such a body is profiled from there like a limb."""
     labels = np.asarray(labels, np.int64)
     la, lb = surface.across(labels)
-    touching = np.unique(np.r_[lb[la == 0], la[lb == 0]])
+    # The labels across the body's border only (a sort of every body edge took 0.4 s at 1M).
+    body_a, body_b = la == 0, lb == 0
+    surface.tick()
+    touching = np.unique(np.r_[lb[body_a & ~body_b], la[body_b & ~body_a]])
     if len(touching[touching > 0]) != 1:
         return None
     border = surface.border(own)
