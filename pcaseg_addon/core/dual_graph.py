@@ -203,23 +203,34 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     tick = tick or no_tick
     if pairs is None:
         pairs = face_edge_pairs(mesh, tick)
+    graph = dual_topology(mesh, pairs, tick)
+    if graph is not None:
+        return weigh(graph, vertices, centroid, tick)
+    # Rare (faces sharing two edges): each pair's copies ordered by weight too.
+    fa, fb, va, vb = pairs[:4]
+    weight = by_slices(tick, len(fa), lambda rows: _centroid_to_centroid(
+        vertices, centroid, fa[rows], fb[rows], va[rows], vb[rows]))
+    graph = dual_topology(mesh, pairs, tick, weight)
+    return weigh(graph, vertices, centroid, tick, scale=float(np.max(weight)))
+
+
+def _centroid_to_centroid(vertices, centroid, fa, fb, va, vb):
+    mid = 0.5 * (vertices[va] + vertices[vb])
+    weight = np.linalg.norm(centroid[fa] - mid, axis=1)
+    weight += np.linalg.norm(mid - centroid[fb], axis=1)
+    return weight
+
+
+def dual_topology(mesh, pairs, tick=None, weight=None):
+    """The dual graph without its weights (`weight` and the matrix's values are filled in
+    by weigh()): every pair of neighbouring faces once, and the matrix's structure, its
+    entries numbered by their dual edge (number + 1). All of it depends on the faces
+    alone, so decompose() makes it while the vertices are being smoothed; its components,
+    the orientation of the normals and the clean-up's edge costs only need this. None
+    when two faces share two edges (unless `weight`, over the pairs: their copies are then
+    told apart by it and the shorter kept)."""
+    tick = tick or no_tick
     fa, fb, va, vb, consistent, n_boundary, n_nonmanifold = pairs
-    tick()
-
-    def centroid_to_centroid(rows):
-        mid = 0.5 * (vertices[va[rows]] + vertices[vb[rows]])
-        weight = np.linalg.norm(centroid[fa[rows]] - mid, axis=1)
-        weight += np.linalg.norm(mid - centroid[fb[rows]], axis=1)
-        return weight
-
-    weight = by_slices(tick, len(fa), centroid_to_centroid)
-    tick()
-    # Relative to the mesh's own scale, so that a tiny mesh keeps its geometry.
-    scale = float(np.max(weight)) if len(weight) else 0.0
-    least = MIN_EDGE_WEIGHT * scale if scale > 0 else MIN_EDGE_WEIGHT
-    tick()
-    weight = by_slices(tick, len(weight), lambda rows: np.maximum(weight[rows], least))
-    # Two faces sharing two edges would get their weights summed by scipy: keep the shorter.
     lo = by_slices(tick, len(fa), lambda rows: np.minimum(fa[rows], fb[rows]))
     hi = by_slices(tick, len(fa), lambda rows: np.maximum(fa[rows], fb[rows]))
     tick()
@@ -230,19 +241,48 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
     pair_key = pair[order]
     tick()
     if len(order) > 1 and np.any(pair_key[1:] == pair_key[:-1]):
-        # Rare (faces sharing two edges): order each pair's copies by weight too.
-        order = np.lexsort((weight, pair))
+        if weight is None:
+            return None
+        order = np.lexsort((np.maximum(weight, _least(weight)), pair))
         pair_key = pair[order]
     first = order[np.r_[True, pair_key[1:] != pair_key[:-1]]] if len(order) else order
+    del pair, pair_key, order
     tick()
 
     def pick(values):  # values[first], in slices with a tick between
         return by_slices(tick, len(first), lambda rows: values[first[rows]])
 
-    fa, fb, va, vb = pick(fa), pick(fb), pick(va), pick(vb)
-    weight, consistent = pick(weight), pick(consistent)
-    matrix = symmetric_matrix(pick(lo), pick(hi), weight, m, tick)
-    return DualGraph(fa, fb, va, vb, weight, matrix, n_nonmanifold, n_boundary, consistent)
+    fa, fb, va, vb, consistent = pick(fa), pick(fb), pick(va), pick(vb), pick(consistent)
+    number = np.arange(1, len(first) + 1, dtype=np.float64)
+    matrix = symmetric_matrix(pick(lo), pick(hi), number, m, tick)
+    return DualGraph(fa, fb, va, vb, None, matrix, n_nonmanifold, n_boundary, consistent)
+
+
+def _least(weight, scale=None):
+    """The least weight a dual edge gets: MIN_EDGE_WEIGHT of the longest (of `scale`)."""
+    scale = (float(np.max(weight)) if len(weight) else 0.0) if scale is None else scale
+    return MIN_EDGE_WEIGHT * scale if scale > 0 else MIN_EDGE_WEIGHT
+
+
+def weigh(graph, vertices, centroid, tick=None, scale=None):
+    """The dual_topology() graph with its weights, centroid -> shared-edge midpoint ->
+    centroid with these vertices and face centroids (at least MIN_EDGE_WEIGHT of the
+    longest, or of `scale`), in the matrix too: the same graph as built in one go."""
+    tick = tick or no_tick
+    fa, fb, va, vb = graph.face_a, graph.face_b, graph.vertex_a, graph.vertex_b
+    weight = by_slices(tick, len(fa), lambda rows: _centroid_to_centroid(
+        vertices, centroid, fa[rows], fb[rows], va[rows], vb[rows]))
+    tick()
+    least = _least(weight, scale)
+    tick()
+    weight = by_slices(tick, len(weight), lambda rows: np.maximum(weight[rows], least))
+    tick()
+    matrix = graph.matrix
+    number = matrix.data
+    matrix.data = by_slices(tick, len(number), lambda rows: weight[number[rows].astype(np.int64) - 1])
+    del number
+    graph.weight = weight
+    return graph
 
 
 def symmetric_matrix(lo, hi, weight, m, tick):

@@ -10,7 +10,8 @@ from scipy.spatial import ConvexHull, QhullError, cKDTree
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
 from .cores import Cores, by_slices, nearest_in_chunks, no_tick
-from .dual_graph import DualGraph, build_dual_graph, face_edge_pairs, orient_normals
+from .dual_graph import (DualGraph, build_dual_graph, dual_topology, face_edge_pairs,
+                         orient_normals, weigh)
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
 
@@ -185,13 +186,17 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     m_in = len(valid)
     cores = Cores(params["cores"], heartbeat=None if progress is None else tracker.beat)
 
-    smoothed, pairs, (area_orig, centroid_orig, normal_orig) = tracker.run(
-        "smoothing", _smooth_beside_topology, mesh, delta, iterations, tracker, cores)
+    smoothed, topology, (area_orig, centroid_orig, normal_orig), beside = tracker.run(
+        "smoothing", _smooth_beside_topology, mesh, delta, iterations, tracker, cores,
+        params["boundary_cleanup"])
     area, centroid, _ = face_geometry(mesh.with_vertices(smoothed), tracker.beat)
     tracker.beat()
-    graph = tracker.run("dual_graph", build_dual_graph, mesh, smoothed, centroid,
-                        tick=tracker.beat, pairs=pairs)
-    del pairs  # the graph keeps its own (deduplicated) copies
+    if isinstance(topology, DualGraph):
+        graph = tracker.run("dual_graph", weigh, topology, smoothed, centroid, tick=tracker.beat)
+    else:  # the face pairs (two faces share two edges: their copies go by weight)
+        graph = tracker.run("dual_graph", build_dual_graph, mesh, smoothed, centroid,
+                            tick=tracker.beat, pairs=topology)
+    del topology  # the graph itself, or the pairs it keeps its own (deduplicated) copies of
     if graph.n_nonmanifold_edges:
         messages.append(f"{graph.n_nonmanifold_edges} non-manifold edges: every pair of their "
                         "faces was treated as neighbours.")
@@ -199,7 +204,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
         messages.append(f"The surface is open ({graph.n_boundary_edges} boundary edges); "
                         "geodesics run along the surface as it is.")
     tracker.beat()
-    n_pieces, piece = graph.components()
+    n_pieces, piece = beside["pieces"] if "pieces" in beside else graph.components()
     tracker.beat()
 
     m = mesh.n_faces
@@ -224,7 +229,8 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
         tracker.beat()
         out = _decompose_piece(sub, own(area), own(centroid), own(area_orig),
                                own(centroid_orig), own(normal_orig), mesh.vertices, params,
-                               tracker, part_share, messages, cores)
+                               tracker, part_share, messages, cores,
+                               found=beside if len(idx) == m else {})
         sub_labels, p_sub, proj, ratio, axes = out
         part_mask = sub_labels > 0
         labels[idx[part_mask]] = sub_labels[part_mask] + next_label - 1
@@ -300,28 +306,49 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     )
 
 
-def _smooth_beside_topology(mesh, delta, iterations, tracker, cores):
-    """(smoothed vertices, face_edge_pairs, face_geometry) of the mesh. With cores to
-    spare the smoothing (sparse products, which release the GIL) runs on a thread while
-    the caller sorts the edges and computes the input's face geometry; the caller keeps
-    reporting the smoothing's progress meanwhile."""
+def _smooth_beside_topology(mesh, delta, iterations, tracker, cores, boundary_cleanup):
+    """(smoothed vertices, the dual graph's topology (dual_topology(), or the face pairs
+    when two faces share two edges), the input's face_geometry, what was found beside).
+    With cores to spare the smoothing (sparse products, which release the GIL) runs on a
+    thread while the caller works out everything that depends on the faces and the input
+    vertices alone: the dual graph's edges and structure, its components and, for one
+    piece (the common case), the outward normals and the clean-up's edge costs, which
+    would otherwise be on the way later (found: "pieces", "oriented", "costs"). The
+    caller keeps reporting the smoothing's progress meanwhile."""
     if cores.n < 2 or mesh.n_faces < BESIDE_FACES:
         smoothed = smooth_vertices(mesh, delta, iterations,
                                    progress=lambda f: tracker.report("smoothing", f))
         tracker.beat()
-        pairs = face_edge_pairs(mesh, tracker.beat)
-        tracker.beat()
-        return smoothed, pairs, face_geometry(mesh, tracker.beat)
+        return smoothed, _topology(mesh, tracker.beat), face_geometry(mesh, tracker.beat), {}
 
     def seen(fraction):  # on the thread: only noted, the caller reports it
         tracker.last = ("smoothing", fraction)
 
     job = cores.beside(smooth_vertices, mesh, delta, iterations, progress=seen)
-    pairs = face_edge_pairs(mesh, tracker.beat)
+    topology = _topology(mesh, tracker.beat)
+    area, centroid, normal = geometry = face_geometry(mesh, tracker.beat)
     tracker.beat()
-    geometry = face_geometry(mesh, tracker.beat)
-    tracker.beat()
-    return job.result(), pairs, geometry
+    found = {}
+    if isinstance(topology, DualGraph):
+        found["pieces"] = n_pieces, _ = topology.components()
+        tracker.beat()
+        if n_pieces == 1:
+            found["oriented"] = orient_normals(topology, normal, centroid, area,
+                                               tick=tracker.beat)
+            tracker.beat()
+            if boundary_cleanup:
+                found["costs"] = boundary.edge_cut_costs(topology, mesh.vertices, centroid,
+                                                         found["oriented"], tick=tracker.beat)
+                tracker.beat()
+    return job.result(), topology, geometry, found
+
+
+def _topology(mesh, tick):
+    """dual_topology() of the mesh, or its face pairs if two faces share two edges."""
+    pairs = face_edge_pairs(mesh, tick)
+    tick()
+    topology = dual_topology(mesh, pairs, tick)
+    return pairs if topology is None else topology
 
 
 def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centroid_orig,
@@ -368,10 +395,12 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,
-                     vertices, params, tracker, share, messages, cores, whole=True):
+                     vertices, params, tracker, share, messages, cores, whole=True, found=None):
     """Stages 3-7 on one connected piece; returns its labels (0..K) and features.
     `whole` is False for a node of the part tree, whose sub-parts keep the node's own
-    body whatever their size (keep_the_body is for a whole piece of the mesh)."""
+    body whatever their size (keep_the_body is for a whole piece of the mesh). `found`:
+    the piece's outward normals ("oriented") and edge costs ("costs") if already known."""
+    found = found or {}
     m = len(area)
     mu = tracker.run("protrusion", protrusion.protrusion_mu, graph.matrix, area, centroid,
                      params["n_base"], share=share,
@@ -439,7 +468,11 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     labels = tracker.run("boolean", boolean.split_body_and_parts, hoods, m, share=share,
                          tick=tracker.beat)
     # Both the clean-up's concavity test and the hollow test need outward normals.
-    normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig, tick=tracker.beat)
+    if found.get("oriented") is not None:
+        normal_orig = found["oriented"]
+    else:
+        normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig,
+                                     tick=tracker.beat)
     tracker.beat()
     if whole and labels.max() > 0:
         filled = convex_share(area_orig, centroid_orig, normal_orig)
@@ -449,7 +482,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
                             "hull): nothing protrudes, the whole mesh is the main body.")
             return np.zeros(m, np.int64), p, proj, ratio, axes
 
-    costs = []  # the clean-up's edge costs, once
+    costs = list(found.get("costs", ()))  # the clean-up's edge costs, once
 
     def finish(labels):
         """The clean-up, then the unattached parts and the hollows back to the body."""
