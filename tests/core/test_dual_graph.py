@@ -1,6 +1,7 @@
 """The dual graph: faces joined across shared edges, weights, orientation (core/dual_graph.py)."""
 
 import numpy as np
+import pytest
 
 from pcaseg_addon.core.dual_graph import build_dual_graph, orient_normals
 from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
@@ -72,6 +73,50 @@ def test_the_matrix_built_in_linear_passes_is_scipys_own():
         assert np.array_equal(got.indices, expected.indices)
         assert np.array_equal(got.data, expected.data)
         assert ticks
+
+
+@pytest.mark.parametrize("shared_twice", [False, True])
+def test_the_graph_built_topology_first_is_the_one_built_from_its_weights(shared_twice):
+    # decompose() makes the dual graph's edges and structure while the vertices are being
+    # smoothed (dual_topology) and weighs them after (weigh): the same arrays as the
+    # weights' own build (every pair once, the shorter of two copies; csr_matrix's matrix).
+    import scipy.sparse as sp
+
+    from pcaseg_addon.core.dual_graph import (MIN_EDGE_WEIGHT, build_dual_graph,
+                                              dual_topology, face_edge_pairs)
+    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
+
+    rng = np.random.default_rng(5)
+    vertices = rng.random((40, 3))
+    faces = [rng.choice(40, 3, replace=False) for _ in range(60)]
+    if shared_twice:  # a quad and its two triangles: faces that share two edges
+        faces += [[0, 1, 2, 3], [0, 1, 2], [2, 3, 0]]
+    mesh, _ = prepare_mesh(vertices, faces)
+    _, centroid, _ = face_geometry(mesh)
+    pairs = face_edge_pairs(mesh)
+    fa, fb, va, vb = pairs[:4]
+    mid = 0.5 * (mesh.vertices[va] + mesh.vertices[vb])
+    weight = (np.linalg.norm(centroid[fa] - mid, axis=1)
+              + np.linalg.norm(mid - centroid[fb], axis=1))
+    weight = np.maximum(weight, MIN_EDGE_WEIGHT * weight.max())
+    lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
+    order = np.lexsort((weight, lo * mesh.n_faces + hi))
+    key = (lo * mesh.n_faces + hi)[order]
+    first = order[np.r_[True, key[1:] != key[:-1]]]
+    assert (len(first) < len(fa)) == shared_twice
+    assert (dual_topology(mesh, pairs) is None) == shared_twice
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    m = mesh.n_faces
+    w = weight[first]
+    expected = sp.csr_matrix((np.r_[w, w], (np.r_[lo[first], hi[first]],
+                                            np.r_[hi[first], lo[first]])), shape=(m, m))
+    for got, want in ((graph.face_a, fa[first]), (graph.face_b, fb[first]),
+                      (graph.vertex_a, va[first]), (graph.vertex_b, vb[first]),
+                      (graph.weight, w), (graph.consistent, pairs[4][first]),
+                      (graph.matrix.indptr, expected.indptr),
+                      (graph.matrix.indices, expected.indices),
+                      (graph.matrix.data, expected.data)):
+        assert got.dtype == want.dtype and np.array_equal(got, want)
 
 
 def test_a_restricted_matrix_is_the_one_built_from_its_edges(monkeypatch):
