@@ -508,11 +508,11 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     while path[-1] != where[0]:
         path.append(int(pred[path[-1]]))
     path = np.array(path)
-    cut = np.zeros(len(fa), bool)
-    cut[ue[_edges_along(ea, eb, path[:-1], path[1:], nv)]] = True
     # The two labels' other borders stay closed; inside the band the old border opens.
-    la, lb = labels[fa], labels[fb]
-    cut |= (la != lb) & ~inner
+    cut = by_slices(tick, len(fa), lambda rows: (labels[fa[rows]] != labels[fb[rows]])
+                    & ~inner[rows])
+    tick()
+    cut[ue[_edges_along(ea, eb, path[:-1], path[1:], nv)]] = True
     tick()
     n_comp, comp = _components(graph.restricted(movable, blocked=cut, one_way=True, tick=tick),
                                tick)

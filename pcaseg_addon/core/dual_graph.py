@@ -74,7 +74,7 @@ class DualGraph:
             at = first + np.arange(len(first))
             keep[at[indices[at] == np.repeat(cols, count)]] = False
             tick()
-        return kept_entries(self.matrix, keep)
+        return kept_entries(self.matrix, keep, tick=tick)
 
     def _upper(self):
         """Which of the matrix's entries lie above its diagonal (kept: asked for often)."""
@@ -139,7 +139,14 @@ def face_edge_pairs(mesh, tick=None):
     group_start = flatnonzero(tick, changes, offset=1, lead=[0])
     del changes
     tick()
-    group_size = np.diff(np.r_[group_start, len(key_sorted)])
+    n_keys = len(key_sorted)
+
+    def sizes_of(rows):  # np.diff(np.r_[group_start, n_keys]), row-wise
+        here = group_start[rows]
+        after = group_start[rows.start + 1:rows.start + 1 + len(here)]
+        return np.r_[after, n_keys][:len(here)] - here
+
+    group_size = by_slices(tick, len(group_start), sizes_of)
     tick()
     n_boundary = int((group_size == 1).sum())
     n_nonmanifold = int((group_size > 2).sum())
@@ -186,13 +193,18 @@ def entries_within(matrix, mask, tick=None):
     return keep
 
 
-def kept_entries(matrix, keep, data=None):
+def kept_entries(matrix, keep, data=None, tick=None):
     """The CSR matrix of the entries where `keep` (a mask over the stored entries), with
-    their values or `data`: the rows' order stays, so no sort."""
+    their values or `data`: the rows' order stays, so no sort. `tick()` between the passes."""
+    tick = tick or no_tick
     kept = np.zeros(len(keep) + 1, matrix.indptr.dtype)
     np.cumsum(keep, out=kept[1:])
+    tick()
     values = matrix.data[keep] if data is None else data
-    out = sp.csr_matrix((values, matrix.indices[keep], kept[matrix.indptr]), shape=matrix.shape)
+    tick()
+    indices = matrix.indices[keep]
+    tick()
+    out = sp.csr_matrix((values, indices, kept[matrix.indptr]), shape=matrix.shape)
     out.has_sorted_indices = matrix.has_sorted_indices
     return out
 
@@ -321,14 +333,21 @@ def orient_normals(graph, normal, centroid, area, tick=None):
     tick()
     parent = np.where(parent < 0, np.arange(m), parent)
     # Whether the tree edge to the parent is inconsistent, by looking the edge up.
-    lo, hi = np.minimum(graph.face_a, graph.face_b), np.maximum(graph.face_a, graph.face_b)
-    key = lo * np.int64(m) + hi
+    fa, fb = graph.face_a, graph.face_b
+    key = by_slices(tick, len(fa), lambda rows: np.minimum(fa[rows], fb[rows]) * np.int64(m)
+                    + np.maximum(fa[rows], fb[rows]))
     tick()
-    order = None if np.all(key[1:] > key[:-1]) else np.argsort(key, kind="stable")
+    increasing = by_slices(tick, max(len(key) - 1, 0),
+                           lambda rows: key[1:][rows] > key[:-1][rows]).all()
+    order = None if increasing else np.argsort(key, kind="stable")
     sorted_key = key if order is None else key[order]
     tick()
-    child = np.flatnonzero(parent != np.arange(m))
-    wanted = np.minimum(child, parent[child]) * np.int64(m) + np.maximum(child, parent[child])
+    child = flatnonzero(tick, by_slices(tick, m, lambda rows: parent[rows] != np.arange(
+        rows.start, min(rows.stop, m))))
+    tick()
+    wanted = by_slices(tick, len(child), lambda rows: np.minimum(
+        child[rows], parent[child[rows]]) * np.int64(m) + np.maximum(child[rows],
+                                                                      parent[child[rows]]))
     tick()
     at = np.searchsorted(sorted_key, wanted)
     edge = at if order is None else order[at]
