@@ -242,28 +242,6 @@ def _voronoi(matrix_and_seed):
     return dist, source
 
 
-def _grid(args):
-    """Grid g of patch_graph (in a worker): its seed faces, every face's distance to the
-    nearest seed and that seed's cell (nodes numbered 0..), and per pair of neighbouring
-    cells the shortest path between their seeds that crosses from one into the other
-    (a, b, length); no distances or cells if some face is reached from no seed."""
-    matrix, coo, frame, side, g, area, centroid = args
-    m = len(area)
-    seed = _grid_seeds(frame, side, g, area, centroid)
-    dist, source = _voronoi((matrix, seed))
-    if np.any(source < 0):
-        return seed, None, None, (None, None, None)
-    node_of_seed = np.full(m, -1, np.int64)
-    node_of_seed[seed] = np.arange(len(seed))
-    cell = node_of_seed[source]
-    del source, node_of_seed
-    u, v = coo.row, coo.col
-    cu, cv = cell[u], cell[v]
-    cross = np.flatnonzero(cu < cv)
-    length = dist[u[cross]] + coo.data[cross] + dist[v[cross]]
-    return seed, dist, cell, _shortest_per_pair(cu[cross], cv[cross], length, len(seed))
-
-
 def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progress=None,
                 cores=None):
     """About n_cells connected cells of roughly equal area, and the graph between them.
@@ -298,32 +276,37 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     del centred
     side = np.sqrt(grids * total / max(n_cells, 1)) if total > 0 else 1.0
     coo = quietly(reports, matrix.tocoo)
+    u, v = coo.row, coo.col
+    seeds = []
+    for g in range(grids):
+        tick()
+        seeds.append(_grid_seeds(frame, side, g, area, centroid, reports))
     tick()
-    # Each grid's seeds, cells and paths between them in a worker: the grids side by side
-    # on `cores` (their nodes numbered from 0 there, one grid after the other here).
-    grid_list = [(matrix, coo, frame, side, g, area, centroid) for g in range(grids)]
-    found = (cores or Cores()).map(_grid, grid_list, size=m)
-    del grid_list, frame, coo
-    seeds, cells, dists, parts = [], [], [], []
+    # The grids' multi-source Dijkstras, side by side on `cores`.
+    voronoi = (cores or Cores()).map(_voronoi, [(matrix, seed) for seed in seeds], size=m)
+    cells, dists, parts = [], [], []
     offset = 0
-    for seed, dist, cell, (a, b, w) in found:
-        if dist is None:
+    for g, (seed, (dist, source)) in enumerate(zip(seeds, voronoi)):
+        if np.any(source < 0):
             return None  # a face no seed reaches: the graph is not connected
-        if offset:
-            tick()
-            unshifted = cell
-            cell = by_slices(tick, m, lambda rows: unshifted[rows] + offset)
-            del unshifted
-            a, b = a + offset, b + offset
-        seeds.append(seed)
+        node_of_seed = np.full(m, -1, np.int64)
+        node_of_seed[seed] = offset + np.arange(len(seed))
+        cell = node_of_seed[source]
+        tick()
+        cu = by_slices(tick, len(u), lambda rows: cell[u[rows]])
+        cv = by_slices(tick, len(v), lambda rows: cell[v[rows]])
+        cross = np.flatnonzero(cu < cv)
+        tick()
+        length = by_slices(tick, len(cross), lambda rows: dist[u[cross[rows]]]
+                           + coo.data[cross[rows]] + dist[v[cross[rows]]])
+        tick()
+        parts.append(_shortest_per_pair(cu[cross], cv[cross], length, offset + len(seed),
+                                         reports))
         cells.append(cell)
         dists.append(dist)
-        parts.append((a, b, w))
         offset += len(seed)
+        done[0] = (g + 1) / (grids + 1)
         tick()
-    del found
-    done[0] = grids / (grids + 1)
-    tick()
     c = offset
     edges = [(a, b) for a, b, _ in parts]
     for g in range(grids):
