@@ -4,7 +4,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cores import by_slices, no_tick
+from .cores import by_slices, flatnonzero, no_tick
 
 
 class MeshError(ValueError):
@@ -214,7 +214,9 @@ def canonical_rotation(corner_vertex, face_start, tick=None):
     sizes = np.diff(face_start)
     if not len(sizes):
         return corner_vertex
+    (tick or no_tick)()
     k = _uniform_size(face_start)
+    (tick or no_tick)()
     if k is not None:
         # All faces alike (triangles): a roll of each row, the same corners as below.
         rows = corner_vertex.reshape(-1, k)
@@ -311,12 +313,14 @@ def unique_rows(points, tick=None):
         from .cores import quietly
 
         order = quietly(tick, np.lexsort, points.T[::-1])
-    tick = tick or (lambda: None)
-    ordered = points[order]
+    tick = tick or no_tick
+    # The gathers in slices, with a tick between them (see cores.by_slices).
+    ordered = by_slices(tick, len(order), lambda at: points[order[at]])
     tick()
     new = np.ones(len(points), bool)
     if len(points) > 1:
-        np.any(ordered[1:] != ordered[:-1], axis=1, out=new[1:])
+        new[1:] = by_slices(tick, len(points) - 1,
+                            lambda at: np.any(ordered[1:][at] != ordered[:-1][at], axis=1))
     tick()
     inverse = np.empty(len(points), np.int64)
     rank = np.cumsum(new)
@@ -325,7 +329,8 @@ def unique_rows(points, tick=None):
     inverse[order] = rank
     del rank
     tick()
-    return ordered[new], inverse
+    first = flatnonzero(tick, new)
+    return by_slices(tick, len(first), lambda at: ordered[first[at]]), inverse
 
 
 def unique_edges(mesh):

@@ -3,7 +3,7 @@
 import numpy as np
 import scipy.sparse as sp
 
-from .cores import quietly
+from .cores import SLICE_ROWS, quietly
 from .dual_graph import symmetric_matrix
 from .mesh import unique_edges
 
@@ -18,7 +18,17 @@ def umbrella_operator(mesh, tick=None):
     n = len(mesh.vertices)
     w = symmetric_matrix(edges[:, 0], edges[:, 1], np.ones(len(edges)), n, tick)
     degree = np.diff(w.indptr)
-    w.data = np.repeat(1.0 / np.maximum(degree, 1), degree)
+    share = 1.0 / np.maximum(degree, 1)
+    if tick is None:
+        w.data = np.repeat(share, degree)
+        return w
+    # Row by row, in blocks of rows with a tick between (6M entries at 2M faces).
+    tick()
+    for at in range(0, n, SLICE_ROWS):
+        rows = slice(at, at + SLICE_ROWS)
+        w.data[w.indptr[at]:w.indptr[min(at + SLICE_ROWS, n)]] = np.repeat(share[rows],
+                                                                             degree[rows])
+        tick()
     return w
 
 

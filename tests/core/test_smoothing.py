@@ -1,6 +1,7 @@
 """Umbrella-operator smoothing (core/smoothing.py, paper Eq. 1-2) on small meshes."""
 
 import numpy as np
+import pytest
 
 from pcaseg_addon.core.mesh import prepare_mesh
 from pcaseg_addon.core.smoothing import smooth_vertices, umbrella_operator
@@ -57,9 +58,13 @@ def test_progress_is_reported_after_every_iteration():
     assert seen[before:] == [(i + 1) / 45 for i in range(45)]
 
 
-def test_the_umbrella_operator_is_csr_matrix_s_own():
-    # Built in linear passes from the sorted edges: the arrays of the obvious build.
+@pytest.mark.parametrize("ticking", [False, True])
+def test_the_umbrella_operator_is_csr_matrix_s_own(ticking, monkeypatch):
+    # Built in linear passes from the sorted edges: the arrays of the obvious build (with
+    # a tick: its shares filled in blocks of rows, here small ones).
     import scipy.sparse as sp
+
+    from pcaseg_addon.core import cores, smoothing
 
     from bench.creatures import make_creature
     from pcaseg_addon.core.mesh import unique_edges
@@ -71,7 +76,12 @@ def test_the_umbrella_operator_is_csr_matrix_s_own():
     rows, cols = np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]]
     degree = np.bincount(rows, minlength=n).astype(np.float64)
     expected = sp.csr_matrix((1.0 / degree[rows], (rows, cols)), shape=(n, n))
-    got = umbrella_operator(mesh)
+    ticks = []
+    if ticking:
+        monkeypatch.setattr(cores, "SLICE_ROWS", 37)
+        monkeypatch.setattr(smoothing, "SLICE_ROWS", 37)
+    got = umbrella_operator(mesh, (lambda: ticks.append(1)) if ticking else None)
+    assert len(ticks) > n // 37 if ticking else not ticks
     assert got.indices.dtype == expected.indices.dtype
     assert np.array_equal(got.indptr, expected.indptr)
     assert np.array_equal(got.indices, expected.indices)

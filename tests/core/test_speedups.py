@@ -14,14 +14,19 @@ from pcaseg_addon.core.mesh import face_geometry, prepare_mesh, unique_edges, un
 from bench.metrics import rand_index_error
 
 
-def test_unique_rows_is_np_unique_axis_0():
+@pytest.mark.parametrize("ticking", [False, True])
+def test_unique_rows_is_np_unique_axis_0(ticking, monkeypatch):
+    from pcaseg_addon.core import cores
+
+    if ticking:  # its gathers in slices, here small ones
+        monkeypatch.setattr(cores, "SLICE_ROWS", 17)
     rng = np.random.default_rng(0)
     for trial in range(50):
         n = int(rng.integers(1, 300))
         x = rng.integers(-3, 3, (n, 3)).astype(float) * rng.choice([1.0, 0.5, -1.0])
         x[rng.random(n) < 0.2, 1] = -0.0  # -0.0 and 0.0 are one position
         expected, inverse = np.unique(x, axis=0, return_inverse=True)
-        got, got_inverse = unique_rows(x)
+        got, got_inverse = unique_rows(x, (lambda: None) if ticking else None)
         assert np.array_equal(got, expected)
         assert np.array_equal(got_inverse, np.asarray(inverse).ravel())
 
