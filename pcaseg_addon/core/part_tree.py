@@ -941,7 +941,7 @@ def _palm(surface, leaves, node, fingers):
                         arm_radius)
     if palm is None:
         return None
-    palm = _tidy(sub, palm, border)
+    palm = _tidy(sub, palm, border, surface.tick)
     if palm is None:
         return None
     out = np.zeros(len(leaves), bool)
@@ -1354,10 +1354,12 @@ def _tidy(sub, child, border, tick=None):
     keep = comp == int(np.argmax(sizes))
     keep &= child
     rest = ~keep
+    (tick or no_tick)()
     comp = _components(sub, rest, tick)
     anchored = np.zeros(int(comp.max()) + 1, bool)
     anchored[comp[rest & border]] = True
     keep |= rest & ~anchored[comp]
+    (tick or no_tick)()
     if keep.all() or keep.sum() < 3 or not (~keep & border).any():
         return None
     return keep
@@ -1371,7 +1373,7 @@ def _components(sub, mask, tick=None, cores=None):
     tick = tick or no_tick
     keep = entries_within(sub, mask, tick)
     tick()
-    g = kept_entries(sub, keep, data=np.ones(np.count_nonzero(keep)))
+    g = kept_entries(sub, keep, data=np.ones(np.count_nonzero(keep)), tick=tick)
     del keep
     tick()
     if cores is not None:
