@@ -4,14 +4,13 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
-from .cores import Cores, by_slices, nearest_in_chunks, no_tick
+from .cores import Cores, by_slices, flatnonzero, nearest_in_chunks, no_tick
 from .dual_graph import (DualGraph, build_dual_graph, dual_topology, face_edge_pairs,
-                         orient_normals, weigh)
+                         orient_normals, symmetric_matrix, weigh)
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
 from .smoothing import smooth_vertices
 
@@ -204,7 +203,9 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
         messages.append(f"The surface is open ({graph.n_boundary_edges} boundary edges); "
                         "geodesics run along the surface as it is.")
     tracker.beat()
-    n_pieces, piece = beside["pieces"] if "pieces" in beside else graph.components()
+    # (A search that holds the GIL: in a worker when someone listens, 0.2-0.9 s at 2M.)
+    n_pieces, piece = (beside["pieces"] if "pieces" in beside else
+                       cores.start(graph.components, size=graph.matrix.shape[0]).result())
     tracker.beat()
 
     m = mesh.n_faces
@@ -222,7 +223,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     for rank, pc in enumerate(significant.tolist()):
         idx = np.flatnonzero(piece == pc)
         tracker.beat()
-        sub = _subgraph(graph, idx, m)
+        sub = _subgraph(graph, idx, m, tracker.beat)
         # One piece (the common case): the arrays themselves, not copies (88 MB at 1M faces).
         own = (lambda a: a) if len(idx) == m else (lambda a: a[idx])
         part_share = own(area_orig).sum() / share
@@ -369,7 +370,7 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
 
     def salient_parts(idx):
         visited[0] = min(visited[0] + 1, expected_nodes - 1)
-        sub = _subgraph(graph, idx, m)
+        sub = _subgraph(graph, idx, m, tracker.beat)
         out = _decompose_piece(sub, area[idx], centroid[idx], area_orig[idx],
                                centroid_orig[idx], normal_orig[idx], vertices, sub_params,
                                inner, 0.0, [], cores, whole=False)
@@ -637,19 +638,31 @@ def drop_unattached_parts(labels, graph, vertices, area, max_ratio):
     return labels
 
 
-def _subgraph(graph, idx, m):
-    """The dual graph of the faces idx, renumbered 0..len(idx)-1."""
+def _subgraph(graph, idx, m, tick=None):
+    """The dual graph of the faces idx (sorted), renumbered 0..len(idx)-1; `tick()` between
+    the passes (the gathers in slices, the matrix by symmetric_matrix: the renumbering keeps
+    the edges' order, so the arrays csr_matrix builds from them, without its sort)."""
     if len(idx) == m:
         return graph
+    tick = tick or no_tick
     new = np.full(m, -1, np.int64)
     new[idx] = np.arange(len(idx))
-    keep = (new[graph.face_a] >= 0) & (new[graph.face_b] >= 0)
-    fa, fb = new[graph.face_a[keep]], new[graph.face_b[keep]]
-    w = graph.weight[keep]
-    k = len(idx)
-    matrix = sp.csr_matrix((np.r_[w, w], (np.r_[fa, fb], np.r_[fb, fa])), shape=(k, k))
-    return DualGraph(fa, fb, graph.vertex_a[keep], graph.vertex_b[keep], w, matrix,
-                     graph.n_nonmanifold_edges, graph.n_boundary_edges, graph.consistent[keep])
+    tick()
+    new_a = by_slices(tick, len(graph.face_a), lambda rows: new[graph.face_a[rows]])
+    new_b = by_slices(tick, len(graph.face_b), lambda rows: new[graph.face_b[rows]])
+    keep = flatnonzero(tick, by_slices(tick, len(new_a),
+                                       lambda rows: (new_a[rows] >= 0) & (new_b[rows] >= 0)))
+
+    def pick(values):  # values[keep], in slices
+        return by_slices(tick, len(keep), lambda rows: values[keep[rows]])
+
+    fa, fb, w = pick(new_a), pick(new_b), pick(graph.weight)
+    del new_a, new_b
+    lo = by_slices(tick, len(fa), lambda rows: np.minimum(fa[rows], fb[rows]))
+    hi = by_slices(tick, len(fa), lambda rows: np.maximum(fa[rows], fb[rows]))
+    matrix = symmetric_matrix(lo, hi, w, len(idx), tick)
+    return DualGraph(fa, fb, pick(graph.vertex_a), pick(graph.vertex_b), w, matrix,
+                     graph.n_nonmanifold_edges, graph.n_boundary_edges, pick(graph.consistent))
 
 
 def _compact(labels):

@@ -244,3 +244,36 @@ def test_a_seam_left_between_two_regions_is_no_body():
     # it swaps with the trunk.
     p = np.array([0.2, 0.2, 0.2, 0.2, 0.2, 0.5, 0.7, 0.7, 0.7, 0.7])
     assert keep_the_body(labels, area, p).tolist() == [0] * 5 + [1] + [2] * 4
+
+
+@pytest.mark.parametrize("ticking", [False, True])
+def test_a_piece_s_subgraph_is_the_one_built_from_its_edges(ticking, monkeypatch):
+    # _subgraph renumbers a piece's faces and builds its matrix in linear passes (the
+    # edges keep their order): the arrays csr_matrix builds from the kept dual edges.
+    import scipy.sparse as sp
+
+    from pcaseg_addon.core import cores, pipeline
+
+    if ticking:  # its gathers in slices, here small ones
+        monkeypatch.setattr(cores, "SLICE_ROWS", 101)
+    c = make_creature(n_limbs=3, seed=2, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    _, centroid, _ = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    m = mesh.n_faces
+    idx = np.flatnonzero(centroid[:, 0] > np.median(centroid[:, 0]))
+    ticks = []
+    got = pipeline._subgraph(graph, idx, m, (lambda: ticks.append(1)) if ticking else None)
+    new = np.full(m, -1)
+    new[idx] = np.arange(len(idx))
+    keep = (new[graph.face_a] >= 0) & (new[graph.face_b] >= 0)
+    fa, fb, w = new[graph.face_a[keep]], new[graph.face_b[keep]], graph.weight[keep]
+    k = len(idx)
+    expected = sp.csr_matrix((np.r_[w, w], (np.r_[fa, fb], np.r_[fb, fa])), shape=(k, k))
+    assert bool(ticks) == ticking
+    for a, b in ((got.face_a, fa), (got.face_b, fb), (got.weight, w),
+                 (got.vertex_a, graph.vertex_a[keep]), (got.vertex_b, graph.vertex_b[keep]),
+                 (got.consistent, graph.consistent[keep]),
+                 (got.matrix.indptr, expected.indptr), (got.matrix.indices, expected.indices),
+                 (got.matrix.data, expected.data)):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
