@@ -225,7 +225,8 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
         tracker.beat()
         sub = _subgraph(graph, idx, m, tracker.beat)
         # One piece (the common case): the arrays themselves, not copies (88 MB at 1M faces).
-        own = (lambda a: a) if len(idx) == m else (lambda a: a[idx])
+        own = (lambda a: a) if len(idx) == m else (
+            lambda a: by_slices(tracker.beat, len(idx), lambda rows: a[idx[rows]]))
         part_share = own(area_orig).sum() / share
         tracker.beat()
         out = _decompose_piece(sub, own(area), own(centroid), own(area_orig),
