@@ -48,4 +48,5 @@ def test_the_canonical_rotation_in_chunks_is_the_same(monkeypatch):
     monkeypatch.setattr(mesh_module, "ROTATION_CHUNK", 4)
     ticks = []
     chunked = mesh_module.canonical_rotation(corners, start, lambda: ticks.append(1))
-    assert np.array_equal(whole, chunked) and len(ticks) == 3
+    # One tick each side of the faces' size check, then one per chunk of 4 of the 11 faces.
+    assert np.array_equal(whole, chunked) and len(ticks) == 2 + 3
