@@ -585,7 +585,10 @@ def _one_part_border(surface, labels, own):
     exactly one, else None: such a body is profiled from there like a limb."""
     labels = np.asarray(labels, np.int64)
     la, lb = surface.across(labels)
-    touching = np.unique(np.r_[lb[la == 0], la[lb == 0]])
+    # The labels across the body's border only (a sort of every body edge took 0.4 s at 1M).
+    body_a, body_b = la == 0, lb == 0
+    surface.tick()
+    touching = np.unique(np.r_[lb[body_a & ~body_b], la[body_b & ~body_a]])
     if len(touching[touching > 0]) != 1:
         return None
     border = surface.border(own)
@@ -1066,7 +1069,7 @@ def _palm(surface, leaves, node, fingers):
                         arm_radius)
     if palm is None:
         return None
-    palm = _tidy(sub, palm, border)
+    palm = _tidy(sub, palm, border, surface.tick)
     if palm is None:
         return None
     out = np.zeros(len(leaves), bool)
@@ -1506,10 +1509,12 @@ def _tidy(sub, child, border, tick=None):
     keep = comp == int(np.argmax(sizes))
     keep &= child
     rest = ~keep
+    (tick or no_tick)()
     comp = _components(sub, rest, tick)
     anchored = np.zeros(int(comp.max()) + 1, bool)
     anchored[comp[rest & border]] = True
     keep |= rest & ~anchored[comp]
+    (tick or no_tick)()
     if keep.all() or keep.sum() < 3 or not (~keep & border).any():
         return None
     return keep
@@ -1523,7 +1528,7 @@ def _components(sub, mask, tick=None, cores=None):
     tick = tick or no_tick
     keep = entries_within(sub, mask, tick)
     tick()
-    g = kept_entries(sub, keep, data=np.ones(np.count_nonzero(keep)))
+    g = kept_entries(sub, keep, data=np.ones(np.count_nonzero(keep)), tick=tick)
     del keep
     tick()
     if cores is not None:
