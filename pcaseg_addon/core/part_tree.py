@@ -82,6 +82,9 @@ BEND_REACH = 2.5
 # The centre line's corners are those of its simplification to within CORNER_TOLERANCE
 # radii; the turn at one is measured up to its neighbours, at least MIN_BEND_REACH radii.
 CORNER_TOLERANCE = 0.25
+# ... or SHORT_CORNER_SHARE of the node's length, if that is less, where the node's border
+# is a clean cross-section (_corner_tolerance).
+SHORT_CORNER_SHARE = 0.05
 # A bend's straight pieces are fitted to the centre line from KINK_CLEARANCE radii away
 # from its corner (where the rings round it off).
 KINK_CLEARANCE = 1.0
@@ -1191,7 +1194,7 @@ def _corners(centre, perimeter, radius, width, t, length, reach):
     lo, hi = _corner_span(perimeter, radius, width, t, length)
     if hi - lo < 2:
         return {}
-    tolerance = CORNER_TOLERANCE * float(np.median(radius))
+    tolerance = _corner_tolerance(lo, radius, length)
     kept = {lo, hi}
     stack = [(lo, hi)]
     while stack:
@@ -1218,6 +1221,22 @@ def _corners(centre, perimeter, radius, width, t, length, reach):
         if a >= max(1, round(MIN_BEND_REACH * radius[i] / width)):
             corners[i] = a
     return corners
+
+
+def _corner_tolerance(first, radius, length):
+    """How far (in the node's units) the centre line may stray from a chord of its
+    simplification: CORNER_TOLERANCE radii, or SHORT_CORNER_SHARE of the node's length
+    when that is less and the node's border ring is itself a clean cross-section
+    (`first`, the corner span's first bin, is 0). A limb a few radii long bent at its
+    elbow strays less than a quarter radius from its chord (creature 28's: 4.4 radii
+    long, 0.24 radius off), while a border cut aslant below an elbow (rings up to 18%
+    wider) tilts the rings of its end cap, whose false corners a finer tolerance finds
+    (creatures 1, 10 and 25)."""
+    median = float(np.median(radius))
+    tolerance = CORNER_TOLERANCE * median
+    if first == 0:
+        tolerance = min(tolerance, SHORT_CORNER_SHARE * length)
+    return tolerance
 
 
 def _turn(centre, i, a):

@@ -283,6 +283,27 @@ def test_a_kinks_forearm_turns_where_it_leaves_the_elbow():
     assert part_tree._straight_turn(elbow, r, width, i, a) == 0.0
 
 
+def test_a_short_limbs_elbow_is_a_corner_when_its_border_is_clean():
+    # A limb 4.4 radii long bent by 30 degrees (rounded over a radius) 1.4 radii from its
+    # border (creature 28's): its centre line strays 0.23 radius from the chord, under
+    # CORNER_TOLERANCE, but over SHORT_CORNER_SHARE of its length: a corner when the
+    # border ring is a clean cross-section. Where the border's rings are 15% wider (a cut
+    # aslant below an elbow, whose end cap's tilted rings made false corners on creatures
+    # 1, 10 and 25) the quarter radius stays.
+    n, width = 22, 0.2
+    r, t = np.ones(n), (np.arange(n) + 0.5) * width
+    elbow = _centre_line(lambda s: 30 * np.clip((s - 0.9) / 1.0, 0, 1), n, width)
+    clean = np.full(n, 2 * np.pi)
+    fillet = clean.copy()
+    fillet[:5] *= 1.15
+    reach = np.full(n, 12)
+    assert part_tree._corners(elbow, clean, r, width, t, n * width, reach) == {7: 7}
+    assert part_tree._corners(elbow, fillet, r, width, t, n * width, reach) == {}
+    assert part_tree._corner_tolerance(0, r, n * width) == pytest.approx(0.22)
+    assert part_tree._corner_tolerance(5, r, n * width) == part_tree.CORNER_TOLERANCE
+    assert part_tree._corner_tolerance(0, r, 10.0) == part_tree.CORNER_TOLERANCE
+
+
 def test_a_thin_limb_is_jointed_only_when_stubby():
     # Between SHORT_LIMB_SCALE and MIN_JOINT_SCALE of the mesh's size a limb is split along
     # its length only when it is at most SHORT_LIMB_RADII of its radii long: the
@@ -347,12 +368,16 @@ def test_node_names():
 # whose forearm tapers and curves back: chords 18 degrees, pieces 22, their halves next
 # to the corner 26, the corner holding 0.48 of the turning) since the kink's turn is
 # taken where the forearm leaves it: leaf RI 0.029 (level 1 0.046), joint error 0.025.
+# Creature 28 (a limb 4.4 radii long with a clean border, its elbow 1.7 radii out, the
+# centre line 0.24 radius off its chord) since SHORT_CORNER_SHARE: leaf RI 0.014 (level 1
+# 0.026), joint error 0.035.
 @pytest.mark.parametrize("index, max_ri, max_joint", [(4, 0.025, 0.05), (16, 0.015, 0.045),
                                                       (23, 0.03, 0.05), (25, 0.03, 0.07),
                                                       (27, 0.015, 0.03), (13, 0.02, 0.045),
                                                       (1, 0.03, 0.04), (26, 0.025, 0.045),
                                                       (29, 0.015, 0.03), (7, 0.02, 0.04),
-                                                      (22, 0.02, 0.035), (19, 0.03, 0.03)])
+                                                      (22, 0.02, 0.035), (19, 0.03, 0.03),
+                                                      (28, 0.015, 0.04)])
 def test_articulated_creatures(index, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
