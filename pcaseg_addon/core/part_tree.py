@@ -1232,7 +1232,7 @@ def _corner_tolerance(first, radius, length):
     when that is less and the node's border ring is itself a clean cross-section
     (`first`, the corner span's first bin, is 0). A limb a few radii long bent at its
     elbow strays less than a quarter radius from its chord (creature 28's: 4.4 radii
-    long, 0.24 radius off), while a border cut aslant below an elbow (rings up to 18%
+    long, 0.24 radius off), while a border cut aslant below an elbow (rings 11-16%
     wider) tilts the rings of its end cap, whose false corners a finer tolerance finds
     (creatures 1, 10 and 25)."""
     median = float(np.median(radius))
