@@ -58,7 +58,13 @@ _ids = itertools.count()
 
 
 def can_fork():
-    return sys.platform.startswith("linux") and hasattr(os, "fork")
+    """Whether workers can be forked here: on Linux, and not from a daemonic process (a
+    multiprocessing.Pool's worker, as bench.evaluate's), which may have no children."""
+    if not (sys.platform.startswith("linux") and hasattr(os, "fork")):
+        return False
+    import multiprocessing
+
+    return not multiprocessing.current_process().daemon
 
 
 def nearest_in_chunks(tree, points, workers=1, tick=None, **options):

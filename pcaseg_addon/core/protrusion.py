@@ -36,6 +36,10 @@ GRIDS = 2
 # patch's Dijkstra per node of the graph it runs on, and building the patch graph per face.
 US_PER_PATCH_NODE = 0.2
 US_PER_FACE_PATCH_GRAPH = 5.0
+# With a core to spare, the share of the base patches' progress that choosing them takes
+# (their Dijkstras stop early); the caller's own rows are computed this many at a time.
+SAMPLING_SHARE = 0.1
+ROWS_AT_ONCE = 8
 
 
 def expected_work(n_faces, k, fine_max_faces=FINE_MAX_FACES):
@@ -56,23 +60,45 @@ def first_base(area, centroid):
     return int(np.argmax(np.einsum("ij,ij->i", centroid - centre, centroid - centre)))
 
 
-def _farthest_point_rows(matrix, base, k, progress=None):
+def _farthest_point_rows(matrix, base, k, progress=None, cores=None):
     """Bases, distance rows and each face's nearest base (its Voronoi patch), kept up to
-    date row by row (the first base wins ties, as an argmin over the rows would give)."""
+    date row by row (the first base wins ties, as an argmin over the rows would give).
+
+    With a core to spare (`cores`), the sampling's Dijkstras stop at the distance of the
+    node farthest from the bases so far (no node beyond comes closer to the new base, and
+    a node within it gets the distance a full search gives: its path's nodes are nearer
+    still), a tenth of the work; then the full rows are computed, half in a worker."""
     m = matrix.shape[0]
     bases = np.empty(k, np.int64)
     rows = np.empty((k, m), np.float64)
     nearest = np.full(m, np.inf)
     owner = np.zeros(m, np.int64)
+    later = k // 2  # the rows from here on in a worker
+    split = cores is not None and k > 1 and cores.worth((k - later) * m)
+    sampling = SAMPLING_SHARE if split else 1.0  # the sampling's share of the progress
     for i in range(k):
         bases[i] = base
-        rows[i] = geodesic_rows(matrix, [base])[0]
-        closer = rows[i] < nearest
+        row = csgraph.dijkstra(matrix, directed=True, indices=base,
+                               limit=nearest.max() if split else np.inf)
+        if not split:
+            rows[i] = row
+        closer = row < nearest
         owner[closer] = i
-        nearest[closer] = rows[i][closer]
+        nearest[closer] = row[closer]
         base = int(np.argmax(nearest))
         if progress is not None:
-            progress((i + 1) / k)
+            progress(sampling * (i + 1) / k)
+    if split:
+        job = cores.start(geodesic_rows, matrix, bases[later:], size=(k - later) * m)
+        try:
+            for at in range(0, later, ROWS_AT_ONCE):
+                end = min(at + ROWS_AT_ONCE, later)
+                rows[at:end] = geodesic_rows(matrix, bases[at:end])
+                if progress is not None:  # the worker's half comes in about as fast
+                    progress(sampling + (1 - sampling) * end / later)
+            rows[later:] = job.result()
+        finally:
+            job.release()  # its worker collected, also on cancel
     return bases, rows, owner
 
 
@@ -89,14 +115,14 @@ def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
     m = matrix.shape[0]
     limit = FINE_MAX_FACES if fine_max_faces is None else fine_max_faces
     if m <= limit:
-        return _sampled_mu(matrix, area, centroid, k, progress)
+        return _sampled_mu(matrix, area, centroid, k, progress, cores=cores)
     build, sample = expected_work(m, k, limit)
     split = build / (build + sample)  # the share of the progress that building takes
     cells = patch_graph(matrix, area, centroid, PATCH_CELLS, GRIDS,
                         progress=None if progress is None else lambda f: progress(split * f),
                         cores=cores)
     if cells is None:  # not one connected piece (decompose() passes one at a time)
-        return _sampled_mu(matrix, area, centroid, k, progress)
+        return _sampled_mu(matrix, area, centroid, k, progress, cores=cores)
     # Paths through seeds are a few per cent longer than the dual graph's, nearly uniformly:
     # one Dijkstra on the dual graph from the first base measures the factor (in a worker,
     # while the base patches' Dijkstras run on the patch graph). (p, the normalised
@@ -107,7 +133,7 @@ def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
         mu_cells, base, row = _sampled_mu(
             cells.matrix, cells.area, cells.centroid, k,
             None if progress is None else lambda f: progress(split + (1 - split) * f),
-            first_row=True)
+            first_row=True, cores=cores)
         exact_row = exact.result()[0][cells.seed]
     finally:
         exact.release()  # its worker collected, also on cancel
@@ -116,10 +142,11 @@ def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
                              tick=None if progress is None else lambda: progress(1.0)) * scale
 
 
-def _sampled_mu(matrix, area, centroid, k, progress=None, first_row=False):
+def _sampled_mu(matrix, area, centroid, k, progress=None, first_row=False, cores=None):
     m = matrix.shape[0]
     k = int(max(1, min(k, m)))
-    bases, rows, owner = _farthest_point_rows(matrix, first_base(area, centroid), k, progress)
+    bases, rows, owner = _farthest_point_rows(matrix, first_base(area, centroid), k, progress,
+                                              cores)
     patch_area = np.bincount(owner, weights=area, minlength=k)
     mu = patch_area @ rows
     return (mu, int(bases[0]), rows[0]) if first_row else mu

@@ -84,6 +84,27 @@ def test_cancel_while_a_worker_runs(small_patch_graph, monkeypatch):
         decompose(c.vertices, c.faces, cores=2, progress=progress)
 
 
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_base_patches_chosen_by_short_searches_have_the_rows_of_full_ones(monkeypatch):
+    """With a core to spare the farthest-point sampling's Dijkstras stop early and the
+    rows come afterwards, half from a worker: the bases, rows and patches of one core."""
+    from pcaseg_addon.core.dual_graph import build_dual_graph
+    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
+
+    c = make_creature(n_limbs=4, seed=2, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    area, centroid, _ = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    base = protrusion.first_base(area, centroid)
+    one = protrusion._farthest_point_rows(graph.matrix, base, 24)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    seen = []
+    two = protrusion._farthest_point_rows(graph.matrix, base, 24, seen.append, cores.Cores(2))
+    for a, b in zip(one, two):
+        assert np.array_equal(a, b)
+    assert (np.diff(seen) >= 0).all() and seen[-1] == 1.0
+
+
 def test_cores_defaults_to_the_machine_and_is_checked():
     assert parameters.resolve()["cores"] == parameters.machine_cores() >= 1
     with pytest.raises(parameters.ParameterError, match="Cores"):
