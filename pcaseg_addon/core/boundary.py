@@ -32,6 +32,11 @@ CONCAVITY_DISCOUNT = 8.0
 # the body and the concave crease makes the loop cheap.
 INWARD_SHARE = 0.3
 OUTWARD_SHARE = 1.75
+# The parts' clean-ups search their bands ten to thirty times (the loops' Dijkstras) and
+# the part and the body a few times: as many nodes as about four searches of the whole
+# graph. Worth workers from about 50k faces (Hand1's 100k: 0.5 s on one core, its largest
+# part 0.15-0.2 s).
+SEARCHES_PER_FACE = 4
 # A band that cannot be cut is tried again this many times, each at half the width.
 NARROWER_RETRIES = 2
 # An open border's band, as a share of a loop's of the same length. Measured on the PSB
@@ -74,9 +79,10 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
     n_parts = int(labels.max())
     parts = range(1, n_parts + 1)
     ahead = None
-    if cores is not None and n_parts > 1 and cores.worth(len(labels)):
+    size = SEARCHES_PER_FACE * len(labels)  # the nodes its Dijkstras visit, about
+    if cores is not None and n_parts > 1 and cores.worth(size):
         ahead = cores.each(_clean_alone, [(labels, part, graph, cost, length, band_width)
-                                          for part in parts], size=len(labels))
+                                          for part in parts], size=size)
     original = labels.copy() if ahead is not None else None
     try:
         for part in parts:
