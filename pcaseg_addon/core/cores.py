@@ -59,12 +59,13 @@ _ids = itertools.count()
 
 def can_fork():
     """Whether workers can be forked here: on Linux, and not from a daemonic process (a
-    multiprocessing.Pool's worker, as bench.evaluate's), which may have no children."""
+    multiprocessing.Pool's worker, as bench.evaluate's), which may have no children. A
+    daemon has multiprocessing imported; importing it here would alias __main__ as
+    __mp_main__, which crashed Blender 3.4 on exit (see _forked)."""
     if not (sys.platform.startswith("linux") and hasattr(os, "fork")):
         return False
-    import multiprocessing
-
-    return not multiprocessing.current_process().daemon
+    multiprocessing = sys.modules.get("multiprocessing")
+    return multiprocessing is None or not multiprocessing.current_process().daemon
 
 
 def nearest_in_chunks(tree, points, workers=1, tick=None, **options):
