@@ -152,6 +152,15 @@ MIN_NODE_FACES = 100
 # the PSB leaves score 0.164 against 0.166 (Ant 0.076 against 0.078, Glasses 0.103
 # against 0.154, Octopus 0.059 against 0.054: its tentacles' tips become sub-parts).
 MIN_JOINT_SCALE = 0.08
+# ... unless it is a stubby limb, down to SHORT_LIMB_SCALE of the mesh's size and at most
+# SHORT_LIMB_RADII of its radii long (from its border to its tip): a thin limb that long is
+# a whip (an insect's leg 16-21 radii, a tentacle 21-30, a horse's lower leg 15-18 on the
+# PSB), bending or narrowing along its length where nobody cuts it; a short one bends at
+# an elbow (the articulated creatures' small limbs: 0.079-0.080 of the mesh's size, 6-11
+# radii long). Measured on the 76 PSB models: no limb between the two scales at most 12
+# radii long has a joint candidate (the nearest: Armadillo 283's 0.075 and 12.3 radii).
+SHORT_LIMB_SCALE = 0.075
+SHORT_LIMB_RADII = 12.0
 # Salient sub-parts: at least this share of the node's area ...
 MIN_SUBPART_SHARE = 0.02
 # ... and a neck under this share of the node's widest ring: the tip of a plain tube is
@@ -990,7 +999,7 @@ def _refine(surface, leaves, node, salient_parts, not_border):
     surface.tick()
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
     surface.tick()
-    if profile is not None and np.median(profile.radius) >= MIN_JOINT_SCALE * surface.scale:
+    if profile is not None and _jointed(profile, surface.scale):
         split = _split_at_joint(surface, sub, idx, border[idx], profile)
         surface.tick()
         if split is not None:
@@ -999,6 +1008,16 @@ def _refine(surface, leaves, node, salient_parts, not_border):
             mask[idx[child]] = True
             return [(mask, kind)]
     return _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
+
+
+def _jointed(profile, scale):
+    """Whether the node is thick enough for a joint along its length to be salient
+    (MIN_JOINT_SCALE, or SHORT_LIMB_SCALE for a stubby limb)."""
+    radius = float(np.median(profile.radius))
+    if radius >= MIN_JOINT_SCALE * scale:
+        return True
+    length = len(profile.radius) * profile.width
+    return radius >= SHORT_LIMB_SCALE * scale and length <= SHORT_LIMB_RADII * radius
 
 
 @dataclass
@@ -1259,14 +1278,29 @@ def _straight_turn(c, r, w, i, a, share=0.0):
     """Angle (degrees) between the straight pieces on each side of bin i, 0 unless the
     bend is a kink between straight bones, not a steady curl: both pieces straight (their
     own turn under STRAIGHT_DEGREES) or the corner holding KINK_SHARE of the centre
-    line's whole turning (`share`, from _kink_share)."""
+    line's whole turning (`share`, from _kink_share). At a kink the angle between the
+    pieces' halves next to the corner counts too: creature 19's forearm tapers and curves
+    back, its pieces 22 degrees apart, their near halves 26 (the PSB Octopus' corners
+    hold 0.04-0.20 of their tentacle's turning: no kinks)."""
     found = _pieces(c, r, w, i, a)
     if found is None:
         return 0.0
     ((_, u), (_, v)), own = found
     if max(own) >= STRAIGHT_DEGREES and share < KINK_SHARE:
         return 0.0
-    return float(np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))))
+    turn = float(np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))))
+    if share >= KINK_SHARE:
+        # A kink's forearm may taper and curve back beyond it: the turn is where it leaves
+        # the elbow, between the pieces' halves next to the corner.
+        n = len(c)
+        clear = max(1, int(round(KINK_CLEARANCE * r[i] / w)))
+        before = c[max(0, i - a):max(0, i - clear + 1)]
+        after = c[min(n, i + clear):min(n, i + a + 1)]
+        near = (before[-1] - before[len(before) // 2], after[len(after) // 2] - after[0])
+        norm = np.linalg.norm(near[0]) * np.linalg.norm(near[1])
+        if norm > 0:
+            turn = max(turn, float(np.degrees(np.arccos(np.clip(near[0] @ near[1] / norm, -1.0, 1.0)))))
+    return turn
 
 
 def _split_at_joint(surface, sub, idx, border, profile):
