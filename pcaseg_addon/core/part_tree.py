@@ -54,7 +54,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, no_tick, quietly
+from .cores import by_slices, no_tick, quietly, release
 from .dual_graph import entries_within, kept_entries
 
 # A ring is a narrowing when the limb's perimeter within JOINT_REACH radii on both sides
@@ -166,6 +166,10 @@ MIN_JOINT_SCALE = 0.08
 # radii long has a joint candidate (the nearest: Armadillo 283's 0.075 and 12.3 radii).
 SHORT_LIMB_SCALE = 0.075
 SHORT_LIMB_RADII = 12.0
+# A node's refinement runs the pipeline on its faces: about as much work as this many
+# Dijkstras over them (Hand1's level-1 parts, 52k faces: 0.41 s, a search 0.02 s), so
+# its nodes are refined side by side from about 10k faces (cores.MIN_NODES / this).
+PIPELINE_SEARCHES = 20
 # Salient sub-parts: at least this share of the node's area ...
 MIN_SUBPART_SHARE = 0.02
 # ... and a neck under this share of the node's widest ring: the tip of a plain tube is
@@ -450,39 +454,45 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         leaves[mask] = premade[-1]
         not_border |= mask
 
+    def blind_and_bends(node):
+        top = node
+        while top not in premade and level[top] > 1:
+            top = parent[top]
+        # Inside a finger its own faces make borders again.
+        blind = not_border & ~subtree_mask(leaves, parent, top) if top in premade \
+            else not_border
+        if level[node] == 1:
+            # A level-1 part meets its parent, the body, where it leaves it; where it
+            # touches another part (three fingers level 1 made one part beside the
+            # arm they sit on, an ant's leg on its thorax-and-head part) is no border:
+            # a profile from both makes no rings of the limb. Measured: articulated
+            # creature 18 29 leaves of 34 against 24 (its arm was not split at all),
+            # PSB leaves 0.1450 against 0.1480 at depth 2 (Ant 81 0.017 against 0.052:
+            # its head cut where the neck widens; Bust 304 0.119 against 0.191,
+            # Bearing 344 0.024 against 0.118, Vase 362 0.123 against 0.143;
+            # Armadillo 284 +0.0005).
+            blind = blind | ((leaves != 0) & (leaves != node))
+        return blind, top not in digit_parts
+
     def grow(queue):
+        # Generation by generation, as a queue would take them: a node's refinement reads
+        # only which faces are its own and which are blind, and its siblings' children
+        # leave both as they were, so a generation's nodes may be refined side by side.
         while queue:
-            node = queue.pop(0)
-            if level[node] >= depth:
-                continue
-            top = node
-            while top not in premade and level[top] > 1:
-                top = parent[top]
-            # Inside a finger its own faces make borders again.
-            blind = not_border & ~subtree_mask(leaves, parent, top) if top in premade \
-                else not_border
-            if level[node] == 1:
-                # A level-1 part meets its parent, the body, where it leaves it; where it
-                # touches another part (three fingers level 1 made one part beside the
-                # arm they sit on, an ant's leg on its thorax-and-head part) is no border:
-                # a profile from both makes no rings of the limb. Measured: articulated
-                # creature 18 29 leaves of 34 against 24 (its arm was not split at all),
-                # PSB leaves 0.1450 against 0.1480 at depth 2 (Ant 81 0.017 against 0.052:
-                # its head cut where the neck widens; Bust 304 0.119 against 0.191,
-                # Bearing 344 0.024 against 0.118, Vase 362 0.123 against 0.143;
-                # Armadillo 284 +0.0005).
-                blind = blind | ((leaves != 0) & (leaves != node))
+            batch = [node for node in queue if level[node] < depth]
+            queue = []
             tick()
-            children = _refine(surface, leaves, node, salient_parts, blind,
-                               bends=top not in digit_parts)
+            found = _refine_each(surface, leaves, batch, salient_parts,
+                                 [blind_and_bends(node) for node in batch])
             tick()
-            for mask, kind in children:
-                child = len(parent)
-                leaves[mask] = child
-                kinds.append(kind)
-                parent.append(node)
-                level.append(level[node] + 1)
-                queue.append(child)
+            for node, children in zip(batch, found):
+                for mask, kind in children:
+                    child = len(parent)
+                    leaves[mask] = child
+                    kinds.append(kind)
+                    parent.append(node)
+                    level.append(level[node] + 1)
+                    queue.append(child)
 
     grow(list(range(1, k + 1)))
     for finger in premade:
@@ -1111,6 +1121,36 @@ def subtree_mask(leaves, parent, node):
 
 
 # --- refinement of one node ---------------------------------------------------------------
+
+def _refine_each(surface, leaves, nodes, salient_parts, blind_and_bends):
+    """_refine of each of `nodes` (with its (blind faces, bends)), in order: side by side
+    in workers when cores are to spare, each worth PIPELINE_SEARCHES searches of its faces."""
+    cores = surface.cores
+    size = PIPELINE_SEARCHES * int(np.isin(leaves, nodes).sum()) if nodes else 0
+    if cores is None or len(nodes) < 2 or not cores.worth(size):
+        out = []
+        for node, (blind, bends) in zip(nodes, blind_and_bends):
+            out.append(_refine(surface, leaves, node, salient_parts, blind, bends))
+            surface.tick()
+        return out
+    surface.matrix  # built once, before the workers are forked
+    jobs = cores.each(_refine_alone, [(surface, leaves, node, salient_parts, blind, bends)
+                                      for node, (blind, bends) in zip(nodes, blind_and_bends)],
+                      size=size)
+    try:
+        return [job.result() for job in jobs]
+    finally:
+        release(jobs)
+
+
+def _refine_alone(args):
+    """_refine in a worker: no reports (the caller reports while it waits) and no workers
+    of its own; salient_parts(idx, quiet=True) likewise."""
+    surface, leaves, node, salient_parts, blind, bends = args
+    surface.tick, surface.cores = no_tick, None
+    return _refine(surface, leaves, node, functools.partial(salient_parts, quiet=True),
+                   blind, bends)
+
 
 def _refine(surface, leaves, node, salient_parts, not_border, bends=True):
     """Face masks of the children of `node` (possibly none). The faces of `not_border`

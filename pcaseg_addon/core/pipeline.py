@@ -368,13 +368,18 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
                       (lambda fraction, stage: tracker.report(
                           "tree", (visited[0] + fraction) / expected_nodes)),
                       dict.fromkeys(STAGES, 0.0))
+    silent = _Progress(None, dict.fromkeys(STAGES, 0.0))
 
-    def salient_parts(idx):
-        visited[0] = min(visited[0] + 1, expected_nodes - 1)
-        sub = _subgraph(graph, idx, m, tracker.beat)
+    def salient_parts(idx, quiet=False):
+        """Labels of the pipeline on the faces idx; `quiet` in a worker: no reports, one
+        core (the labels are the same)."""
+        if not quiet:
+            visited[0] = min(visited[0] + 1, expected_nodes - 1)
+        sub = _subgraph(graph, idx, m, None if quiet else tracker.beat)
         out = _decompose_piece(sub, area[idx], centroid[idx], area_orig[idx],
                                centroid_orig[idx], normal_orig[idx], vertices, sub_params,
-                               inner, 0.0, [], cores, whole=False)
+                               silent if quiet else inner, 0.0, [],
+                               Cores(1) if quiet else cores, whole=False)
         return out[0]
 
     tracker.beat()

@@ -269,3 +269,28 @@ def test_the_clean_up_collects_the_workers_whose_results_it_gives_up(monkeypatch
                                              cores=cores.Cores(2))
     assert np.array_equal(in_turn, side_by_side)
     assert multiprocessing.active_children() == [] and set(children()) <= before
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_the_tree_refines_a_generation_side_by_side_with_the_same_result(small_patch_graph,
+                                                                        monkeypatch):
+    from pcaseg_addon.core import part_tree
+
+    c = small_patch_graph
+    one = decompose(c.vertices, c.faces, cores=1, depth=3)
+    batches = []
+    each = part_tree._refine_each
+
+    def counted(surface, leaves, nodes, *args):
+        batches.append(len(nodes) >= 2 and surface.cores.worth(
+            part_tree.PIPELINE_SEARCHES * int(np.isin(leaves, nodes).sum())))
+        return each(surface, leaves, nodes, *args)
+
+    monkeypatch.setattr(part_tree, "_refine_each", counted)
+    two = decompose(c.vertices, c.faces, cores=2, depth=3)
+    assert any(batches)  # some generation went to workers
+    _same(one, two)
+    assert np.array_equal(one.level, two.level)
+    for a, b in zip(one.joints, two.joints):
+        assert np.array_equal(a.centre, b.centre) and a.radius == b.radius
+    assert not children()
