@@ -1353,7 +1353,6 @@ def _corners(centre, perimeter, radius, width, t, length, reach):
     tolerance of CORNER_TOLERANCE radii. A corner's reach is the distance to its
     neighbouring corners (at most `reach`), so the turn at an elbow is measured along
     the upper arm and the forearm only, however short they are."""
-    n = len(centre)
     lo, hi = _corner_span(perimeter, radius, width, t, length)
     if hi - lo < 2:
         return {}
@@ -1560,7 +1559,6 @@ def _kink(profile, i, point, direction):
 def _tidy(sub, child, border, tick=None):
     """The largest connected piece of `child`; pieces of the rest cut off from the border
     join the child. None when nothing sensible is left on either side."""
-    n = len(child)
     if child.sum() < 3 or (~child).sum() < 3:
         return None
     comp = _components(sub, child, tick)
@@ -1598,7 +1596,6 @@ def _components(sub, mask, tick=None, cores=None):
 
 def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts):
     """The node's own salient parts, as face masks over all faces."""
-    n = len(idx)
     comp = csgraph.connected_components(sub, directed=False)[1]
     main = comp == np.argmax(np.bincount(comp))
     if main.sum() < 20:
