@@ -220,6 +220,8 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     tracker.beat()
     ratio_main, axes_main = np.zeros(4), np.eye(4)
     next_label = 1
+    # The pieces' outward normals (each piece oriented on its own), for the part tree.
+    oriented = normal_orig.copy() if n_pieces > 1 else normal_orig
     for rank, pc in enumerate(significant.tolist()):
         idx = np.flatnonzero(piece == pc)
         tracker.beat()
@@ -229,10 +231,14 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
             lambda a: by_slices(tracker.beat, len(idx), lambda rows: a[idx[rows]]))
         part_share = own(area_orig).sum() / share
         tracker.beat()
+        found = beside if len(idx) == m else {}
         out = _decompose_piece(sub, own(area), own(centroid), own(area_orig),
                                own(centroid_orig), own(normal_orig), mesh.vertices, params,
-                               tracker, part_share, messages, cores,
-                               found=beside if len(idx) == m else {})
+                               tracker, part_share, messages, cores, found=found)
+        if "oriented" in found and n_pieces > 1:
+            oriented[idx] = found["oriented"]
+        elif "oriented" in found:
+            oriented = found["oriented"]
         sub_labels, p_sub, proj, ratio, axes = out
         part_mask = sub_labels > 0
         labels[idx[part_mask]] = sub_labels[part_mask] + next_label - 1
@@ -265,7 +271,8 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     tracker.beat()
     labels = _number_by_area(labels, area_orig, centroid_orig, tracker.beat)
     tree = tracker.run("tree", _part_tree, labels, depth, graph, mesh.vertices, area,
-                       centroid, area_orig, centroid_orig, normal_orig, params, tracker, cores)
+                       centroid, area_orig, centroid_orig, oriented, params, tracker, cores,
+                       beside.get("costs") if n_pieces == 1 else None)
     labels = tree.labels
     # Back to the input's faces: degenerate ones take their nearest valid neighbour's values.
     full_labels = np.zeros(m_in, np.int64)
@@ -354,10 +361,11 @@ def _topology(mesh, tick):
 
 
 def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centroid_orig,
-               normal_orig, params, tracker, cores):
+               normal_orig, params, tracker, cores, costs=None):
     """The part tree below `labels`; its sub-parts come from stages 3-7 run on a node's
     faces with fewer base patches (part_tree.TREE_BASE_PATCHES), under one progress
-    stage that can still be cancelled."""
+    stage that can still be cancelled. normal_orig: outward normals; costs: the
+    clean-up's edge costs over `graph` if level 1 made them."""
     m = len(labels)
     sub_params = dict(params, n_base=min(params["n_base"], part_tree.TREE_BASE_PATCHES))
     # The nodes to refine are not known in advance: the bar moves by one level-1 part's
@@ -401,8 +409,8 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
         grown = [mask for mask in digits if (before[mask] == 0).any()]
         if grown and params["boundary_cleanup"]:
             pieces = None  # the body changes: its waists are measured again (build_tree)
-            cost, edge_length = boundary.edge_cut_costs(graph, vertices, centroid_orig,
-                                                        normal_orig, tick=tracker.beat)
+            cost, edge_length = costs or boundary.edge_cut_costs(
+                graph, vertices, centroid_orig, normal_orig, tick=tracker.beat)
             labels = labels.copy()
             for mask in grown:
                 part = int(labels[mask][0])
@@ -422,7 +430,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     `whole` is False for a node of the part tree, whose sub-parts keep the node's own
     body whatever their size (keep_the_body is for a whole piece of the mesh). `found`:
     the piece's outward normals ("oriented") and edge costs ("costs") if already known."""
-    found = found or {}
+    found = {} if found is None else found
     m = len(area)
     mu = tracker.run("protrusion", protrusion.protrusion_mu, graph.matrix, area, centroid,
                      params["n_base"], share=share,
@@ -493,8 +501,8 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
     if found.get("oriented") is not None:
         normal_orig = found["oriented"]
     else:
-        normal_orig = orient_normals(graph, normal_orig, centroid_orig, area_orig,
-                                     tick=tracker.beat)
+        normal_orig = found["oriented"] = orient_normals(graph, normal_orig, centroid_orig,
+                                                         area_orig, tick=tracker.beat)
     tracker.beat()
     if whole and labels.max() > 0:
         filled = convex_share(area_orig, centroid_orig, normal_orig)
@@ -504,7 +512,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
                             "hull): nothing protrudes, the whole mesh is the main body.")
             return np.zeros(m, np.int64), p, proj, ratio, axes
 
-    costs = list(found.get("costs", ()))  # the clean-up's edge costs, once
+    costs = found.setdefault("costs", [])  # the clean-up's edge costs, once (and kept)
 
     def finish(labels):
         """The clean-up, then the unattached parts and the hollows back to the body."""

@@ -591,3 +591,17 @@ def test_a_hands_five_fingers_are_digits(shared_data):
     assert np.mean([rand_index_error(one.labels, t) for t in truths]) >= 0.105
     # Its new border cleaned (the rings' cut across the centre line measured 1.27).
     assert SegmentationEvaluator(v, f).border_jaggedness(r.labels).max() <= 1.07
+
+
+@pytest.mark.shared_data
+def test_a_grown_digits_border_is_cleaned_with_outward_normals(shared_data):
+    # The grown-back thumb of PSB 183 is cleaned with the edge costs level 1 used (outward
+    # normals): the same hand wound inside out gives the same tree (4,896 faces differed
+    # when the tree cleaned it with the input's normals as they were).
+    from bench.evaluate import load_model
+
+    v, f, _ = load_model(shared_data / "psb", 183)
+    f = np.asarray(f)
+    a, b = decompose(v, f, depth=2, cores=1), decompose(v, f[:, ::-1], depth=2, cores=1)
+    assert np.array_equal(a.labels, b.labels)
+    assert np.array_equal(a.leaves, b.leaves)
