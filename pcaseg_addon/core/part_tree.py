@@ -54,7 +54,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, no_tick, quietly, release
+from .cores import by_slices, no_tick, quietly
 from .dual_graph import entries_within, kept_entries
 
 # A ring is a narrowing when the limb's perimeter within JOINT_REACH radii on both sides
@@ -1134,13 +1134,9 @@ def _refine_each(surface, leaves, nodes, salient_parts, blind_and_bends):
             surface.tick()
         return out
     surface.matrix  # built once, before the workers are forked
-    jobs = cores.each(_refine_alone, [(surface, leaves, node, salient_parts, blind, bends)
-                                      for node, (blind, bends) in zip(nodes, blind_and_bends)],
-                      size=size)
-    try:
-        return [job.result() for job in jobs]
-    finally:
-        release(jobs)
+    return cores.map(_refine_alone, [(surface, leaves, node, salient_parts, blind, bends)
+                                     for node, (blind, bends) in zip(nodes, blind_and_bends)],
+                     size=size)
 
 
 def _refine_alone(args):
