@@ -172,6 +172,12 @@ SHORT_LIMB_RADII = 12.0
 PIPELINE_SEARCHES = 20
 # Salient sub-parts: at least this share of the node's area ...
 MIN_SUBPART_SHARE = 0.02
+# ... and of the whole mesh's: a piece under a thousandth of the figure's surface is a
+# speck, no limb, finger or segment (the generator's smallest true leaf is 0.005 of its
+# creature, a PSB finger 0.003-0.01). Measured: the one sub-part under it on the 30
+# articulated creatures but two was a sliver of 12 faces (0.00024) between creature 18's
+# palm and a finger level 1 found; on PSB one, 27 faces of Fish 221 (0.00054).
+MIN_SUBPART_MESH_SHARE = 0.001
 # ... and a neck under this share of the node's widest ring: the tip of a plain tube is
 # cut off by a whole cross-section (0.8-1), a finger of a palm by a part of it (0.2-0.4).
 # (Against the median ring instead, the PSB leaves lose 0.002: Glasses' and Teddy's
@@ -1604,6 +1610,7 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
     if k == 0:
         return []
     node_area = surface.area[idx].sum()
+    speck = MIN_SUBPART_MESH_SHARE * 4 * np.pi * surface.scale ** 2  # the mesh's area
     widest = float(profile.perimeter.max()) if profile is not None else np.inf
     in_piece = np.full(len(leaves), -1, np.int64)
     in_piece[piece] = sub_labels
@@ -1615,7 +1622,7 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
         mask = in_piece == j
         if (mask & border).any():
             continue  # where the node itself sticks out of its parent
-        if surface.area[mask].sum() < MIN_SUBPART_SHARE * node_area:
+        if surface.area[mask].sum() < max(MIN_SUBPART_SHARE * node_area, speck):
             continue
         neck = length[(la == j) != (lb == j)].sum()
         if neck >= SUBPART_NECK_RATIO * widest:

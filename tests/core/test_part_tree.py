@@ -447,13 +447,15 @@ def test_an_arm_beyond_a_waist_carries_its_fingers():
     # one level-1 part, the parts its fingers, the palm and the three middle fingers found
     # in it. Measured at depth 4: 6 level-1 parts (7 before; true 5), 35 leaves of 34 (29
     # before), leaf RI 0.068 (0.073), level-1 RI 0.128 (0.182), joints found 28 of 28
-    # (21), median joint-centre error 0.010 (0.026).
+    # (21), median joint-centre error 0.010 (0.026). Since MIN_SUBPART_MESH_SHARE every
+    # leaf in count (34): the 35th was a sliver of 12 faces (0.00024 of the mesh) between
+    # a palm and a finger level 1 found, a sub-part of a node of 400 faces.
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
 
     c = articulated_creature(18)
     r = decompose(c.vertices, c.faces, depth=4)
-    assert r.n_parts == 6 and len(np.unique(r.leaves)) == 35
+    assert r.n_parts == 6 and len(np.unique(r.leaves)) == len(np.unique(c.leaf_labels)) == 34
     assert rand_index_error(r.leaves, c.leaf_labels) <= 0.07
     assert rand_index_error(r.labels, c.leaf_labels) <= 0.13
     errors = joint_errors(c, r)
