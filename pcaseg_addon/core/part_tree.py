@@ -137,6 +137,14 @@ LENGTH_RADII = 8.0
 # Both pieces of a split limb are at least this many ring radii long (a hand beyond its
 # wrist is ~3, a finger's last phalanx ~2; a shorter piece is the limb's rounded tip).
 MIN_SEGMENT_RADII = 1.5
+# ... but what level 1 left of a head's neck in its part may be shorter: a level-1 part
+# may be cut where it widens past a neck at least SHORT_NECK_RADII of its radius there
+# long (a neck shorter than it is thick is a collar). Measured (a probe of the widenings
+# this allows): articulated creature 12's head 1.28 radii past the border, 0's arm 1.45;
+# on PSB the pieces it would cut are 0.91-0.998 radii long (Ant 82-84's waist before the
+# abdomen, Bust 301's shoulders, Vase 364's foot), which the human segmentations do not
+# cut (PSB leaves 0.1394 with them against 0.1389).
+SHORT_NECK_RADII = 1.0
 # Profile bins are at least BIN_RADII of the part's mean radius wide, and the perimeter is
 # smoothed over SMOOTHING_RADII (a Gaussian's sigma): what is left of a 10k-face limb's
 # noise is 2-5%, of a regular tube's rows under 1%.
@@ -478,7 +486,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
             # Bearing 344 0.024 against 0.118, Vase 362 0.123 against 0.143;
             # Armadillo 284 +0.0005).
             blind = blind | ((leaves != 0) & (leaves != node))
-        return blind, top not in digit_parts
+        return blind, top not in digit_parts, level[node] == 1
 
     def grow(queue):
         # Generation by generation, as a queue would take them: a node's refinement reads
@@ -1129,35 +1137,36 @@ def subtree_mask(leaves, parent, node):
 # --- refinement of one node ---------------------------------------------------------------
 
 def _refine_each(surface, leaves, nodes, salient_parts, blind_and_bends):
-    """_refine of each of `nodes` (with its (blind faces, bends)), in order: side by side
+    """_refine of each of `nodes` (with its (blind faces, bends, short neck)), in order: side by side
     in workers when cores are to spare, each worth PIPELINE_SEARCHES searches of its faces."""
     cores = surface.cores
     size = PIPELINE_SEARCHES * int(np.isin(leaves, nodes).sum()) if nodes else 0
     if cores is None or len(nodes) < 2 or not cores.worth(size):
         out = []
-        for node, (blind, bends) in zip(nodes, blind_and_bends):
-            out.append(_refine(surface, leaves, node, salient_parts, blind, bends))
+        for node, flags in zip(nodes, blind_and_bends):
+            out.append(_refine(surface, leaves, node, salient_parts, *flags))
             surface.tick()
         return out
     surface.matrix  # built once, before the workers are forked
-    return cores.map(_refine_alone, [(surface, leaves, node, salient_parts, blind, bends)
-                                     for node, (blind, bends) in zip(nodes, blind_and_bends)],
+    return cores.map(_refine_alone, [(surface, leaves, node, salient_parts, *flags)
+                                     for node, flags in zip(nodes, blind_and_bends)],
                      size=size)
 
 
 def _refine_alone(args):
     """_refine in a worker: no reports (the caller reports while it waits) and no workers
     of its own; salient_parts(idx, quiet=True) likewise."""
-    surface, leaves, node, salient_parts, blind, bends = args
+    surface, leaves, node, salient_parts, *flags = args
     surface.tick, surface.cores = no_tick, None
     return _refine(surface, leaves, node, functools.partial(salient_parts, quiet=True),
-                   blind, bends)
+                   *flags)
 
 
-def _refine(surface, leaves, node, salient_parts, not_border, bends=True):
+def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_neck=False):
     """Face masks of the children of `node` (possibly none). The faces of `not_border`
     (fingers) make no border of the node where it touches them; without `bends` (a
-    finger's knuckles) the node is not cut at a bend."""
+    finger's knuckles) the node is not cut at a bend; with `short_neck` (a level-1 part)
+    it may be cut where it widens past a neck shorter than MIN_SEGMENT_RADII."""
     own = leaves == node
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
@@ -1168,7 +1177,7 @@ def _refine(surface, leaves, node, salient_parts, not_border, bends=True):
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
     surface.tick()
     if profile is not None and _jointed(profile, surface.scale):
-        split = _split_at_joint(surface, sub, idx, border[idx], profile, bends)
+        split = _split_at_joint(surface, sub, idx, border[idx], profile, bends, short_neck)
         surface.tick()
         if split is not None:
             child, kind = split
@@ -1267,9 +1276,14 @@ def _smooth(values, sigma):
     return np.convolve(padded, kernel, mode="valid")
 
 
-def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True):
+def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True, short_neck=False):
     """(bin, kind) of every joint of a profile (or only the first), nearest the border
-    first; kind is 'narrowing', 'bend' (only with `bends`) or 'widening'."""
+    first; kind is 'narrowing', 'bend' (only with `bends`) or 'widening'. With
+    `short_neck` (a level-1 part, cut from the body by level 1) a widening may leave a
+    piece shorter than MIN_SEGMENT_RADII before it (SHORT_NECK_RADII): level 1 cuts a head's part somewhere
+    on its neck, and what it leaves of the neck may be a radius long (creature 12: 1.2).
+    Below a widening a node starts where its rings widen already, so no deeper node
+    gets that (a head cut again in a band next to its neck: creatures 8, 16)."""
     p, c, r, w = profile.perimeter, profile.centre, profile.radius, profile.width
     n = len(p)
     window = np.maximum(1, np.round(NARROWING_WINDOW * r / w)).astype(np.int64)
@@ -1282,15 +1296,19 @@ def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True):
     start = int(np.searchsorted(t, r[0]))
     found = []
     for i in range(1, n - 1):
-        if t[i] < MIN_SEGMENT_RADII * r[i] or length - t[i] < MIN_SEGMENT_RADII * r[i]:
+        short = t[i] < MIN_SEGMENT_RADII * r[i]
+        if length - t[i] < MIN_SEGMENT_RADII * r[i] or \
+                (short and not (short_neck and t[i] >= SHORT_NECK_RADII * r[i])):
             continue
         lo, hi = max(0, i - window[i]), min(n, i + window[i] + 1)
         kind = None
-        if p[i] <= p[lo:hi].min() and p[i] > 0:
+        if short:
+            pass
+        elif p[i] <= p[lo:hi].min() and p[i] > 0:
             lo, hi = max(start, i - reach[i]), min(n, i + reach[i] + 1)
             if lo < i and min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= narrowing:
                 kind = "narrowing"
-        if kind is None and i in corners:
+        if kind is None and not short and i in corners:
             # A corner of the centre line that turns enough, as a kink rather than a
             # steady curl.
             a = corners[i]
@@ -1486,10 +1504,10 @@ def _straight_turn(c, r, w, i, a, share=0.0):
     return turn
 
 
-def _split_at_joint(surface, sub, idx, border, profile, bends=True):
+def _split_at_joint(surface, sub, idx, border, profile, bends=True, short_neck=False):
     """Mask (over idx) of the node's part beyond its first joint (a bend only with
-    `bends`), or None."""
-    found = joint_candidates(profile, first=True, bends=bends)
+    `bends`; a widening past a short neck only with `short_neck`), or None."""
+    found = joint_candidates(profile, first=True, bends=bends, short_neck=short_neck)
     if not found:
         return None
     i, kind = found[0]

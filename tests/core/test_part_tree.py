@@ -424,9 +424,10 @@ def test_articulated_creatures(index, max_ri, max_joint):
 # not grouped; the others are left in the body beyond a waist: since group_hands' arms
 # beyond waists, below.) 6 every leaf (31) since SHORT_LIMB_SCALE: a last segment with its
 # palm, 0.078 of the mesh's size and 6.7 radii long, is cut where the palm widens (joint
-# error 0.017).
+# error 0.017). 12 every leaf again (16) since SHORT_NECK_RADII: its head's part keeps
+# 1.28 radii of the neck, under MIN_SEGMENT_RADII; cut where the head widens.
 @pytest.mark.parametrize("index, leaves, parts, max_ri, max_joint", [
-    (12, 15, 3, 0.02, 0.035), (24, 15, 3, 0.015, 0.04), (6, 31, 5, 0.021, 0.02)])
+    (12, 16, 3, 0.02, 0.035), (24, 15, 3, 0.015, 0.04), (6, 31, 5, 0.021, 0.02)])
 def test_hands_at_depth_4(index, leaves, parts, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
