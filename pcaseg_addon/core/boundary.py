@@ -94,10 +94,11 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
                 # Its result done alone will not do: cleaned here now, not after waiting for
                 # it (its worker is stopped).
                 ahead[part - 1].release()
-                clean_part_border(labels, part, graph, cost, length, band_width, tick)
+                clean_part_border(labels, part, graph, cost, length, band_width, tick,
+                                  cores=_idle(cores, ahead[part:]))
             else:
                 _merge_alone(labels, original, part, ahead[part - 1].result(), graph, cost,
-                             length, band_width, tick)
+                             length, band_width, tick, _idle(cores, ahead[part:]))
             if progress is not None:
                 progress(part / n_parts)
     finally:
@@ -116,7 +117,14 @@ def _clean_alone(args):
     return changed, cleaned[changed], np.packbits(seen)
 
 
-def _merge_alone(labels, original, part, alone, graph, cost, length, band_width, tick):
+def _idle(cores, later):
+    """`cores` if no later part is still being cleaned in a worker (a core is then free
+    for the part cleaned in the caller), else None."""
+    return cores if all(job.ready() for job in later) else None
+
+
+def _merge_alone(labels, original, part, alone, graph, cost, length, band_width, tick,
+                 cores=None):
     """Apply one part's clean-up done alone (_clean_alone) to `labels`, in which the parts
     before it are already cleaned, exactly as clean_part_border would have done it there.
 
@@ -127,7 +135,7 @@ def _merge_alone(labels, original, part, alone, graph, cost, length, band_width,
     changed, values, seen_bits = alone
     seen = np.unpackbits(seen_bits, count=len(labels)).view(bool)
     if _changed_near(labels, original, seen, graph):
-        clean_part_border(labels, part, graph, cost, length, band_width, tick)
+        clean_part_border(labels, part, graph, cost, length, band_width, tick, cores=cores)
     else:
         labels[changed] = values
 
@@ -177,16 +185,44 @@ def _band_distances(labels, part, graph, length, band_width, tick=None):
 
 
 def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
-                      retries=NARROWER_RETRIES, seen=None):
+                      retries=NARROWER_RETRIES, seen=None, cores=None):
     """Redraw one part's borders to the body in place; a band whose loop does not
     separate (the band wraps around the body: the head region of PSB 383 reaches along the
     back) is tried again at half the width, `retries` times. `seen` (a boolean array, if
     given) gets every face whose label the outcome depends on, but for their neighbours:
-    the part's faces, the faces its band's Dijkstra reaches and the islands off the band."""
+    the part's faces, the faces its band's Dijkstra reaches and the islands off the band.
+    `cores` (a core.cores.Cores with a core free) tries the half width at once beside, in
+    a worker, on the labels as they are: its result is the retry's when no band of this
+    width could be cut (the labels are then as they were), else it is given up."""
     tick = tick or no_tick
     m = len(labels)
     if seen is not None:
         seen |= labels == part
+    narrower = None
+    if (cores is not None and seen is None and retries > 0
+            and cores.worth(SEARCHES_PER_FACE * m)):
+        narrower = cores.start(_clean_narrower, labels, part, graph, cost, length,
+                               0.5 * band_width, retries - 1, size=SEARCHES_PER_FACE * m)
+    try:
+        _clean_part_border(labels, part, graph, cost, length, band_width, tick, retries, seen,
+                           narrower)
+    finally:
+        if narrower is not None:
+            narrower.release()  # its worker collected, also when its result is not needed
+
+
+def _clean_narrower(labels, part, graph, cost, length, band_width, retries):
+    """clean_part_border's retry at `band_width` (in a worker): the faces it changed and
+    their new labels."""
+    cleaned = labels.copy()
+    clean_part_border(cleaned, part, graph, cost, length, band_width, retries=retries)
+    changed = np.flatnonzero(cleaned != labels)
+    return changed, cleaned[changed]
+
+
+def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retries, seen,
+                       narrower):
+    m = len(labels)
     tick()
     band_distances = _band_distances(labels, part, graph, length, band_width, tick)
     if band_distances is None:
@@ -210,14 +246,21 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     # Every face outside the band is a component of its own: visit only the band's
     # components with at least two faces (one pass, not one mask per component).
     size = np.bincount(comp[band], minlength=n_comp)
-    failed = False
+    failed = cut = False
     for c in np.flatnonzero(size >= 2).tolist():
         members = band & (comp == c)
-        failed |= not _cut_band(labels, part, members, inside, outside, graph, cost, tick)
+        if _cut_band(labels, part, members, inside, outside, graph, cost, tick):
+            cut = True
+        else:
+            failed = True
         tick()
     if failed and retries > 0:
-        clean_part_border(labels, part, graph, cost, length, 0.5 * band_width, tick,
-                          retries - 1, seen)
+        if narrower is not None and not cut:
+            changed, values = narrower.result()  # the retry, on these very labels
+            labels[changed] = values
+        else:
+            clean_part_border(labels, part, graph, cost, length, 0.5 * band_width, tick,
+                              retries - 1, seen)
 
 
 def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None, tick=no_tick):

@@ -294,3 +294,57 @@ def test_the_tree_refines_a_generation_side_by_side_with_the_same_result(small_p
     for a, b in zip(one.joints, two.joints):
         assert np.array_equal(a.centre, b.centre) and a.radius == b.radius
     assert not children()
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_a_narrower_band_tried_beside_gives_the_labels_of_the_retry_in_turn(monkeypatch):
+    """A part cleaned in the caller with a core free tries the half width in a worker at
+    once: taken when no band of the full width could be cut (forced here), given up when
+    one could; the labels either way those of one core, and no worker left."""
+    import multiprocessing
+
+    from pcaseg_addon.core import boundary
+
+    mesh, graph, centroid, normal, labels = _creature_for_cleanup()
+    cost, length = boundary.edge_cut_costs(graph, mesh.vertices, centroid, normal)
+    full = boundary.DEFAULT_BAND_WIDTH
+    distances, cut_band = boundary._band_distances, boundary._cut_band
+    width = {}
+
+    def noted(labels, part, graph, length, band_width, tick=None):
+        width["now"] = band_width
+        return distances(labels, part, graph, length, band_width, tick)
+
+    def fails_when_full(*args, **kwargs):  # the width the band test runs at, in turn
+        return width["now"] != full and cut_band(*args, **kwargs)
+
+    taken = []
+    result = cores._InWorker.result
+
+    def counted(self):
+        taken.append(1)
+        return result(self)
+
+    monkeypatch.setattr(boundary, "_band_distances", noted)
+    monkeypatch.setattr(cores._InWorker, "result", counted)
+    before = set(children())
+    parts = range(1, int(labels.max()) + 1)
+    used = {}  # per mode, the parts whose worker's result was taken
+    for failing in (False, True):
+        monkeypatch.setattr(boundary, "_cut_band", fails_when_full if failing else cut_band)
+        moved = 0
+        used[failing] = 0
+        for part in parts:
+            in_turn, beside = labels.copy(), labels.copy()
+            boundary.clean_part_border(in_turn, part, graph, cost, length, full)
+            monkeypatch.setattr(cores, "MIN_NODES", 0)
+            taken.clear()
+            boundary.clean_part_border(beside, part, graph, cost, length, full,
+                                       cores=cores.Cores(2))
+            monkeypatch.setattr(cores, "MIN_NODES", 200_000)
+            assert np.array_equal(in_turn, beside)
+            used[failing] += len(taken)
+            moved += not np.array_equal(in_turn, labels)
+        assert moved >= 2  # borders did move
+    assert used[True] == len(parts) and used[False] < len(parts)
+    assert multiprocessing.active_children() == [] and set(children()) <= before
