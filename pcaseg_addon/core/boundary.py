@@ -88,7 +88,8 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
         for part in parts:
             tick = None if progress is None else functools.partial(progress, (part - 1) / n_parts)
             if ahead is None:
-                clean_part_border(labels, part, graph, cost, length, band_width, tick)
+                clean_part_border(labels, part, graph, cost, length, band_width, tick,
+                                  cores=cores)
             elif not ahead[part - 1].ready() and _spoilt(labels, original, part, graph, length,
                                                          band_width, tick):
                 # Its result done alone will not do: cleaned here now, not after waiting for
@@ -193,7 +194,8 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     the part's faces, the faces its band's Dijkstra reaches and the islands off the band.
     `cores` (a core.cores.Cores with a core free) tries the half width at once beside, in
     a worker, on the labels as they are: its result is the retry's when no band of this
-    width could be cut (the labels are then as they were), else it is given up."""
+    width could be cut (the labels are then as they were), else it is given up. With one
+    core and someone listening, a large band's loop search runs in a worker meanwhile."""
     tick = tick or no_tick
     m = len(labels)
     if seen is not None:
@@ -205,7 +207,7 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
                                0.5 * band_width, retries - 1, size=SEARCHES_PER_FACE * m)
     try:
         _clean_part_border(labels, part, graph, cost, length, band_width, tick, retries, seen,
-                           narrower)
+                           narrower, cores)
     finally:
         if narrower is not None:
             narrower.release()  # its worker collected, also when its result is not needed
@@ -221,7 +223,7 @@ def _clean_narrower(labels, part, graph, cost, length, band_width, retries):
 
 
 def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retries, seen,
-                       narrower):
+                       narrower, cores):
     m = len(labels)
     tick()
     band_distances = _band_distances(labels, part, graph, length, band_width, tick)
@@ -249,7 +251,7 @@ def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retr
     failed = cut = False
     for c in np.flatnonzero(size >= 2).tolist():
         members = band & (comp == c)
-        if _cut_band(labels, part, members, inside, outside, graph, cost, tick):
+        if _cut_band(labels, part, members, inside, outside, graph, cost, tick, cores):
             cut = True
         else:
             failed = True
@@ -260,7 +262,7 @@ def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retr
             labels[changed] = values
         else:
             clean_part_border(labels, part, graph, cost, length, 0.5 * band_width, tick,
-                              retries - 1, seen)
+                              retries - 1, seen, cores)
 
 
 def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None, tick=no_tick):
@@ -381,7 +383,7 @@ def _edges_along(a, b, step_a, step_b, n):
     return near[np.isin(key, step)]
 
 
-def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
+def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick, cores=None):
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     region = band | inside | outside
@@ -425,7 +427,13 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
     if not len(sources):
         return False
     tick()
-    best, best_len, pred = _shortest_loop(sheets, sources, nv, tick)
+    if cores is not None and cores.aside(sheets.shape[0]):
+        # One core: a large band's searches (0.2-0.4 s each at 1M faces, holding the GIL)
+        # in a worker, the caller reporting meanwhile; a small one's here, between ticks.
+        best, best_len, pred = cores.start(_shortest_loop, sheets, sources, nv,
+                                           size=sheets.shape[0]).result()
+    else:
+        best, best_len, pred = _shortest_loop(sheets, sources, nv, tick)
     if not np.isfinite(best_len):
         return False
     node = int(sources[best] + nv)

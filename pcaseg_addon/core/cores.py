@@ -164,11 +164,16 @@ class Cores:
         """Whether calls on a graph of `size` nodes go to workers."""
         return self.parallel and size >= MIN_NODES
 
+    def aside(self, size):
+        """Whether, with one core, a call on a graph of `size` nodes goes to a worker (run
+        only when its result is asked for) so that the caller can report meanwhile."""
+        return self.quiet and size >= MIN_NODES
+
     def start(self, fn, *args, size=0, **kwargs):
         """fn(*args, **kwargs) in a worker when there are cores to spare and `size` (the
         graph's nodes) is worth it; `.result()` of what this returns waits for it."""
         if not self.worth(size):
-            if self.quiet and size >= MIN_NODES:
+            if self.aside(size):
                 # One core: the call still runs in a worker, started only when its result
                 # is asked for (so one core computes at a time), while the caller reports.
                 return _Later(lambda: self._fork(fn, args, kwargs).result(), (), {})

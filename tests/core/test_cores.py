@@ -348,3 +348,31 @@ def test_a_narrower_band_tried_beside_gives_the_labels_of_the_retry_in_turn(monk
         assert moved >= 2  # borders did move
     assert used[True] == len(parts) and used[False] < len(parts)
     assert multiprocessing.active_children() == [] and set(children()) <= before
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_one_core_searches_a_large_band_for_its_loop_in_a_worker(monkeypatch):
+    """With one core and someone listening, a large band's loop search runs in a worker
+    while the caller reports: the labels of the search in the caller, no worker left."""
+    import multiprocessing
+
+    from pcaseg_addon.core import boundary
+
+    mesh, graph, centroid, normal, labels = _creature_for_cleanup()
+    here = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    started = []
+    start = cores.Cores.start
+
+    def counted(self, fn, *args, **kwargs):
+        started.append(fn)
+        return start(self, fn, *args, **kwargs)
+
+    monkeypatch.setattr(cores.Cores, "start", counted)
+    before = set(children())
+    beats = []
+    aside = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal,
+                                      cores=cores.Cores(1, heartbeat=lambda: beats.append(1)))
+    assert np.array_equal(here, aside)
+    assert boundary._shortest_loop in started
+    assert multiprocessing.active_children() == [] and set(children()) <= before
