@@ -39,6 +39,10 @@ OUTWARD_SHARE = 1.75
 SEARCHES_PER_FACE = 4
 # A band that cannot be cut is tried again this many times, each at half the width.
 NARROWER_RETRIES = 2
+# With a core free, the half width is tried beside from this many faces up: starting and
+# stopping its worker cost the caller 15-20 ms a part at 100k faces (Hand1: twice a run,
+# never needed), the full width's attempt there 0.05-0.1 s; 0.5 s at 1.1M.
+NARROWER_BESIDE_FACES = 500_000
 # An open border's band, as a share of a loop's of the same length. Measured on the PSB
 # models (level 1): at 1.0 the Birds lost 0.015 (RI 0.123 -> 0.138; the straight path
 # between the ends of a curved wing-root border moves up to 30 % of the wing), at 0.5
@@ -201,7 +205,7 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     if seen is not None:
         seen |= labels == part
     narrower = None
-    if (cores is not None and seen is None and retries > 0
+    if (cores is not None and seen is None and retries > 0 and m >= NARROWER_BESIDE_FACES
             and cores.worth(SEARCHES_PER_FACE * m)):
         narrower = cores.start(_clean_narrower, labels, part, graph, cost, length,
                                0.5 * band_width, retries - 1, size=SEARCHES_PER_FACE * m)

@@ -1082,7 +1082,7 @@ def _palm(surface, leaves, node, fingers):
                         arm_radius)
     if palm is None:
         return None
-    palm = _tidy(sub, palm, border, surface.tick)
+    palm = _tidy(sub, palm, border, surface.tick, surface.cores)
     if palm is None:
         return None
     out = np.zeros(len(leaves), bool)
@@ -1516,7 +1516,7 @@ def _split_at_joint(surface, sub, idx, border, profile, bends=True):
     side = (surface.centroid[idx] - point) @ direction > 0
     child = np.where(band, side, d > level)
     surface.tick()
-    child = _tidy(sub, child, border, surface.tick)
+    child = _tidy(sub, child, border, surface.tick, surface.cores)
     if child is None:
         return None
     return child, kind
@@ -1552,18 +1552,19 @@ def _kink(profile, i, point, direction):
     return kink, bisector, j
 
 
-def _tidy(sub, child, border, tick=None):
+def _tidy(sub, child, border, tick=None, cores=None):
     """The largest connected piece of `child`; pieces of the rest cut off from the border
-    join the child. None when nothing sensible is left on either side."""
+    join the child. None when nothing sensible is left on either side. `cores`: for
+    _components (a search of 0.3 s at 2M faces)."""
     if child.sum() < 3 or (~child).sum() < 3:
         return None
-    comp = _components(sub, child, tick)
+    comp = _components(sub, child, tick, cores)
     sizes = np.bincount(comp[child])
     keep = comp == int(np.argmax(sizes))
     keep &= child
     rest = ~keep
     (tick or no_tick)()
-    comp = _components(sub, rest, tick)
+    comp = _components(sub, rest, tick, cores)
     anchored = np.zeros(int(comp.max()) + 1, bool)
     anchored[comp[rest & border]] = True
     keep |= rest & ~anchored[comp]

@@ -326,6 +326,7 @@ def test_a_narrower_band_tried_beside_gives_the_labels_of_the_retry_in_turn(monk
         return result(self)
 
     monkeypatch.setattr(boundary, "_band_distances", noted)
+    monkeypatch.setattr(boundary, "NARROWER_BESIDE_FACES", 0)
     monkeypatch.setattr(cores._InWorker, "result", counted)
     before = set(children())
     parts = range(1, int(labels.max()) + 1)
