@@ -168,10 +168,11 @@ def _spoilt(labels, original, part, graph, length, band_width, tick=None):
     return _changed_near(labels, original, seen, graph)
 
 
-def _band_distances(labels, part, graph, length, band_width, tick=None):
+def _band_distances(labels, part, graph, length, band_width, tick=None, cores=None):
     """(distance from the part's border to the body within the band's reach, the faces
     that may move, the reach) of clean_part_border's band, or None if the part has no
-    border to the body; `tick()` between the steps."""
+    border to the body; `tick()` between the steps. With one core and someone listening
+    (`cores`), a large part's search (about as many nodes as its faces) in a worker."""
     tick = tick or no_tick
     fa, fb = graph.face_a, graph.face_b
     la, lb = labels[fa], labels[fb]
@@ -184,8 +185,10 @@ def _band_distances(labels, part, graph, length, band_width, tick=None):
     seeds = np.unique(np.r_[fa[border], fb[border]])
     reach = band_width * radius
     tick()
-    dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
-                            limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
+    search = functools.partial(csgraph.dijkstra, sub, directed=True, indices=seeds,
+                               min_only=True, limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
+    size = np.count_nonzero(labels == part)
+    dist = cores.start(search, size=size).result() if cores and cores.aside(size) else search()
     return dist, movable, reach
 
 
@@ -230,7 +233,7 @@ def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retr
                        narrower, cores):
     m = len(labels)
     tick()
-    band_distances = _band_distances(labels, part, graph, length, band_width, tick)
+    band_distances = _band_distances(labels, part, graph, length, band_width, tick, cores)
     if band_distances is None:
         return
     dist, movable, reach = band_distances

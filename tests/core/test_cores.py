@@ -311,9 +311,9 @@ def test_a_narrower_band_tried_beside_gives_the_labels_of_the_retry_in_turn(monk
     distances, cut_band = boundary._band_distances, boundary._cut_band
     width = {}
 
-    def noted(labels, part, graph, length, band_width, tick=None):
+    def noted(labels, part, graph, length, band_width, *args):
         width["now"] = band_width
-        return distances(labels, part, graph, length, band_width, tick)
+        return distances(labels, part, graph, length, band_width, *args)
 
     def fails_when_full(*args, **kwargs):  # the width the band test runs at, in turn
         return width["now"] != full and cut_band(*args, **kwargs)
@@ -353,8 +353,9 @@ def test_a_narrower_band_tried_beside_gives_the_labels_of_the_retry_in_turn(monk
 
 @pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
 def test_one_core_searches_a_large_band_for_its_loop_in_a_worker(monkeypatch):
-    """With one core and someone listening, a large band's loop search runs in a worker
-    while the caller reports: the labels of the search in the caller, no worker left."""
+    """With one core and someone listening, a large band's loop search and a large part's
+    band search run in a worker while the caller reports: the labels of the searches in
+    the caller, no worker left."""
     import multiprocessing
 
     from pcaseg_addon.core import boundary
@@ -376,4 +377,5 @@ def test_one_core_searches_a_large_band_for_its_loop_in_a_worker(monkeypatch):
                                       cores=cores.Cores(1, heartbeat=lambda: beats.append(1)))
     assert np.array_equal(here, aside)
     assert boundary._shortest_loop in started
+    assert any(getattr(fn, "func", None) is boundary.csgraph.dijkstra for fn in started)
     assert multiprocessing.active_children() == [] and set(children()) <= before
