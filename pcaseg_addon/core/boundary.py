@@ -231,6 +231,8 @@ def _clean_narrower(labels, part, graph, cost, length, band_width, retries):
 
 def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retries, seen,
                        narrower, cores):
+    """clean_part_border's work; `narrower`: the half width's attempt started beside (a
+    handle whose result() is its (changed faces, new labels)), or None."""
     m = len(labels)
     tick()
     band_distances = _band_distances(labels, part, graph, length, band_width, tick, cores)
