@@ -181,10 +181,11 @@ PIPELINE_SEARCHES = 20
 # Salient sub-parts: at least this share of the node's area ...
 MIN_SUBPART_SHARE = 0.02
 # ... and of the whole mesh's: a piece under a thousandth of the figure's surface is a
-# speck, no limb, finger or segment (the generator's smallest true leaf is 0.005 of its
-# creature, a PSB finger 0.003-0.01). Measured: the one sub-part under it on the 30
-# articulated creatures but two was a sliver of 12 faces (0.00024) between creature 18's
-# palm and a finger level 1 found; on PSB one, 27 faces of Fish 221 (0.00054).
+# speck, no limb, finger or segment (the generator's smallest true leaf is about 0.005 of
+# its creature). Measured (every sub-part found): on the 30 articulated creatures two
+# under it, a sliver of 12 faces (0.00024) between creature 18's palm and a finger level
+# 1 found and a 52-face piece of creature 15 (0.00096), the next 0.0024; on the 76 PSB
+# models one, 27 faces of Fish 221 (0.00054), the next 0.0035.
 MIN_SUBPART_MESH_SHARE = 0.001
 # ... and a neck under this share of the node's widest ring: the tip of a plain tube is
 # cut off by a whole cross-section (0.8-1), a finger of a palm by a part of it (0.2-0.4).
@@ -1096,7 +1097,7 @@ def _palm(surface, leaves, node, fingers):
                         arm_radius)
     if palm is None:
         return None
-    palm = _tidy(sub, palm, border, surface.tick)
+    palm = _tidy(sub, palm, border, surface.tick, surface.cores)
     if palm is None:
         return None
     out = np.zeros(len(leaves), bool)
@@ -1540,7 +1541,7 @@ def _split_at_joint(surface, sub, idx, border, profile, bends=True, short_neck=F
     side = (surface.centroid[idx] - point) @ direction > 0
     child = np.where(band, side, d > level)
     surface.tick()
-    child = _tidy(sub, child, border, surface.tick)
+    child = _tidy(sub, child, border, surface.tick, surface.cores)
     if child is None:
         return None
     return child, kind
@@ -1576,18 +1577,19 @@ def _kink(profile, i, point, direction):
     return kink, bisector, j
 
 
-def _tidy(sub, child, border, tick=None):
+def _tidy(sub, child, border, tick=None, cores=None):
     """The largest connected piece of `child`; pieces of the rest cut off from the border
-    join the child. None when nothing sensible is left on either side."""
+    join the child. None when nothing sensible is left on either side. `cores`: for
+    _components (a search of 0.3 s at 2M faces)."""
     if child.sum() < 3 or (~child).sum() < 3:
         return None
-    comp = _components(sub, child, tick)
+    comp = _components(sub, child, tick, cores)
     sizes = np.bincount(comp[child])
     keep = comp == int(np.argmax(sizes))
     keep &= child
     rest = ~keep
     (tick or no_tick)()
-    comp = _components(sub, rest, tick)
+    comp = _components(sub, rest, tick, cores)
     anchored = np.zeros(int(comp.max()) + 1, bool)
     anchored[comp[rest & border]] = True
     keep |= rest & ~anchored[comp]
