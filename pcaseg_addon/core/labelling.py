@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, no_tick, quietly
+from .cores import SLICE_ROWS, by_slices, flatnonzero, no_tick, quietly
 
 
 @dataclass
@@ -59,26 +59,32 @@ def steepest_ascent_basins(face_a, face_b, rank, tick=None):
     tick()
     parent = np.arange(m)
     dst_rank = by_slices(tick, len(dst), lambda rows: rank[dst[rows]])
-    order = quietly(tick, np.lexsort, (dst_rank, src))
+    # Each face's highest higher neighbour: the least rank among its uphill steps (ranks
+    # are distinct, so one), by a scatter-minimum in O(d) instead of a sort of every step.
+    highest = np.full(m, m, np.int64)
+    for at in range(0, len(src), SLICE_ROWS):
+        np.minimum.at(highest, src[at:at + SLICE_ROWS], dst_rank[at:at + SLICE_ROWS])
+        tick()
     del dst_rank
-    tick()
-    if len(order):
-        src_sorted = by_slices(tick, len(order), lambda rows: src[order[rows]])
-        first = order[np.r_[True, src_sorted[1:] != src_sorted[:-1]]]
-        del src_sorted
-    else:
-        first = order
-    tick()
-    parent[src[first]] = dst[first]
+    climbs = flatnonzero(tick, highest < m)
+    face_of_rank = np.empty(m, np.int64)  # rank is a permutation
+    face_of_rank[rank] = np.arange(m)
+    parent[climbs] = face_of_rank[highest[climbs]]
+    del highest, face_of_rank
     while True:  # pointer jumping: O(log m) vectorised rounds
         tick()
         grand = parent[parent]
         if np.array_equal(grand, parent):
             break
         parent = grand
-    peaks, basin = quietly(tick, np.unique, parent, return_inverse=True)
+    # Every face now points at its peak (a face that is its own parent): the peaks in
+    # order and each face's basin, as np.unique(parent, return_inverse=True), by marking.
+    is_peak = parent == np.arange(m)
+    peaks = flatnonzero(tick, is_peak)
+    basin_of = np.cumsum(is_peak)
+    basin_of -= 1
     tick()
-    return np.asarray(basin).ravel(), peaks
+    return by_slices(tick, m, lambda rows: basin_of[parent[rows]]), peaks
 
 
 
