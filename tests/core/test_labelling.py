@@ -83,3 +83,33 @@ def test_two_ridges_that_are_no_part_alone_are_joined():
     long = (face_a, face_b, np.full(len(c1) - 1, 10.0), area, 10.0)
     assert sorted(np.flatnonzero(m).tolist()
                   for m in labelling.merge_level_neighbourhoods(tree, c1, kept, long)) == [[3], [5]]
+
+
+def _basins_by_sorting(face_a, face_b, rank):
+    """steepest_ascent_basins as it was: a lexsort of every uphill step, then np.unique."""
+    up, down = rank[face_b] < rank[face_a], rank[face_a] < rank[face_b]
+    src, dst = np.r_[face_a[up], face_b[down]], np.r_[face_b[up], face_a[down]]
+    parent = np.arange(len(rank))
+    order = np.lexsort((rank[dst], src))
+    if len(order):
+        first = order[np.r_[True, src[order][1:] != src[order][:-1]]]
+        parent[src[first]] = dst[first]
+    while not np.array_equal(parent[parent], parent):
+        parent = parent[parent]
+    peaks, basin = np.unique(parent, return_inverse=True)
+    return np.asarray(basin).ravel(), peaks
+
+
+def test_basins_are_those_a_sort_of_the_uphill_steps_gives():
+    rng = np.random.default_rng(7)
+    for trial in range(100):
+        m = int(rng.integers(1, 300))
+        d = int(rng.integers(0, 3 * m))
+        face_a, face_b = rng.integers(0, m, d), rng.integers(0, m, d)
+        values = rng.integers(0, 4, m).astype(float) if trial % 2 else rng.random(m)
+        rank = labelling.descending_rank(values)
+        basin, peaks = labelling.steepest_ascent_basins(face_a, face_b, rank,
+                                                        tick=lambda: None)
+        want_basin, want_peaks = _basins_by_sorting(face_a, face_b, rank)
+        assert np.array_equal(basin, want_basin) and np.array_equal(peaks, want_peaks)
+        assert basin.dtype == want_basin.dtype and peaks.dtype == want_peaks.dtype
