@@ -305,14 +305,12 @@ def face_geometry(mesh, tick=None):
 
 def unique_rows(points, tick=None):
     """(unique rows in lexicographic order, inverse): what np.unique(points, axis=0,
-    return_inverse=True) returns, by one lexsort of the columns (np.unique with an axis
+    return_inverse=True) returns, by one lexicographic sort of the rows (np.unique with an axis
     sorts a structured view, several times slower on a million rows)."""
-    if tick is None:
-        order = np.lexsort(points.T[::-1])
-    else:  # one long sort: on a thread, while the caller reports
-        from .cores import quietly
+    from .cores import quietly
 
-        order = quietly(tick, np.lexsort, points.T[::-1])
+    # One long sort: on a thread, while the caller reports (without a tick, in the caller).
+    order = quietly(tick, lexicographic_order, points)
     tick = tick or no_tick
     # The gathers in slices, with a tick between them (see cores.by_slices).
     ordered = by_slices(tick, len(order), lambda at: points[order[at]])
@@ -331,6 +329,30 @@ def unique_rows(points, tick=None):
     tick()
     first = flatnonzero(tick, new)
     return by_slices(tick, len(first), lambda at: ordered[first[at]]), inverse
+
+
+def lexicographic_order(points):
+    """np.lexsort(points.T[::-1]) of an (n, k) array (rows by their first column, then the
+    next, ...; ties by index): one stable sort of the first column, then a lexsort of the
+    rows tied in it only: a third of the time on a scan, whose coordinates rarely repeat
+    (a grid's do: then one lexsort of everything)."""
+    order = np.argsort(points[:, 0], kind="stable")
+    if points.shape[1] < 2 or len(order) < 2:
+        return order
+    first = points[order, 0]
+    tied = np.zeros(len(order), bool)
+    same = first[1:] == first[:-1]
+    tied[1:] = same
+    tied[:-1] |= same
+    at = np.flatnonzero(tied)
+    if 2 * len(at) > len(order):
+        return np.lexsort(points.T[::-1])
+    if len(at):
+        run = np.cumsum(np.r_[True, ~same])[at]  # the tied runs, in order
+        rows = order[at]
+        keys = [points[rows, j] for j in range(points.shape[1] - 1, 0, -1)]
+        order[at] = rows[np.lexsort(keys + [run])]
+    return order
 
 
 def unique_edges(mesh):

@@ -50,3 +50,17 @@ def test_the_canonical_rotation_in_chunks_is_the_same(monkeypatch):
     chunked = mesh_module.canonical_rotation(corners, start, lambda: ticks.append(1))
     # One tick each side of the faces' size check, then one per chunk of 4 of the 11 faces.
     assert np.array_equal(whole, chunked) and len(ticks) == 2 + 3
+
+
+def test_lexicographic_order_is_lexsorts():
+    from pcaseg_addon.core.mesh import lexicographic_order
+
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        n, k = int(rng.integers(0, 300)), int(rng.integers(1, 4))
+        points = (rng.integers(-2, 3, (n, k)).astype(float) if trial % 3 else rng.random((n, k)))
+        if trial % 5 == 0 and n:
+            points[rng.integers(0, n, n // 3)] = -0.0  # equal to 0.0
+        if trial % 7 == 0 and n:
+            points[: n // 3, 0] = 1.0  # a third tied in the first column
+        assert np.array_equal(lexicographic_order(points), np.lexsort(points.T[::-1]))
