@@ -18,6 +18,7 @@ CUT_OUT_FACES = 200_000
 
 @dataclass
 class DualGraph:
+    # The dual edges are sorted by (lower face, higher face), each pair of faces once.
     face_a: np.ndarray  # (d,) first face of each dual edge
     face_b: np.ndarray  # (d,) second face
     vertex_a: np.ndarray  # (d,) the shared mesh edge's vertices
@@ -51,10 +52,13 @@ class DualGraph:
                 keep &= either[fa] | either[fb]
             if blocked is not None:
                 keep &= ~blocked
-            a, b, w = fa[keep], fb[keep], self.weight[keep]
+            # The dual edges come sorted by (lower face, higher face), each pair once: the
+            # kept ones give csr_matrix's arrays in linear passes, without its sort.
+            lo, hi = self._ends()
+            lo, hi, w = lo[keep], hi[keep], self.weight[keep]
             if one_way:
-                return sp.csr_matrix((w, (np.minimum(a, b), np.maximum(a, b))), shape=shape)
-            return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=shape)
+                return upper_matrix(lo, hi, w, shape[0])
+            return symmetric_matrix(lo, hi, w, shape[0], None)
         indptr, indices = self.matrix.indptr, self.matrix.indices
         degree = np.diff(indptr)
         keep = entries_within(self.matrix, nodes, tick)
@@ -75,6 +79,14 @@ class DualGraph:
             keep[at[indices[at] == np.repeat(cols, count)]] = False
             tick()
         return kept_entries(self.matrix, keep, tick=tick)
+
+    def _ends(self):
+        """(lower, higher) face of each dual edge (kept: asked for often)."""
+        ends = self.__dict__.get("_edge_ends")
+        if ends is None:
+            ends = self._edge_ends = (np.minimum(self.face_a, self.face_b),
+                                      np.maximum(self.face_a, self.face_b))
+        return ends
 
     def _upper(self):
         """Which of the matrix's entries lie above its diagonal (kept: asked for often)."""
@@ -297,15 +309,21 @@ def weigh(graph, vertices, centroid, tick=None, scale=None):
     return graph
 
 
+def upper_matrix(lo, hi, weight, m, maxval=None):
+    """The (m, m) CSR matrix with `weight` at (lo, hi), for pairs sorted by (lo, hi) without
+    repeats: the arrays csr_matrix((weight, (lo, hi))) gives, without its sort."""
+    indptr = np.zeros(m + 1, np.int64)
+    np.cumsum(np.bincount(lo, minlength=m), out=indptr[1:])
+    index = sp._sputils.get_index_dtype(maxval=max(m, len(weight)) if maxval is None else maxval)
+    return sp.csr_matrix((weight, hi.astype(index), indptr.astype(index)), shape=(m, m))
+
+
 def symmetric_matrix(lo, hi, weight, m, tick):
     """The (m, m) CSR matrix with `weight` at (lo, hi) and (hi, lo), for pairs sorted by
     (lo, hi) without repeats: the same arrays as csr_matrix((w, (rows, cols))) (sorted
     rows, no duplicates), in linear passes with a tick between them instead of one sort
     of every entry (0.9 s at 1M faces without a sign of life)."""
-    indptr = np.zeros(m + 1, np.int64)
-    np.cumsum(np.bincount(lo, minlength=m), out=indptr[1:])
-    index = sp._sputils.get_index_dtype(maxval=max(m, 2 * len(weight)))
-    upper = sp.csr_matrix((weight, hi.astype(index), indptr.astype(index)), shape=(m, m))
+    upper = upper_matrix(lo, hi, weight, m, maxval=max(m, 2 * len(weight)))
     tick = tick or no_tick
     tick()
     # A counting pass (each row's columns come out in order), on a thread likewise.
