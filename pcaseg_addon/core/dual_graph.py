@@ -40,9 +40,9 @@ class DualGraph:
         face pairs are unique, the rows sorted), cut out of the matrix in linear passes
         instead of a sort of every entry (0.2-0.5 s a matrix at 1M faces, most of it first
         touches of memory); on smaller graphs (CUT_OUT_FACES) or for a few faces (under a
-        quarter) built from their edges, where a short sort is cheaper than a pass over every
-        entry (at 100k faces the clean-up took 6 % longer cutting out). `tick()` between
-        the passes."""
+        quarter) built from their edges, which come sorted (upper_matrix, symmetric_matrix:
+        at 100k faces the clean-up took 6 % longer cutting out, 5 % longer with csr_matrix's
+        sort of the edges). `tick()` between the passes."""
         tick = tick or no_tick
         shape = self.matrix.shape
         if len(nodes) < CUT_OUT_FACES or 4 * np.count_nonzero(nodes) < len(nodes):
@@ -52,8 +52,6 @@ class DualGraph:
                 keep &= either[fa] | either[fb]
             if blocked is not None:
                 keep &= ~blocked
-            # The dual edges come sorted by (lower face, higher face), each pair once: the
-            # kept ones give csr_matrix's arrays in linear passes, without its sort.
             lo, hi = self._ends()
             lo, hi, w = lo[keep], hi[keep], self.weight[keep]
             if one_way:
