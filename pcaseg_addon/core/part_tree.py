@@ -241,9 +241,14 @@ FINGER_RADII_RATIO = 2.0
 # fingers' roots stay a tube (past the palm, at least ARM_MIN_RADII of its thinnest radius
 # long) until they widen by ARM_WIDENING into the body's (a shoulder: 2-6 times an arm's
 # perimeter; an elbow's or a palm's bulge after a wrist: under 1.6). The arm is cut where
-# its rings start to widen (ARM_WIDENING_START over the thinnest of the ARM_RISE_RADII
-# before), and
-# is at most ARM_MAX_SHARE of the body's area. The arm is measured from past the palm's
+# its rings start to rise into the shoulder: back from that widening, the last ring that
+# is within ARM_WIDENING_START of the thinnest over the ARM_RISE_RADII before it or grows
+# by at most ARM_RISE_SLOPE of radius per length along the arm. (The width alone cut
+# upper arms that are cones, thickening towards the shoulder at 0.13-0.2 from the elbow
+# on, in their middle: creature 3's 5 bins into 23, 15's two; the shoulder's fillet
+# rises at 0.2-0.3 at the true joint and steeper beyond. The slope alone cuts the other
+# arms 2-5 bins earlier, 12 and 6 a leaf each.) And the arm is at most ARM_MAX_SHARE of
+# the body's area. The arm is measured from past the palm's
 # first rings to where the rise into the shoulder starts, so it reads short: a stubby
 # two-bone arm (creature 24's: upper arm and forearm 1.6 radii each) reads 2.5 radii, a
 # forearm alone is 3-4. (3 before: the hands of 12 and 24 were not grouped, their arms
@@ -251,6 +256,7 @@ FINGER_RADII_RATIO = 2.0
 # 11 of 16; PSB leaves unchanged at depth 2 and 4.)
 ARM_WIDENING = 1.0
 ARM_WIDENING_START = 0.2
+ARM_RISE_SLOPE = 0.2
 ARM_MIN_RADII = 2.0
 ARM_MAX_SHARE = 0.4
 ARM_RISE_RADII = 2.0
@@ -832,13 +838,14 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
     if not len(hits):
         return None
     i = int(hits[0])
-    # Where the rise into the body starts: the last ring within ARM_WIDENING_START of the
-    # thinnest over the ARM_RISE_RADII before it (an arm may thicken slowly towards its
-    # shoulder: 40% over 6 radii on the generator's).
+    # Where the rise into the body starts: a ring is in it when it is ARM_WIDENING_START
+    # over the thinnest of the ARM_RISE_RADII before it and grows by more than
+    # ARM_RISE_SLOPE per length along the arm; the cut is at the last ring that is not.
     span = max(1, int(round(ARM_RISE_RADII * thinnest[i] / (2 * np.pi) / width)))
     p = np.maximum(perimeter[start:start + i + 1], 1e-300)
     floor = np.array([p[max(0, j - span):j + 1].min() for j in range(i + 1)])
-    low = np.flatnonzero(p <= (1.0 + ARM_WIDENING_START) * floor)
+    slope = np.gradient(np.maximum(perimeter, 1e-300))[start:start + i + 1] / (2 * np.pi * width)
+    low = np.flatnonzero((p <= (1.0 + ARM_WIDENING_START) * floor) | (slope <= ARM_RISE_SLOPE))
     c = start + int(low[-1])
     arm_radius = float(thinnest[c - start]) / (2 * np.pi)
     if (c + 0.5) * width - spread < ARM_MIN_RADII * arm_radius:

@@ -496,6 +496,27 @@ def test_fingers_of_a_hand_hang_below_their_arm():
     assert np.median(joint_errors(c, r)) <= 0.02
 
 
+def test_an_upper_arm_that_thickens_to_its_shoulder_stays_in_its_arm():
+    # Creature 3: five arms of two segments with hands. One upper arm is a cone, its rings
+    # from the fingers' roots widening at 0.13-0.2 of radius per length from the elbow to
+    # the shoulder: cut where they are 20% over the arm's thinnest (ARM_WIDENING_START),
+    # 71% of it was body. The shoulder's rise is where they also grow faster than
+    # ARM_RISE_SLOPE: measured at depth 2, that upper arm 0.92 in its arm's part (0.29
+    # before), the other four 0.995-1.0 as before; creature 15's two such 0.79 and 0.73
+    # (0.23, 0.28); leaf counts, PSB and the other creatures unchanged.
+    from bench.articulated import articulated_creature
+
+    c = articulated_creature(3)
+    r = decompose(c.vertices, c.faces, depth=2)
+    for palm in [leaf for leaf, name in enumerate(c.leaf_names) if name == "palm"]:
+        part = c.leaf_part[palm]
+        upper = [leaf for leaf in range(len(c.leaf_part))
+                 if c.leaf_part[leaf] == part and c.leaf_parent[leaf] == 0][0]
+        arm = np.bincount(r.labels[c.leaf_labels == palm]).argmax()
+        assert arm > 0 and np.mean(r.labels[c.leaf_labels == upper] == arm) >= 0.9
+        assert np.mean(c.labels[r.labels == arm] == 0) <= 0.07
+
+
 def test_palms_are_cut_from_their_forearms():
     # Creature 0: two arms of two segments with hands of three fingers. On the arm whose
     # fingers level 1 found (grouped), the chain leaves forearm and palm one node; the
