@@ -82,33 +82,100 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
     cost, length = edge_cut_costs(graph, vertices, centroid, normal) if costs is None else costs
     n_parts = int(labels.max())
     parts = range(1, n_parts + 1)
-    ahead = None
+    jobs = None
     size = SEARCHES_PER_FACE * len(labels)  # the nodes its Dijkstras visit, about
     if cores is not None and n_parts > 1 and cores.worth(size):
-        ahead = cores.each(_clean_alone, [(labels, part, graph, cost, length, band_width)
-                                          for part in parts], size=size)
-    original = labels.copy() if ahead is not None else None
+        groups = _near_groups(labels, graph, centroid, length, band_width, n_parts,
+                              -(-n_parts // cores.n))
+        jobs = cores.each(_clean_in_turn, [(labels, group, graph, cost, length, band_width)
+                                           for group in groups], size=size)
+        group_of = {part: (g, k) for g, group in enumerate(groups)
+                    for k, part in enumerate(group)}
+        original = labels.copy()
+        bases = [original if len(group) == 1 else original.copy() for group in groups]
+        results = [None] * len(groups)
     try:
         for part in parts:
             tick = None if progress is None else functools.partial(progress, (part - 1) / n_parts)
-            if ahead is None:
+            if jobs is None:
                 clean_part_border(labels, part, graph, cost, length, band_width, tick,
                                   cores=cores)
-            elif not ahead[part - 1].ready() and _spoilt(labels, original, part, graph, length,
-                                                         band_width, tick):
-                # Its result done alone will not do: cleaned here now, not after waiting for
-                # it (its worker is stopped).
-                ahead[part - 1].release()
+                if progress is not None:
+                    progress(part / n_parts)
+                continue
+            g, k = group_of[part]
+            later = [jobs[group_of[q][0]] for q in range(part + 1, n_parts + 1)]
+            if k == 0 and not jobs[g].ready() and _spoilt(labels, original, part, graph,
+                                                          length, band_width, tick):
+                # Its result done alone will not do: its group is cleaned here now, not
+                # after waiting for it (its worker is stopped).
+                jobs[g].release()
+                results[g] = False
+            if results[g] is False:
                 clean_part_border(labels, part, graph, cost, length, band_width, tick,
-                                  cores=_idle(cores, ahead[part:]))
+                                  cores=_idle(cores, later))
             else:
-                _merge_alone(labels, original, part, ahead[part - 1].result(), graph, cost,
-                             length, band_width, tick, _idle(cores, ahead[part:]))
+                if results[g] is None:
+                    results[g] = jobs[g].result()
+                alone = results[g][k]
+                _merge_alone(labels, bases[g], part, alone, graph, cost, length, band_width,
+                             tick, _idle(cores, later))
+                if k + 1 < len(results[g]):
+                    bases[g][alone[0]] = alone[1]  # the labels its group's next part saw
             if progress is not None:
                 progress(part / n_parts)
     finally:
-        release(ahead or [])  # every worker collected before this returns, also on cancel
+        release(jobs or [])  # every worker collected before this returns, also on cancel
     return labels
+
+
+def _near_groups(labels, graph, centroid, length, band_width, n_parts, most):
+    """The parts in groups (lists, each in turn; the groups by size, largest first) whose
+    clean-ups may reach each other's: two parts with border faces closer (straight) than
+    their bands' two reaches. Cleaned in turn in one worker, a part of a group sees the
+    borders of the group's earlier ones as they will be (the 2M ogre's fingers and legs:
+    seven of its twelve parts were spoilt by an earlier one when each was cleaned alone,
+    and cleaned again in the caller, in turn). A group of more than `most` parts (a core's
+    share) would keep the other cores idle: its parts are cleaned one by one instead (the
+    1.1M bunny's body reaches all four parts). Only a schedule: _merge_alone still checks
+    each result."""
+    from scipy.spatial import cKDTree
+
+    la, lb = labels[graph.face_a], labels[graph.face_b]
+    edge = np.flatnonzero((la == 0) != (lb == 0))
+    part = la[edge] + lb[edge]
+    radius = np.bincount(part, weights=length[edge], minlength=n_parts + 1) / (2 * np.pi)
+    reach = band_width * radius * max(INWARD_SHARE, OUTWARD_SHARE)
+    face = np.where(la[edge] != 0, graph.face_a[edge], graph.face_b[edge])
+    points = [centroid[np.unique(face[part == p])] for p in range(n_parts + 1)]
+    trees = [cKDTree(x) if len(x) else None for x in points]
+    rows, cols = [], []
+    for i in range(1, n_parts + 1):
+        for j in range(i + 1, n_parts + 1):
+            if trees[i] is not None and trees[j] is not None:
+                d, _ = trees[j].query(points[i], distance_upper_bound=reach[i] + reach[j])
+                if np.isfinite(d).any():
+                    rows.append(i - 1)
+                    cols.append(j - 1)
+    meet = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n_parts, n_parts))
+    n_groups, group = csgraph.connected_components(meet, directed=False)
+    groups = [np.flatnonzero(group == g) + 1 for g in range(n_groups)]
+    groups = [[p] for g in groups if len(g) > most for p in g] + [g for g in groups
+                                                                  if len(g) <= most]
+    return [list(map(int, g)) for g in sorted(groups, key=len, reverse=True)]
+
+
+def _clean_in_turn(args):
+    """_clean_alone of each part of a group in turn (in a worker), each on the labels the
+    group's earlier ones left: their results."""
+    labels, parts, graph, cost, length, band_width = args
+    labels = labels.copy()
+    out = []
+    for part in parts:
+        alone = _clean_alone((labels, part, graph, cost, length, band_width))
+        labels[alone[0]] = alone[1]
+        out.append(alone)
+    return out
 
 
 def _clean_alone(args):
