@@ -54,7 +54,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, no_tick, quietly
+from .cores import by_slices, flatnonzero, no_tick, quietly
 from .dual_graph import entries_within, kept_entries
 
 # A ring is a narrowing when the limb's perimeter within JOINT_REACH radii on both sides
@@ -387,7 +387,7 @@ class _Surface:
         np.cumsum(per_row[idx], out=indptr[1:])
         del per_row, kept
         tick()
-        at = np.flatnonzero(keep)
+        at = flatnonzero(tick, keep)
         del keep
         tick()
         data = by_slices(tick, len(at), lambda rows: matrix.data[at[rows]])
@@ -1582,7 +1582,9 @@ def _components(sub, mask, tick=None, cores=None):
     tick = tick or no_tick
     keep = entries_within(sub, mask, tick)
     tick()
-    g = kept_entries(sub, keep, data=np.ones(np.count_nonzero(keep)), tick=tick)
+    ones = np.ones(np.count_nonzero(keep))
+    tick()
+    g = kept_entries(sub, keep, data=ones, tick=tick)
     del keep
     tick()
     if cores is not None:
