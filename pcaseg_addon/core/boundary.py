@@ -19,6 +19,7 @@ import functools
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
+from scipy.spatial import cKDTree
 
 from ..parameters import PRESETS
 from .cores import by_slices, no_tick, quietly, release
@@ -139,8 +140,6 @@ def _near_groups(labels, graph, centroid, length, band_width, n_parts, most):
     share) would keep the other cores idle: its parts are cleaned one by one instead (the
     1.1M bunny's body reaches all four parts). Only a schedule: _merge_alone still checks
     each result."""
-    from scipy.spatial import cKDTree
-
     la, lb = labels[graph.face_a], labels[graph.face_b]
     edge = np.flatnonzero((la == 0) != (lb == 0))
     part = la[edge] + lb[edge]
