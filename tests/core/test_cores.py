@@ -152,6 +152,29 @@ def test_parts_cleaned_side_by_side_match_the_parts_cleaned_in_turn(sees_everyth
     assert not np.array_equal(in_turn, labels)  # the clean-up did move borders
 
 
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+@pytest.mark.parametrize("grouping", ["found", "one group", "pairs"])
+def test_parts_cleaned_in_turn_in_one_worker_match_the_parts_cleaned_in_turn(grouping,
+                                                                             monkeypatch):
+    """Parts whose bands may reach each other's go to one worker, cleaned there in turn;
+    each result is checked against the labels its group's earlier parts left there: the
+    labels of cleaning the parts one by one, whatever the grouping."""
+    from pcaseg_addon.core import boundary
+
+    mesh, graph, centroid, normal, labels = _creature_for_cleanup()
+    n = int(labels.max())
+    in_turn = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    if grouping == "one group":
+        monkeypatch.setattr(boundary, "_near_groups", lambda *args: [list(range(1, n + 1))])
+    elif grouping == "pairs":
+        monkeypatch.setattr(boundary, "_near_groups", lambda *args: [
+            [p for p in range(1, n + 1) if (p - 1) // 2 == g] for g in range((n + 1) // 2)])
+    side_by_side = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal,
+                                             cores=cores.Cores(2))
+    assert np.array_equal(in_turn, side_by_side)
+
+
 def test_one_core_runs_long_calls_in_a_worker_while_reporting(monkeypatch):
     """With one core a long call still goes to a worker (one at a time) when someone is
     listening, so that the caller keeps reporting; the answer is the caller's own."""
