@@ -137,6 +137,14 @@ LENGTH_RADII = 8.0
 # Both pieces of a split limb are at least this many ring radii long (a hand beyond its
 # wrist is ~3, a finger's last phalanx ~2; a shorter piece is the limb's rounded tip).
 MIN_SEGMENT_RADII = 1.5
+# ... but what level 1 left of a head's neck in its part may be shorter: a level-1 part
+# may be cut where it widens past a neck at least SHORT_NECK_RADII of its radius there
+# long (a neck shorter than it is thick is a collar). Measured (a probe of the widenings
+# this allows): articulated creature 12's head 1.28 radii past the border, 0's arm 1.45;
+# on PSB the pieces it would cut are 0.91-0.998 radii long (Ant 82-84's waist before the
+# abdomen, Bust 301's shoulders, Vase 364's foot), which the human segmentations do not
+# cut (PSB leaves 0.1394 with them against 0.1389).
+SHORT_NECK_RADII = 1.0
 # Profile bins are at least BIN_RADII of the part's mean radius wide, and the perimeter is
 # smoothed over SMOOTHING_RADII (a Gaussian's sigma): what is left of a 10k-face limb's
 # noise is 2-5%, of a regular tube's rows under 1%.
@@ -172,6 +180,13 @@ SHORT_LIMB_RADII = 12.0
 PIPELINE_SEARCHES = 20
 # Salient sub-parts: at least this share of the node's area ...
 MIN_SUBPART_SHARE = 0.02
+# ... and of the whole mesh's: a piece under a thousandth of the figure's surface is a
+# speck, no limb, finger or segment (the generator's smallest true leaf is about 0.005 of
+# its creature). Measured (every sub-part found): on the 30 articulated creatures two
+# under it, a sliver of 12 faces (0.00024) between creature 18's palm and a finger level
+# 1 found and a 52-face piece of creature 15 (0.00096), the next 0.0024; on the 76 PSB
+# models one, 27 faces of Fish 221 (0.00054), the next 0.0035.
+MIN_SUBPART_MESH_SHARE = 0.001
 # ... and a neck under this share of the node's widest ring: the tip of a plain tube is
 # cut off by a whole cross-section (0.8-1), a finger of a palm by a part of it (0.2-0.4).
 # (Against the median ring instead, the PSB leaves lose 0.002: Glasses' and Teddy's
@@ -472,7 +487,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
             # Bearing 344 0.024 against 0.118, Vase 362 0.123 against 0.143;
             # Armadillo 284 +0.0005).
             blind = blind | ((leaves != 0) & (leaves != node))
-        return blind, top not in digit_parts
+        return blind, top not in digit_parts, level[node] == 1
 
     def grow(queue):
         # Generation by generation, as a queue would take them: a node's refinement reads
@@ -1123,35 +1138,36 @@ def subtree_mask(leaves, parent, node):
 # --- refinement of one node ---------------------------------------------------------------
 
 def _refine_each(surface, leaves, nodes, salient_parts, blind_and_bends):
-    """_refine of each of `nodes` (with its (blind faces, bends)), in order: side by side
+    """_refine of each of `nodes` (with its (blind faces, bends, short neck)), in order: side by side
     in workers when cores are to spare, each worth PIPELINE_SEARCHES searches of its faces."""
     cores = surface.cores
     size = PIPELINE_SEARCHES * int(np.isin(leaves, nodes).sum()) if nodes else 0
     if cores is None or len(nodes) < 2 or not cores.worth(size):
         out = []
-        for node, (blind, bends) in zip(nodes, blind_and_bends):
-            out.append(_refine(surface, leaves, node, salient_parts, blind, bends))
+        for node, flags in zip(nodes, blind_and_bends):
+            out.append(_refine(surface, leaves, node, salient_parts, *flags))
             surface.tick()
         return out
     surface.matrix  # built once, before the workers are forked
-    return cores.map(_refine_alone, [(surface, leaves, node, salient_parts, blind, bends)
-                                     for node, (blind, bends) in zip(nodes, blind_and_bends)],
+    return cores.map(_refine_alone, [(surface, leaves, node, salient_parts, *flags)
+                                     for node, flags in zip(nodes, blind_and_bends)],
                      size=size)
 
 
 def _refine_alone(args):
     """_refine in a worker: no reports (the caller reports while it waits) and no workers
     of its own; salient_parts(idx, quiet=True) likewise."""
-    surface, leaves, node, salient_parts, blind, bends = args
+    surface, leaves, node, salient_parts, *flags = args
     surface.tick, surface.cores = no_tick, None
     return _refine(surface, leaves, node, functools.partial(salient_parts, quiet=True),
-                   blind, bends)
+                   *flags)
 
 
-def _refine(surface, leaves, node, salient_parts, not_border, bends=True):
+def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_neck=False):
     """Face masks of the children of `node` (possibly none). The faces of `not_border`
     (fingers) make no border of the node where it touches them; without `bends` (a
-    finger's knuckles) the node is not cut at a bend."""
+    finger's knuckles) the node is not cut at a bend; with `short_neck` (a level-1 part)
+    it may be cut where it widens past a neck shorter than MIN_SEGMENT_RADII."""
     own = leaves == node
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
@@ -1162,7 +1178,7 @@ def _refine(surface, leaves, node, salient_parts, not_border, bends=True):
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
     surface.tick()
     if profile is not None and _jointed(profile, surface.scale):
-        split = _split_at_joint(surface, sub, idx, border[idx], profile, bends)
+        split = _split_at_joint(surface, sub, idx, border[idx], profile, bends, short_neck)
         surface.tick()
         if split is not None:
             child, kind = split
@@ -1261,9 +1277,14 @@ def _smooth(values, sigma):
     return np.convolve(padded, kernel, mode="valid")
 
 
-def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True):
+def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True, short_neck=False):
     """(bin, kind) of every joint of a profile (or only the first), nearest the border
-    first; kind is 'narrowing', 'bend' (only with `bends`) or 'widening'."""
+    first; kind is 'narrowing', 'bend' (only with `bends`) or 'widening'. With
+    `short_neck` (a level-1 part, cut from the body by level 1) a widening may leave a
+    piece shorter than MIN_SEGMENT_RADII before it (SHORT_NECK_RADII): level 1 cuts a head's part somewhere
+    on its neck, and what it leaves of the neck may be a radius long (creature 12: 1.2).
+    Below a widening a node starts where its rings widen already, so no deeper node
+    gets that (a head cut again in a band next to its neck: creatures 8, 16)."""
     p, c, r, w = profile.perimeter, profile.centre, profile.radius, profile.width
     n = len(p)
     window = np.maximum(1, np.round(NARROWING_WINDOW * r / w)).astype(np.int64)
@@ -1276,15 +1297,19 @@ def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True):
     start = int(np.searchsorted(t, r[0]))
     found = []
     for i in range(1, n - 1):
-        if t[i] < MIN_SEGMENT_RADII * r[i] or length - t[i] < MIN_SEGMENT_RADII * r[i]:
+        short = t[i] < MIN_SEGMENT_RADII * r[i]
+        if length - t[i] < MIN_SEGMENT_RADII * r[i] or \
+                (short and not (short_neck and t[i] >= SHORT_NECK_RADII * r[i])):
             continue
         lo, hi = max(0, i - window[i]), min(n, i + window[i] + 1)
         kind = None
-        if p[i] <= p[lo:hi].min() and p[i] > 0:
+        if short:
+            pass
+        elif p[i] <= p[lo:hi].min() and p[i] > 0:
             lo, hi = max(start, i - reach[i]), min(n, i + reach[i] + 1)
             if lo < i and min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= narrowing:
                 kind = "narrowing"
-        if kind is None and i in corners:
+        if kind is None and not short and i in corners:
             # A corner of the centre line that turns enough, as a kink rather than a
             # steady curl.
             a = corners[i]
@@ -1480,10 +1505,10 @@ def _straight_turn(c, r, w, i, a, share=0.0):
     return turn
 
 
-def _split_at_joint(surface, sub, idx, border, profile, bends=True):
+def _split_at_joint(surface, sub, idx, border, profile, bends=True, short_neck=False):
     """Mask (over idx) of the node's part beyond its first joint (a bend only with
-    `bends`), or None."""
-    found = joint_candidates(profile, first=True, bends=bends)
+    `bends`; a widening past a short neck only with `short_neck`), or None."""
+    found = joint_candidates(profile, first=True, bends=bends, short_neck=short_neck)
     if not found:
         return None
     i, kind = found[0]
@@ -1607,6 +1632,7 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
     if k == 0:
         return []
     node_area = surface.area[idx].sum()
+    speck = MIN_SUBPART_MESH_SHARE * 4 * np.pi * surface.scale ** 2  # the mesh's area
     widest = float(profile.perimeter.max()) if profile is not None else np.inf
     in_piece = np.full(len(leaves), -1, np.int64)
     in_piece[piece] = sub_labels
@@ -1618,7 +1644,7 @@ def _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
         mask = in_piece == j
         if (mask & border).any():
             continue  # where the node itself sticks out of its parent
-        if surface.area[mask].sum() < MIN_SUBPART_SHARE * node_area:
+        if surface.area[mask].sum() < max(MIN_SUBPART_SHARE * node_area, speck):
             continue
         neck = length[(la == j) != (lb == j)].sum()
         if neck >= SUBPART_NECK_RATIO * widest:

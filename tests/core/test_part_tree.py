@@ -424,9 +424,10 @@ def test_articulated_creatures(index, max_ri, max_joint):
 # not grouped; the others are left in the body beyond a waist: since group_hands' arms
 # beyond waists, below.) 6 every leaf (31) since SHORT_LIMB_SCALE: a last segment with its
 # palm, 0.078 of the mesh's size and 6.7 radii long, is cut where the palm widens (joint
-# error 0.017).
+# error 0.017). 12 every leaf again (16) since SHORT_NECK_RADII: its head's part keeps
+# 1.28 radii of the neck, under MIN_SEGMENT_RADII; cut where the head widens.
 @pytest.mark.parametrize("index, leaves, parts, max_ri, max_joint", [
-    (12, 15, 3, 0.02, 0.035), (24, 15, 3, 0.015, 0.04), (6, 31, 5, 0.021, 0.02)])
+    (12, 16, 3, 0.02, 0.035), (24, 15, 3, 0.015, 0.04), (6, 31, 5, 0.021, 0.02)])
 def test_hands_at_depth_4(index, leaves, parts, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
@@ -447,13 +448,15 @@ def test_an_arm_beyond_a_waist_carries_its_fingers():
     # one level-1 part, the parts its fingers, the palm and the three middle fingers found
     # in it. Measured at depth 4: 6 level-1 parts (7 before; true 5), 35 leaves of 34 (29
     # before), leaf RI 0.068 (0.073), level-1 RI 0.128 (0.182), joints found 28 of 28
-    # (21), median joint-centre error 0.010 (0.026).
+    # (21), median joint-centre error 0.010 (0.026). Since MIN_SUBPART_MESH_SHARE every
+    # leaf in count (34): the 35th was a sliver of 12 faces (0.00024 of the mesh) between
+    # a palm and a finger level 1 found, a sub-part of a node of 400 faces.
     from bench.articulated import articulated_creature, joint_errors
     from bench.metrics import rand_index_error
 
     c = articulated_creature(18)
     r = decompose(c.vertices, c.faces, depth=4)
-    assert r.n_parts == 6 and len(np.unique(r.leaves)) == 35
+    assert r.n_parts == 6 and len(np.unique(r.leaves)) == len(np.unique(c.leaf_labels)) == 34
     assert rand_index_error(r.leaves, c.leaf_labels) <= 0.07
     assert rand_index_error(r.labels, c.leaf_labels) <= 0.13
     errors = joint_errors(c, r)
