@@ -54,6 +54,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
+from . import labelling
 from .cores import by_slices, no_tick, quietly
 from .dual_graph import entries_within, kept_entries
 
@@ -202,6 +203,25 @@ BODY_KINDS = ("narrowing",)
 # paper's parts, depth 1 unchanged), and a piece of the body refines the body as a
 # segment refines a limb. They are not refined further.
 BODY_PIECE_LEVEL = 2
+# A stub limb (depth >= 2): a maximum of level 1's protrusion field in the body that gave
+# no level-1 part (level 1 labels along c1, the first principal component, whose maxima
+# must persist PERSISTENCE of its range: the articulated creatures 2 and 10's stubs of two
+# segments, 1.5-1.7% of the mesh, persist 0.09 and 0.04 there) is a body sub-part when its
+# maximum persists STUB_PERSISTENCE of the protrusion's range (the stubs: 0.094 and
+# 0.041), its region (down to where it meets a higher one, cut at its neck as level 1's
+# are) touches no level-1 part and sticks out of the ring of that neck by at least
+# STUB_LENGTH_RADII of the ring's radius (the stubs 3.3 and 1.9; a bump or a wide hump is
+# lower: on the 76 PSB models every such region that is no hollow reaches 1.37 at most,
+# Airplane 61's, then Octopus 123's mantle 1.30), and faces outwards (the pipeline's
+# hollow test: a cup's inside reaches 1.2-2.2).
+STUB_PERSISTENCE = 0.02
+STUB_LENGTH_RADII = 1.5
+# Such a region ends where its protrusion meets the body's, aslant (on the creatures
+# across the stub's elbow, a third to two thirds of its first segment left in the body);
+# the stub reaches on down, as far as the rings of equal geodesic distance from its tip
+# stay under STUB_BASE_WIDENING over the limb's median ring (the creatures' stubs end
+# where they have widened by 1.1-1.3, rings from the tip tilted at the elbow).
+STUB_BASE_WIDENING = 0.25
 # Protrusion inside a node with fewer base patches than level 1 (a sub-part only has to
 # stand out from its node; 32 keeps mu within 1-3%).
 TREE_BASE_PATCHES = 32
@@ -422,7 +442,8 @@ class _Surface:
 
 
 def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, depth,
-               salient_parts, fingers=(), digits=(), pieces=None, tick=None, cores=None):
+               salient_parts, fingers=(), digits=(), pieces=None, tick=None, cores=None,
+               stubs=()):
     """The tree below the level-1 `labels` (0 = body), down to level `depth`.
 
     face_a/face_b: dual edges; edge_mid/edge_length: their shared mesh edge's midpoint and
@@ -432,7 +453,9 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     hangs below the node of its part's chain it touches most (as deep as `depth` allows)
     and is refined after that chain. digits: face masks of level-1 parts that are a
     hand's fingers (group_hands): they are not cut at their bends (knuckles). pieces:
-    the body's pieces beyond its waists if known (group_hands). tick() is
+    the body's pieces beyond its waists if known (group_hands). stubs: face masks of
+    limbs level 1 left in the body (stub_limbs): nodes below the body, refined as limbs
+    are. tick() is
     called between the long steps (it may raise to cancel); `cores` (a cores.Cores) runs
     the long Dijkstras in a worker.
     """
@@ -453,6 +476,15 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         kinds.append("finger")
         leaves[mask] = premade[-1]
         not_border |= mask
+    stub_nodes = []
+    for mask in stubs:
+        tick()
+        mask = mask | _stub_base(surface, leaves, mask)
+        stub_nodes.append(len(parent))
+        parent.append(0)
+        level.append(BODY_PIECE_LEVEL)
+        kinds.append("sub-part")
+        leaves[mask & (leaves == 0)] = stub_nodes[-1]
 
     def blind_and_bends(node):
         top = node
@@ -494,7 +526,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
                     level.append(level[node] + 1)
                     queue.append(child)
 
-    grow(list(range(1, k + 1)))
+    grow(list(range(1, k + 1)) + stub_nodes)
     for finger in premade:
         tick()
         _hang_finger(surface, leaves, parent, level, finger, depth, not_border)
@@ -504,7 +536,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         tick()
         for mask in _split_body(surface, leaves, labels) if pieces is None else pieces:
             tick()
-            leaves[mask] = len(parent)
+            leaves[mask & (leaves == 0)] = len(parent)
             kinds.append("waist")
             parent.append(0)
             level.append(BODY_PIECE_LEVEL)
@@ -522,6 +554,87 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         tick()
         joints.append(_joint(surface, leaves, parent, n, kinds[n]))
     return PartTree(leaves, parent, level, joints, np.asarray(labels, np.int64))
+
+
+def stub_limbs(labels, protrusion, face_a, face_b, edge_mid, edge_length, centroid, area,
+               max_border_ratio=np.inf, tick=None):
+    """Face masks of the limbs level 1 left in the body whose protrusion maximum sticks
+    out of it (STUB_PERSISTENCE, STUB_LENGTH_RADII; the caller drops hollows), possibly
+    none: each becomes a node below the body. A region whose border is long for its area
+    (over max_border_ratio, the pipeline's test) is cut back to its neck, as level 1's."""
+    tick = tick or no_tick
+    tree = labelling.merge_tree(face_a, face_b, protrusion, tick)
+    kept = labelling.kept_maxima(tree, protrusion, STUB_PERSISTENCE)
+    in_body = labels[tree.basin_peak[kept]] == 0
+    if not in_body.any():
+        return []
+    regions = labelling.merge_level_neighbourhoods(tree, protrusion, kept)
+    tick()
+    body = labels == 0
+    stubs = []
+    for region, inside in zip(regions, in_body.tolist()):
+        if not inside:
+            continue
+        if labelling.border_ratio(region, face_a, face_b, edge_length, area) > max_border_ratio:
+            region = labelling.neck_cut(region, protrusion, face_a, face_b, edge_length, area)
+        tick()
+        ra, rb = region[face_a], region[face_b]
+        rim = ra != rb
+        if not region.any() or not rim.any() or not (body[face_a[rim]] & body[face_b[rim]]).all():
+            continue  # it is (or touches) a level-1 part
+        w = edge_length[rim]
+        ring = w @ edge_mid[rim] / w.sum()
+        radius = w.sum() / (2 * np.pi)
+        a = area[region]
+        outward = a @ centroid[region] / a.sum() - ring
+        norm = np.linalg.norm(outward)
+        if norm <= 0:
+            continue
+        height = float(((centroid[region] - ring) @ (outward / norm)).max())
+        if height >= STUB_LENGTH_RADII * radius:
+            stubs.append(region)
+    return stubs
+
+
+def _stub_base(surface, leaves, stub):
+    """(m,) the body's faces below a stub limb's region (stub_limbs' region ends where its
+    protrusion meets the body's, aslant: on the articulated creatures across the limb's
+    elbow): the rings of equal geodesic distance from its tip (the face farthest from
+    its rim) go round the limb down past the rim until they widen into the body, by
+    STUB_BASE_WIDENING over the limb's median ring."""
+    none = np.zeros(len(leaves), bool)
+    s_idx = np.flatnonzero(stub)
+    rim = surface.border(stub)
+    if not rim.any() or rim[s_idx].all():
+        return none
+    s_sub = surface.restrict(s_idx)
+    from_rim = surface.dijkstra(s_sub, indices=np.flatnonzero(rim[s_idx]), min_only=True)
+    tip = int(np.argmax(np.where(np.isfinite(from_rim), from_rim, -1.0)))
+    across = surface.dijkstra(s_sub, indices=tip)
+    surface.tick()
+    idx = np.flatnonzero(leaves == 0)
+    own = stub[idx]
+    # Out to twice the stub's length from its tip (more than its rise into the body).
+    d = surface.dijkstra(surface.restrict(idx), indices=int(np.searchsorted(idx, s_idx[tip])),
+                         limit=2 * float(across[np.isfinite(across)].max()))
+    surface.tick()
+    reach = float(d[own].max())
+    area = surface.area[idx]
+    radius = float(area[own].sum()) / (2 * np.pi * max(reach, 1e-300))
+    width = BIN_RADII * radius
+    n = int(min(MAX_BINS, np.ceil(2 * reach / width)))
+    near = np.isfinite(d) & (d < n * width)
+    b = np.minimum((np.where(near, d, 0.0) / width).astype(np.int64), n - 1)
+    perimeter = _smooth(np.bincount(b[near], area[near], n) / width,
+                        max(1.0, SMOOTHING_RADII * radius / width))
+    first = int(np.ceil(radius / width))  # past the tip's cap
+    start = int(d[own & rim[idx]].min() / width)  # where the rim starts
+    limb = float(np.median(perimeter[first:max(first + 1, start)]))
+    wide = np.flatnonzero(perimeter[start:] >= (1.0 + STUB_BASE_WIDENING) * limb)
+    if not len(wide):
+        return none
+    none[idx[near & ~own & (d < (start + int(wide[0])) * width)]] = True
+    return none
 
 
 def _split_body(surface, leaves, labels):

@@ -272,7 +272,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     labels = _number_by_area(labels, area_orig, centroid_orig, tracker.beat)
     tree = tracker.run("tree", _part_tree, labels, depth, graph, mesh.vertices, area,
                        centroid, area_orig, centroid_orig, oriented, params, tracker, cores,
-                       beside.get("costs") if n_pieces == 1 else None)
+                       beside.get("costs") if n_pieces == 1 else None, p_all)
     labels = tree.labels
     # Back to the input's faces: degenerate ones take their nearest valid neighbour's values.
     full_labels = np.zeros(m_in, np.int64)
@@ -361,11 +361,12 @@ def _topology(mesh, tick):
 
 
 def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centroid_orig,
-               normal_orig, params, tracker, cores, costs=None):
+               normal_orig, params, tracker, cores, costs=None, protrusion=None):
     """The part tree below `labels`; its sub-parts come from stages 3-7 run on a node's
     faces with fewer base patches (part_tree.TREE_BASE_PATCHES), under one progress
     stage that can still be cancelled. normal_orig: outward normals; costs: the
-    clean-up's edge costs over `graph` if level 1 made them."""
+    clean-up's edge costs over `graph` if level 1 made them; protrusion: level 1's
+    (normalised) protrusion degree per face, for the stub limbs it left in the body."""
     m = len(labels)
     sub_params = dict(params, n_base=min(params["n_base"], part_tree.TREE_BASE_PATCHES))
     # The nodes to refine are not known in advance: the bar moves by one level-1 part's
@@ -419,9 +420,21 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
                 mask[:] = labels == part
         labels = _number_by_area(labels, area_orig, centroid_orig, tracker.beat)
         tracker.beat()
+    stubs = []
+    if depth >= 2 and protrusion is not None:
+        stubs = part_tree.stub_limbs(labels, protrusion, graph.face_a, graph.face_b, mid,
+                                     length, centroid_orig, area_orig,
+                                     params["max_border_ratio"] or np.inf, tracker.beat)
+        if stubs:  # a hollow (a cup's inside) sticks out of its rim too: no limb
+            as_parts = np.zeros(m, np.int64)
+            for i, mask in enumerate(stubs):
+                as_parts[mask] = i + 1
+            solid = drop_cavities(as_parts, area_orig, centroid_orig, normal_orig)
+            stubs = [mask for i, mask in enumerate(stubs) if (solid[mask] == i + 1).all()]
+        tracker.beat()
     return part_tree.build_tree(labels, graph.face_a, graph.face_b, mid, length,
                                 centroid_orig, area_orig, depth, salient_parts, fingers,
-                                digits, pieces, tracker.beat, cores)
+                                digits, pieces, tracker.beat, cores, stubs)
 
 
 def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_orig,

@@ -338,16 +338,42 @@ def test_a_thin_limb_is_jointed_only_when_stubby():
 
 
 # Creatures 2 and 10: a small limb each (0.079 of the mesh's size, 6.3 and 8.6 radii long)
-# bent 2.8 and 4.5 radii out, cut since SHORT_LIMB_SCALE (9 of 11 leaves; the stub limb
-# that level 1 leaves in the body is the rest): 10's joint error 0.055 against 0.095.
-@pytest.mark.parametrize("index, max_joint", [(2, 0.03), (10, 0.06)])
-def test_small_stubby_limbs_are_cut_at_their_elbow(index, max_joint):
+# bent 2.8 and 4.5 radii out, cut since SHORT_LIMB_SCALE (9 of 11 leaves then; the stub
+# limb that level 1 leaves in the body is the rest, a body sub-part since stub_limbs: 2
+# 11 leaves, 10 10, its stub not cut): 10's joint error 0.055 against 0.095.
+@pytest.mark.parametrize("index, leaves, max_joint", [(2, 11, 0.03), (10, 10, 0.06)])
+def test_small_stubby_limbs_are_cut_at_their_elbow(index, leaves, max_joint):
     from bench.articulated import articulated_creature, joint_errors
 
     c = articulated_creature(index)
     r = decompose(c.vertices, c.faces, depth=3)
-    assert len(np.unique(r.leaves)) == 9
+    assert len(np.unique(r.leaves)) == leaves
     assert np.median(joint_errors(c, r)) <= max_joint
+
+
+def test_a_stub_limb_left_in_the_body_is_a_body_sub_part():
+    # Creature 2's stub limb (two segments of 131 and 209 faces, 1.6% of the mesh) is
+    # body at level 1: the maximum of c1 on it persists 0.092 of c1's range, under the
+    # 0.10 kept. Its protrusion maximum persists 0.094 and sticks out of its region's rim
+    # by 3.3 of the rim's radius (stub_limbs): at depth >= 2 it is a node below the body
+    # (kind sub-part, grown down to where its rings from the tip widen into the body),
+    # cut at its elbow (a bend). Level 1 (r.labels) is as at depth 1.
+    from bench.articulated import articulated_creature
+    from bench.metrics import rand_index_error
+
+    c = articulated_creature(2)
+    one, r = decompose(c.vertices, c.faces, depth=1), decompose(c.vertices, c.faces, depth=3)
+    assert np.array_equal(r.labels, one.labels)
+    stubs = [n for n in range(1, len(r.parent)) if r.parent[n] == 0 and r.level[n] == 2]
+    assert len(stubs) == 1 and r.joints[stubs[0] - 1].kind == "sub-part"
+    stub = part_tree.subtree_mask(r.leaves, r.parent, stubs[0])
+    true_stub = c.labels == 3
+    assert (stub & true_stub).sum() >= 0.95 * true_stub.sum()
+    assert (stub & ~true_stub).sum() <= 0.15 * true_stub.sum()
+    children = [n for n in range(len(r.parent)) if r.parent[n] == stubs[0]]
+    assert len(children) == 1 and r.joints[children[0] - 1].kind == "bend"
+    assert len(np.unique(r.leaves)) == 11
+    assert rand_index_error(r.leaves, c.leaf_labels) <= 0.018
 
 
 def test_chain_of_joints_follows_depth():
