@@ -212,8 +212,11 @@ BODY_PIECE_LEVEL = 2
 # are) touches no level-1 part and sticks out of the ring of that neck by at least
 # STUB_LENGTH_RADII of the ring's radius (the stubs 3.3 and 1.9; a bump or a wide hump is
 # lower: on the 76 PSB models every such region that is no hollow reaches 1.37 at most,
-# Airplane 61's, then Octopus 123's mantle 1.30), and faces outwards (the pipeline's
-# hollow test: a cup's inside reaches 1.2-2.2).
+# Airplane 61's, then Octopus 123's mantle 1.30), faces outwards (the pipeline's hollow
+# test: a cup's inside reaches 1.2-2.2) and is no larger than the largest level-1 part (a
+# limb level 1 missed is no larger than those it found: the stubs, PSB Armadillo 281 and
+# 284's ears, Fish 221's fin, Vase 361's knob, Bird 244's head 0.04-0.12 of it; Vase
+# 363's bowl, the body's round end, 2.0).
 STUB_PERSISTENCE = 0.02
 STUB_LENGTH_RADII = 1.5
 # Such a region ends where its protrusion meets the body's, aslant (on the creatures
@@ -566,8 +569,9 @@ def stub_limbs(labels, protrusion, face_a, face_b, edge_mid, edge_length, centro
     tree = labelling.merge_tree(face_a, face_b, protrusion, tick)
     kept = labelling.kept_maxima(tree, protrusion, STUB_PERSISTENCE)
     in_body = labels[tree.basin_peak[kept]] == 0
-    if not in_body.any():
+    if not in_body.any() or labels.max() == 0:
         return []
+    largest = float(np.bincount(labels, area)[1:].max())
     regions = labelling.merge_level_neighbourhoods(tree, protrusion, kept)
     tick()
     body = labels == 0
@@ -582,6 +586,8 @@ def stub_limbs(labels, protrusion, face_a, face_b, edge_mid, edge_length, centro
         rim = ra != rb
         if not region.any() or not rim.any() or not (body[face_a[rim]] & body[face_b[rim]]).all():
             continue  # it is (or touches) a level-1 part
+        if area[region].sum() > largest:
+            continue  # a limb level 1 missed is no larger than those it found
         w = edge_length[rim]
         ring = w @ edge_mid[rim] / w.sum()
         radius = w.sum() / (2 * np.pi)
