@@ -514,8 +514,11 @@ def redecompose(vertices, faces, face_sizes, tree, node, progress=None, **params
     surface = Surface(vertices, corner_vertex, np.diff(face_start))
     border = surface.touching(mask, ~mask)[mask]
     area = np.asarray(result.face_area)
-    # The sub-result's body pieces stay the node's own faces (its body).
+    # The sub-result's body pieces (and what hangs below one: a stub limb's segments) stay
+    # the node's own faces (its body).
     piece = body_pieces(parent, result.level)
+    for n in range(1, len(parent)):  # parents before their children
+        piece[n] |= parent[n] > 0 and piece[parent[n]]
     leaves[piece[leaves]] = 0
     top = level_one(parent)[leaves]
     for part in np.flatnonzero((parent == 0) & ~piece):

@@ -607,7 +607,8 @@ def _stub_base(surface, leaves, stub):
     protrusion meets the body's, aslant: on the articulated creatures across the limb's
     elbow): the rings of equal geodesic distance from its tip (the face farthest from
     its rim) go round the limb down past the rim until they widen into the body, by
-    STUB_BASE_WIDENING over the limb's median ring."""
+    STUB_BASE_WIDENING over the limb's median ring; cut before that ring across their
+    centre line, as a hand's arm is (_before_ring)."""
     none = np.zeros(len(leaves), bool)
     s_idx = np.flatnonzero(stub)
     rim = surface.border(stub)
@@ -620,26 +621,22 @@ def _stub_base(surface, leaves, stub):
     surface.tick()
     idx = np.flatnonzero(leaves == 0)
     own = stub[idx]
-    # Out to twice the stub's length from its tip (more than its rise into the body).
-    d = surface.dijkstra(surface.restrict(idx), indices=int(np.searchsorted(idx, s_idx[tip])),
-                         limit=2 * float(across[np.isfinite(across)].max()))
-    surface.tick()
-    reach = float(d[own].max())
     area = surface.area[idx]
+    reach = float(across[np.isfinite(across)].max())
     radius = float(area[own].sum()) / (2 * np.pi * max(reach, 1e-300))
-    width = BIN_RADII * radius
-    n = int(min(MAX_BINS, np.ceil(2 * reach / width)))
-    near = np.isfinite(d) & (d < n * width)
-    b = np.minimum((np.where(near, d, 0.0) / width).astype(np.int64), n - 1)
-    perimeter = _smooth(np.bincount(b[near], area[near], n) / width,
-                        max(1.0, SMOOTHING_RADII * radius / width))
+    width = ARM_BIN_RADII * radius
+    d, near, perimeter, line = _rings_from(surface, surface.restrict(idx), idx,
+                                           np.searchsorted(idx, s_idx[tip:tip + 1]), width)
     first = int(np.ceil(radius / width))  # past the tip's cap
     start = int(d[own & rim[idx]].min() / width)  # where the rim starts
     limb = float(np.median(perimeter[first:max(first + 1, start)]))
     wide = np.flatnonzero(perimeter[start:] >= (1.0 + STUB_BASE_WIDENING) * limb)
     if not len(wide):
         return none
-    none[idx[near & ~own & (d < (start + int(wide[0])) * width)]] = True
+    base = _before_ring(surface, d, near, surface.centroid[idx], line,
+                        max(0, start + int(wide[0]) - 1), width, radius)
+    if base is not None:
+        none[idx[base & ~own]] = True
     return none
 
 

@@ -373,7 +373,7 @@ def test_a_stub_limb_left_in_the_body_is_a_body_sub_part():
     children = [n for n in range(len(r.parent)) if r.parent[n] == stubs[0]]
     assert len(children) == 1 and r.joints[children[0] - 1].kind == "bend"
     assert len(np.unique(r.leaves)) == 11
-    assert rand_index_error(r.leaves, c.leaf_labels) <= 0.018
+    assert rand_index_error(r.leaves, c.leaf_labels) <= 0.017
 
 
 def test_chain_of_joints_follows_depth():
