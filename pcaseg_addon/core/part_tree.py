@@ -201,22 +201,24 @@ BODY_MIN_SHARE = 0.1
 BODY_KINDS = ("narrowing",)
 # The body's pieces hang below it at level 2, not 1: level 1 is what `labels` holds (the
 # paper's parts, depth 1 unchanged), and a piece of the body refines the body as a
-# segment refines a limb. They are not refined further.
+# segment refines a limb. A waist's pieces are not refined further; a stub limb's node
+# (stub_limbs, below) is, as a limb.
 BODY_PIECE_LEVEL = 2
 # A stub limb (depth >= 2): a maximum of level 1's protrusion field in the body that gave
 # no level-1 part (level 1 labels along c1, the first principal component, whose maxima
 # must persist PERSISTENCE of its range: the articulated creatures 2 and 10's stubs of two
 # segments, 1.5-1.7% of the mesh, persist 0.09 and 0.04 there) is a body sub-part when its
 # maximum persists STUB_PERSISTENCE of the protrusion's range (the stubs: 0.094 and
-# 0.041), its region (down to where it meets a higher one, cut at its neck as level 1's
-# are) touches no level-1 part and sticks out of the ring of that neck by at least
-# STUB_LENGTH_RADII of the ring's radius (the stubs 3.3 and 1.9; a bump or a wide hump is
+# 0.041), its region (down to where it meets a higher one; cut back to its neck where its
+# border is long for its area, as level 1's) touches no level-1 part and sticks out of
+# its rim's ring by at least STUB_LENGTH_RADII of the ring's radius (the stubs 3.3 and
+# 1.9; a bump or a wide hump is
 # lower: on the 76 PSB models every such region that is no hollow reaches 1.37 at most,
 # Airplane 61's, then Octopus 123's mantle 1.30), faces outwards (the pipeline's hollow
 # test: a cup's inside reaches 1.2-2.2) and is no larger than the largest level-1 part (a
-# limb level 1 missed is no larger than those it found: the stubs, PSB Armadillo 281 and
-# 284's ears, Fish 221's fin, Vase 361's knob, Bird 244's head 0.04-0.12 of it; Vase
-# 363's bowl, the body's round end, 2.0).
+# limb level 1 missed is no larger than those it found: the stubs, PSB Armadillo 281's
+# tail and an ear, 284's, Fish 221's fin, Vase 361's knob, Bird 244's head 0.04-0.12 of
+# it; Vase 363's bowl, the body's round end, 2.0).
 STUB_PERSISTENCE = 0.02
 STUB_LENGTH_RADII = 1.5
 # Such a region ends where its protrusion meets the body's, aslant (on the creatures
@@ -579,12 +581,12 @@ def stub_limbs(labels, protrusion, face_a, face_b, edge_mid, edge_length, centro
     for region, inside in zip(regions, in_body.tolist()):
         if not inside:
             continue
-        if labelling.border_ratio(region, face_a, face_b, edge_length, area) > max_border_ratio:
+        ratio = labelling.border_ratio(region, face_a, face_b, edge_length, area)
+        if ratio > max_border_ratio:
             region = labelling.neck_cut(region, protrusion, face_a, face_b, edge_length, area)
         tick()
-        ra, rb = region[face_a], region[face_b]
-        rim = ra != rb
-        if not region.any() or not rim.any() or not (body[face_a[rim]] & body[face_b[rim]]).all():
+        rim = region[face_a] != region[face_b]
+        if not rim.any() or not (body[face_a[rim]] & body[face_b[rim]]).all():
             continue  # it is (or touches) a level-1 part
         if area[region].sum() > largest:
             continue  # a limb level 1 missed is no larger than those it found
