@@ -591,12 +591,14 @@ def stub_limbs(labels, protrusion, face_a, face_b, edge_mid, edge_length, centro
         if area[region].sum() > largest:
             continue  # a limb level 1 missed is no larger than those it found
         w = edge_length[rim]
+        a = area[region]
+        if not (np.isfinite(w.sum()) and w.sum() > 0 and a.sum() > 0):
+            continue  # a degenerate mesh
         ring = w @ edge_mid[rim] / w.sum()
         radius = w.sum() / (2 * np.pi)
-        a = area[region]
         outward = a @ centroid[region] / a.sum() - ring
         norm = np.linalg.norm(outward)
-        if norm <= 0:
+        if not norm > 0:
             continue
         height = float(((centroid[region] - ring) @ (outward / norm)).max())
         if height >= STUB_LENGTH_RADII * radius:
@@ -626,6 +628,8 @@ def _stub_base(surface, leaves, stub):
     area = surface.area[idx]
     reach = float(across[np.isfinite(across)].max())
     radius = float(area[own].sum()) / (2 * np.pi * max(reach, 1e-300))
+    if not (np.isfinite(radius) and radius > 0):
+        return none  # a degenerate mesh
     width = ARM_BIN_RADII * radius
     d, near, perimeter, line = _rings_from(surface, surface.restrict(idx), idx,
                                            np.searchsorted(idx, s_idx[tip:tip + 1]), width)
