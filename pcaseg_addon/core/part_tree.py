@@ -634,7 +634,11 @@ def _stub_base(surface, leaves, stub):
     d, near, perimeter, line = _rings_from(surface, surface.restrict(idx), idx,
                                            np.searchsorted(idx, s_idx[tip:tip + 1]), width)
     first = int(np.ceil(radius / width))  # past the tip's cap
-    start = int(d[own & rim[idx]].min() / width)  # where the rim starts
+    at_rim = d[own & rim[idx]]
+    at_rim = at_rim[np.isfinite(at_rim)]
+    if not len(at_rim):
+        return none  # a degenerate mesh: the rim out of reach
+    start = int(at_rim.min() / width)  # where the rim starts
     limb = float(np.median(perimeter[first:max(first + 1, start)]))
     wide = np.flatnonzero(perimeter[start:] >= (1.0 + STUB_BASE_WIDENING) * limb)
     if not len(wide):
