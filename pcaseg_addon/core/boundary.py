@@ -39,6 +39,10 @@ OUTWARD_SHARE = 1.75
 SEARCHES_PER_FACE = 4
 # A band that cannot be cut is tried again this many times, each at half the width.
 NARROWER_RETRIES = 2
+# With a core free, the half width is tried beside from this many faces up: starting and
+# stopping its worker cost the caller 15-20 ms a part at 100k faces (Hand1: twice a run,
+# never needed), the full width's attempt there 0.05-0.1 s; 0.5 s at 1.1M.
+NARROWER_BESIDE_FACES = 500_000
 # An open border's band, as a share of a loop's of the same length. Measured on the PSB
 # models (level 1): at 1.0 the Birds lost 0.015 (RI 0.123 -> 0.138; the straight path
 # between the ends of a curved wing-root border moves up to 30 % of the wing), at 0.5
@@ -88,16 +92,18 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
         for part in parts:
             tick = None if progress is None else functools.partial(progress, (part - 1) / n_parts)
             if ahead is None:
-                clean_part_border(labels, part, graph, cost, length, band_width, tick)
+                clean_part_border(labels, part, graph, cost, length, band_width, tick,
+                                  cores=cores)
             elif not ahead[part - 1].ready() and _spoilt(labels, original, part, graph, length,
                                                          band_width, tick):
                 # Its result done alone will not do: cleaned here now, not after waiting for
                 # it (its worker is stopped).
                 ahead[part - 1].release()
-                clean_part_border(labels, part, graph, cost, length, band_width, tick)
+                clean_part_border(labels, part, graph, cost, length, band_width, tick,
+                                  cores=_idle(cores, ahead[part:]))
             else:
                 _merge_alone(labels, original, part, ahead[part - 1].result(), graph, cost,
-                             length, band_width, tick)
+                             length, band_width, tick, _idle(cores, ahead[part:]))
             if progress is not None:
                 progress(part / n_parts)
     finally:
@@ -116,7 +122,14 @@ def _clean_alone(args):
     return changed, cleaned[changed], np.packbits(seen)
 
 
-def _merge_alone(labels, original, part, alone, graph, cost, length, band_width, tick):
+def _idle(cores, later):
+    """`cores` if no later part is still being cleaned in a worker (a core is then free
+    for the part cleaned in the caller), else None."""
+    return cores if all(job.ready() for job in later) else None
+
+
+def _merge_alone(labels, original, part, alone, graph, cost, length, band_width, tick,
+                 cores=None):
     """Apply one part's clean-up done alone (_clean_alone) to `labels`, in which the parts
     before it are already cleaned, exactly as clean_part_border would have done it there.
 
@@ -127,7 +140,7 @@ def _merge_alone(labels, original, part, alone, graph, cost, length, band_width,
     changed, values, seen_bits = alone
     seen = np.unpackbits(seen_bits, count=len(labels)).view(bool)
     if _changed_near(labels, original, seen, graph):
-        clean_part_border(labels, part, graph, cost, length, band_width, tick)
+        clean_part_border(labels, part, graph, cost, length, band_width, tick, cores=cores)
     else:
         labels[changed] = values
 
@@ -155,10 +168,11 @@ def _spoilt(labels, original, part, graph, length, band_width, tick=None):
     return _changed_near(labels, original, seen, graph)
 
 
-def _band_distances(labels, part, graph, length, band_width, tick=None):
+def _band_distances(labels, part, graph, length, band_width, tick=None, cores=None):
     """(distance from the part's border to the body within the band's reach, the faces
     that may move, the reach) of clean_part_border's band, or None if the part has no
-    border to the body; `tick()` between the steps."""
+    border to the body; `tick()` between the steps. With one core and someone listening
+    (`cores`), a large part's search (about as many nodes as its faces) in a worker."""
     tick = tick or no_tick
     fa, fb = graph.face_a, graph.face_b
     la, lb = labels[fa], labels[fb]
@@ -171,24 +185,57 @@ def _band_distances(labels, part, graph, length, band_width, tick=None):
     seeds = np.unique(np.r_[fa[border], fb[border]])
     reach = band_width * radius
     tick()
-    dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
-                            limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
+    search = functools.partial(csgraph.dijkstra, sub, directed=True, indices=seeds,
+                               min_only=True, limit=reach * max(INWARD_SHARE, OUTWARD_SHARE))
+    size = np.count_nonzero(labels == part)
+    dist = cores.start(search, size=size).result() if cores and cores.aside(size) else search()
     return dist, movable, reach
 
 
 def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
-                      retries=NARROWER_RETRIES, seen=None):
+                      retries=NARROWER_RETRIES, seen=None, cores=None):
     """Redraw one part's borders to the body in place; a band whose loop does not
     separate (the band wraps around the body: the head region of PSB 383 reaches along the
     back) is tried again at half the width, `retries` times. `seen` (a boolean array, if
     given) gets every face whose label the outcome depends on, but for their neighbours:
-    the part's faces, the faces its band's Dijkstra reaches and the islands off the band."""
+    the part's faces, the faces its band's Dijkstra reaches and the islands off the band.
+    `cores` (a core.cores.Cores with a core free) tries the half width at once beside, in
+    a worker, on the labels as they are: its result is the retry's when no band of this
+    width could be cut (the labels are then as they were), else it is given up. With one
+    core and someone listening, a large band's loop search runs in a worker meanwhile."""
     tick = tick or no_tick
     m = len(labels)
     if seen is not None:
         seen |= labels == part
+    narrower = None
+    if (cores is not None and seen is None and retries > 0 and m >= NARROWER_BESIDE_FACES
+            and cores.worth(SEARCHES_PER_FACE * m)):
+        narrower = cores.start(_clean_narrower, labels, part, graph, cost, length,
+                               0.5 * band_width, retries - 1, size=SEARCHES_PER_FACE * m)
+    try:
+        _clean_part_border(labels, part, graph, cost, length, band_width, tick, retries, seen,
+                           narrower, cores)
+    finally:
+        if narrower is not None:
+            narrower.release()  # its worker collected, also when its result is not needed
+
+
+def _clean_narrower(labels, part, graph, cost, length, band_width, retries):
+    """clean_part_border's retry at `band_width` (in a worker): the faces it changed and
+    their new labels."""
+    cleaned = labels.copy()
+    clean_part_border(cleaned, part, graph, cost, length, band_width, retries=retries)
+    changed = np.flatnonzero(cleaned != labels)
+    return changed, cleaned[changed]
+
+
+def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retries, seen,
+                       narrower, cores):
+    """clean_part_border's work; `narrower`: the half width's attempt started beside (a
+    handle whose result() is its (changed faces, new labels)), or None."""
+    m = len(labels)
     tick()
-    band_distances = _band_distances(labels, part, graph, length, band_width, tick)
+    band_distances = _band_distances(labels, part, graph, length, band_width, tick, cores)
     if band_distances is None:
         return
     dist, movable, reach = band_distances
@@ -210,14 +257,21 @@ def clean_part_border(labels, part, graph, cost, length, band_width, tick=None,
     # Every face outside the band is a component of its own: visit only the band's
     # components with at least two faces (one pass, not one mask per component).
     size = np.bincount(comp[band], minlength=n_comp)
-    failed = False
+    failed = cut = False
     for c in np.flatnonzero(size >= 2).tolist():
         members = band & (comp == c)
-        failed |= not _cut_band(labels, part, members, inside, outside, graph, cost, tick)
+        if _cut_band(labels, part, members, inside, outside, graph, cost, tick, cores):
+            cut = True
+        else:
+            failed = True
         tick()
     if failed and retries > 0:
-        clean_part_border(labels, part, graph, cost, length, 0.5 * band_width, tick,
-                          retries - 1, seen)
+        if narrower is not None and not cut:
+            changed, values = narrower.result()  # the retry, on these very labels
+            labels[changed] = values
+        else:
+            clean_part_border(labels, part, graph, cost, length, 0.5 * band_width, tick,
+                              retries - 1, seen, cores)
 
 
 def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None, tick=no_tick):
@@ -338,7 +392,7 @@ def _edges_along(a, b, step_a, step_b, n):
     return near[np.isin(key, step)]
 
 
-def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
+def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick, cores=None):
     fa, fb = graph.face_a, graph.face_b
     m = len(labels)
     region = band | inside | outside
@@ -382,7 +436,13 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick):
     if not len(sources):
         return False
     tick()
-    best, best_len, pred = _shortest_loop(sheets, sources, nv, tick)
+    if cores is not None and cores.aside(sheets.shape[0]):
+        # One core: a large band's searches (0.2-0.4 s each at 1M faces, holding the GIL)
+        # in a worker, the caller reporting meanwhile; a small one's here, between ticks.
+        best, best_len, pred = cores.start(_shortest_loop, sheets, sources, nv,
+                                           size=sheets.shape[0]).result()
+    else:
+        best, best_len, pred = _shortest_loop(sheets, sources, nv, tick)
     if not np.isfinite(best_len):
         return False
     node = int(sources[best] + nv)
