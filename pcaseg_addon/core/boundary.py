@@ -606,7 +606,6 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     """Replace one open border (dual edges `edges`) by the shortest path between its end
     vertices inside a band of its two labels' faces, in place."""
     fa, fb = graph.face_a, graph.face_b
-    m = len(labels)
     a_label, b_label = labels[fa[edges[0]]], labels[fb[edges[0]]]
     low, high = min(a_label, b_label), max(a_label, b_label)
     movable = (labels == low) | (labels == high)
