@@ -54,7 +54,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, no_tick, quietly
+from . import labelling
+from .cores import by_slices, flatnonzero, no_tick, quietly
 from .dual_graph import entries_within, kept_entries
 
 # A ring is a narrowing when the limb's perimeter within JOINT_REACH radii on both sides
@@ -215,8 +216,32 @@ BODY_MIN_SHARE = 0.1
 BODY_KINDS = ("narrowing",)
 # The body's pieces hang below it at level 2, not 1: level 1 is what `labels` holds (the
 # paper's parts, depth 1 unchanged), and a piece of the body refines the body as a
-# segment refines a limb. They are not refined further.
+# segment refines a limb. A waist's pieces are not refined further; a stub limb's node
+# (stub_limbs, below) is, as a limb.
 BODY_PIECE_LEVEL = 2
+# A stub limb (depth >= 2): a maximum of level 1's protrusion field in the body that gave
+# no level-1 part (level 1 labels along c1, the first principal component, whose maxima
+# must persist PERSISTENCE of its range: the articulated creatures 2 and 10's stubs of two
+# segments, 1.5-1.7% of the mesh, persist 0.09 and 0.04 there) is a body sub-part when its
+# maximum persists STUB_PERSISTENCE of the protrusion's range (the stubs: 0.094 and
+# 0.041), its region (down to where it meets a higher one; cut back to its neck where its
+# border is long for its area, as level 1's) touches no level-1 part and sticks out of
+# its rim's ring by at least STUB_LENGTH_RADII of the ring's radius (the stubs 3.3 and
+# 1.9; a bump or a wide hump is
+# lower: on the 76 PSB models every such region that is no hollow reaches 1.37 at most,
+# Airplane 61's, then Octopus 123's mantle 1.30), faces outwards (the pipeline's hollow
+# test: a cup's inside reaches 1.2-2.2) and is no larger than the largest level-1 part (a
+# limb level 1 missed is no larger than those it found: the stubs, PSB Armadillo 281's
+# tail and an ear, 284's, Fish 221's fin, Vase 361's knob, Bird 244's head 0.04-0.12 of
+# it; Vase 363's bowl, the body's round end, 2.0).
+STUB_PERSISTENCE = 0.02
+STUB_LENGTH_RADII = 1.5
+# Such a region ends where its protrusion meets the body's, aslant (on the creatures
+# across the stub's elbow, a third to two thirds of its first segment left in the body);
+# the stub reaches on down, as far as the rings of equal geodesic distance from its tip
+# stay under STUB_BASE_WIDENING over the limb's median ring (the creatures' stubs end
+# where they have widened by 1.1-1.3, rings from the tip tilted at the elbow).
+STUB_BASE_WIDENING = 0.25
 # Protrusion inside a node with fewer base patches than level 1 (a sub-part only has to
 # stand out from its node; 32 keeps mu within 1-3%).
 TREE_BASE_PATCHES = 32
@@ -408,7 +433,7 @@ class _Surface:
         np.cumsum(per_row[idx], out=indptr[1:])
         del per_row, kept
         tick()
-        at = np.flatnonzero(keep)
+        at = flatnonzero(tick, keep)
         del keep
         tick()
         data = by_slices(tick, len(at), lambda rows: matrix.data[at[rows]])
@@ -443,7 +468,8 @@ class _Surface:
 
 
 def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, depth,
-               salient_parts, fingers=(), digits=(), pieces=None, tick=None, cores=None):
+               salient_parts, fingers=(), digits=(), pieces=None, tick=None, cores=None,
+               stubs=()):
     """The tree below the level-1 `labels` (0 = body), down to level `depth`.
 
     face_a/face_b: dual edges; edge_mid/edge_length: their shared mesh edge's midpoint and
@@ -453,7 +479,9 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     hangs below the node of its part's chain it touches most (as deep as `depth` allows)
     and is refined after that chain. digits: face masks of level-1 parts that are a
     hand's fingers (group_hands): they are not cut at their bends (knuckles). pieces:
-    the body's pieces beyond its waists if known (group_hands). tick() is
+    the body's pieces beyond its waists if known (group_hands). stubs: face masks of
+    limbs level 1 left in the body (stub_limbs): nodes below the body, refined as limbs
+    are. tick() is
     called between the long steps (it may raise to cancel); `cores` (a cores.Cores) runs
     the long Dijkstras in a worker.
     """
@@ -474,6 +502,15 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         kinds.append("finger")
         leaves[mask] = premade[-1]
         not_border |= mask
+    stub_nodes = []
+    for mask in stubs:
+        tick()
+        mask = mask | _stub_base(surface, leaves, mask)
+        stub_nodes.append(len(parent))
+        parent.append(0)
+        level.append(BODY_PIECE_LEVEL)
+        kinds.append("sub-part")
+        leaves[mask & (leaves == 0)] = stub_nodes[-1]
 
     def blind_and_bends(node):
         top = node
@@ -515,7 +552,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
                     level.append(level[node] + 1)
                     queue.append(child)
 
-    grow(list(range(1, k + 1)))
+    grow(list(range(1, k + 1)) + stub_nodes)
     for finger in premade:
         tick()
         _hang_finger(surface, leaves, parent, level, finger, depth, not_border)
@@ -525,7 +562,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         tick()
         for mask in _split_body(surface, leaves, labels) if pieces is None else pieces:
             tick()
-            leaves[mask] = len(parent)
+            leaves[mask & (leaves == 0)] = len(parent)
             kinds.append("waist")
             parent.append(0)
             level.append(BODY_PIECE_LEVEL)
@@ -543,6 +580,95 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
         tick()
         joints.append(_joint(surface, leaves, parent, n, kinds[n]))
     return PartTree(leaves, parent, level, joints, np.asarray(labels, np.int64))
+
+
+def stub_limbs(labels, protrusion, face_a, face_b, edge_mid, edge_length, centroid, area,
+               max_border_ratio=np.inf, tick=None):
+    """Face masks of the limbs level 1 left in the body whose protrusion maximum sticks
+    out of it (STUB_PERSISTENCE, STUB_LENGTH_RADII; the caller drops hollows), possibly
+    none: each becomes a node below the body. A region whose border is long for its area
+    (over max_border_ratio, the pipeline's test) is cut back to its neck, as level 1's."""
+    tick = tick or no_tick
+    tree = labelling.merge_tree(face_a, face_b, protrusion, tick)
+    kept = labelling.kept_maxima(tree, protrusion, STUB_PERSISTENCE)
+    in_body = labels[tree.basin_peak[kept]] == 0
+    if not in_body.any() or labels.max() == 0:
+        return []
+    largest = float(np.bincount(labels, area)[1:].max())
+    regions = labelling.merge_level_neighbourhoods(tree, protrusion, kept)
+    tick()
+    body = labels == 0
+    stubs = []
+    for region, inside in zip(regions, in_body.tolist()):
+        if not inside:
+            continue
+        ratio = labelling.border_ratio(region, face_a, face_b, edge_length, area)
+        if ratio > max_border_ratio:
+            region = labelling.neck_cut(region, protrusion, face_a, face_b, edge_length, area)
+        tick()
+        rim = region[face_a] != region[face_b]
+        if not rim.any() or not (body[face_a[rim]] & body[face_b[rim]]).all():
+            continue  # it is (or touches) a level-1 part
+        if area[region].sum() > largest:
+            continue  # a limb level 1 missed is no larger than those it found
+        w = edge_length[rim]
+        a = area[region]
+        if not (np.isfinite(w.sum()) and w.sum() > 0 and a.sum() > 0):
+            continue  # a degenerate mesh
+        ring = w @ edge_mid[rim] / w.sum()
+        radius = w.sum() / (2 * np.pi)
+        outward = a @ centroid[region] / a.sum() - ring
+        norm = np.linalg.norm(outward)
+        if not norm > 0:
+            continue
+        height = float(((centroid[region] - ring) @ (outward / norm)).max())
+        if height >= STUB_LENGTH_RADII * radius:
+            stubs.append(region)
+    return stubs
+
+
+def _stub_base(surface, leaves, stub):
+    """(m,) the body's faces below a stub limb's region (stub_limbs' region ends where its
+    protrusion meets the body's, aslant: on the articulated creatures across the limb's
+    elbow): the rings of equal geodesic distance from its tip (the face farthest from
+    its rim) go round the limb down past the rim until they widen into the body, by
+    STUB_BASE_WIDENING over the limb's median ring; cut before that ring across their
+    centre line, as a hand's arm is (_before_ring)."""
+    none = np.zeros(len(leaves), bool)
+    s_idx = np.flatnonzero(stub)
+    rim = surface.border(stub)
+    if not rim.any() or rim[s_idx].all():
+        return none
+    s_sub = surface.restrict(s_idx)
+    from_rim = surface.dijkstra(s_sub, indices=np.flatnonzero(rim[s_idx]), min_only=True)
+    tip = int(np.argmax(np.where(np.isfinite(from_rim), from_rim, -1.0)))
+    across = surface.dijkstra(s_sub, indices=tip)
+    surface.tick()
+    idx = np.flatnonzero(leaves == 0)
+    own = stub[idx]
+    area = surface.area[idx]
+    reach = float(across[np.isfinite(across)].max())
+    radius = float(area[own].sum()) / (2 * np.pi * max(reach, 1e-300))
+    if not (np.isfinite(radius) and radius > 0):
+        return none  # a degenerate mesh
+    width = ARM_BIN_RADII * radius
+    d, near, perimeter, line = _rings_from(surface, surface.restrict(idx), idx,
+                                           np.searchsorted(idx, s_idx[tip:tip + 1]), width)
+    first = int(np.ceil(radius / width))  # past the tip's cap
+    at_rim = d[own & rim[idx]]
+    at_rim = at_rim[np.isfinite(at_rim)]
+    if not len(at_rim):
+        return none  # a degenerate mesh: the rim out of reach
+    start = int(at_rim.min() / width)  # where the rim starts
+    limb = float(np.median(perimeter[first:max(first + 1, start)]))
+    wide = np.flatnonzero(perimeter[start:] >= (1.0 + STUB_BASE_WIDENING) * limb)
+    if not len(wide):
+        return none
+    base = _before_ring(surface, d, near, surface.centroid[idx], line,
+                        max(0, start + int(wide[0]) - 1), width, radius)
+    if base is not None:
+        none[idx[base & ~own]] = True
+    return none
 
 
 def _split_body(surface, leaves, labels):
@@ -1614,7 +1740,9 @@ def _components(sub, mask, tick=None, cores=None):
     tick = tick or no_tick
     keep = entries_within(sub, mask, tick)
     tick()
-    g = kept_entries(sub, keep, data=np.ones(np.count_nonzero(keep)), tick=tick)
+    ones = np.ones(np.count_nonzero(keep))
+    tick()
+    g = kept_entries(sub, keep, data=ones, tick=tick)
     del keep
     tick()
     if cores is not None:
