@@ -1214,7 +1214,12 @@ def _palm(surface, leaves, node, fingers):
     # Up to the first ring that reaches the node's border, less the smoothing's reach
     # (beyond, the rings are cut by the border's slant).
     reach = 2 * ARM_SMOOTHING_RADII * finger_radius
-    end = min(len(perimeter), int((d[border & near].min() - reach) / width))
+    first = float(d[border & near].min())
+    end = min(len(perimeter), int((first - reach) / width))
+    if end - start < 3:
+        # A short node (a forearm whose palm's rings fill it): the smoothing's reach of
+        # one radius only, where the border's slant weighs a sixth of a ring.
+        end = min(len(perimeter), int((first - reach / 2) / width))
     if end - start < 3:
         return None
     p = perimeter[:end]
