@@ -66,7 +66,7 @@ def test_input_through_blenders_importer(addon, tmp_path, capsys, ext):
 
 
 @pytest.mark.parametrize("ext", OUT_FORMATS)
-def test_export_carries_one_material_per_part(addon, tmp_path, capsys, ext):
+def test_export_carries_one_material_per_leaf(addon, tmp_path, capsys, ext):
     _need(".glb", "in")
     _need(ext, "out")
     _need(ext, "in")
@@ -74,10 +74,17 @@ def test_export_carries_one_material_per_part(addon, tmp_path, capsys, ext):
     report, out = tmp_path / "r.json", tmp_path / f"out{ext}"
     assert _main("--input", path, "--json", report, "--export", out) == 0, capsys.readouterr().err
     [entry] = json.load(open(report))["objects"]
-    parts = sorted(p["n_faces"] for p in entry["parts"])
-    counts = _faces_per_material(out)
-    assert len(counts) == entry["n_parts"] + 1 and all("PCASeg" in name for name in counts), counts
-    assert sorted(counts.values()) == parts
+    # The materials paint the leaves: each node's own faces (the body, its pieces, parts
+    # and sub-parts), so a childless node's material holds all of its faces.
+    tree = entry["tree"]
+    plain = lambda name: name.replace("_", " ").replace(".", " ")  # as some formats spell it
+    counts = {plain(name): n for name, n in _faces_per_material(out).items()}
+    assert set(counts) <= {plain("PCASeg " + node["name"]) for node in tree}, (counts, tree)
+    assert len(counts) >= entry["n_parts"] + 1 and sum(counts.values()) == n_faces, counts
+    parents = {node["parent"] for node in tree}
+    for node in tree:
+        if node["node"] not in parents:
+            assert counts[plain("PCASeg " + node["name"])] == node["n_faces"], (counts, node)
 
 
 def test_formats_this_blender_cannot_read_or_write_are_named(addon, tmp_path, capsys):
