@@ -69,8 +69,10 @@ TREE_DEPTH = 2
 # -> 0.2329) and one cut short by level 1 grown back into the palm (183's thumb, 0.1083
 # -> 0.0657, its border cleaned as level 1's): 0.1389 and 0.1019, Hand 0.1314. A stub
 # limb level 1 left in the body is a body sub-part (session 9, part B: Fish 221's fin,
-# Armadillo 281 and 284, Bird 244, Vase 361; none worse): 0.1379 and 0.1012.
-MAX_LEAF_RI_ALL = 0.1382
+# Armadillo 281 and 284, Bird 244, Vase 361; none worse): 0.1379 and 0.1012. A short
+# forearm's palm (session 9, m12d: Fourleg 383's head cut from its neck, 0.250 -> 0.227):
+# 0.13758.
+MAX_LEAF_RI_ALL = 0.1378
 MAX_LEAF_RI_LIMBS = 0.1015
 LEAVES_BETTER = ("Human", "Fourleg", "Armadillo", "Teddy", "Ant")
 # Hand's leaves below the paper's level 1, which is depth 1's (0.1421, guarded by the
