@@ -9,14 +9,20 @@ import numpy as np
 from .cores import by_slices, quietly
 
 
+def principal_axes(points, w, tick=None):
+    """(mean, points - mean, principal axes) of points weighted by w (summing to 1): the
+    axes are the columns, by ascending variance."""
+    mean = quietly(tick, lambda: w @ points)
+    centred = by_slices(tick, len(points), lambda rows: points[rows] - mean)
+    cov = quietly(tick, lambda: (centred * w[:, None]).T @ centred)
+    return mean, centred, np.linalg.eigh(cov)[1]
+
+
 def principal_frame(points, weight, tick=None):
     """Rotate points into their own (weighted) principal axes, so that the bounding-box
     normalisation of Eq. 6-8 does not depend on how the mesh is oriented in the world."""
     w = weight / weight.sum() if weight.sum() > 0 else np.full(len(points), 1 / len(points))
-    mean = quietly(tick, lambda: w @ points)
-    centred = by_slices(tick, len(points), lambda rows: points[rows] - mean)
-    cov = quietly(tick, lambda: (centred * w[:, None]).T @ centred)
-    _, axes = np.linalg.eigh(cov)
+    _, centred, axes = principal_axes(points, w, tick)
     return quietly(tick, lambda: centred @ axes[:, ::-1])
 
 

@@ -23,6 +23,7 @@ import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
 from .cores import SLICE_ROWS, Cores, by_slices, quietly
+from .features import principal_axes
 
 DEFAULT_BASE_PATCHES = PRESETS["default"]["n_base"]
 # Up to this many faces, geodesics run on the dual graph itself (the PSB models, up to
@@ -295,10 +296,8 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     weight = area / total if total > 0 else np.full(m, 1.0 / m)
     # The reductions and BLAS products over all faces run whole (slices would sum in
     # another order), on a thread while the caller reports (BLAS releases the GIL).
-    centre = quietly(reports, lambda: weight @ centroid)
-    centred = by_slices(reports, m, lambda rows: centroid[rows] - centre)
+    _, centred, axes = principal_axes(centroid, weight, reports)
     tick()
-    _, axes = np.linalg.eigh(quietly(reports, lambda: (centred * weight[:, None]).T @ centred))
     frame = quietly(reports, lambda: centred @ axes)
     del centred
     side = np.sqrt(grids * total / max(n_cells, 1)) if total > 0 else 1.0

@@ -14,6 +14,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .cores import by_slices, nearest_in_chunks, quietly
+from .features import principal_axes
 
 # Accepted when 95 % of the area lies within this many times its own spacing (the
 # distance from a face centroid to the nearest other centroid) of the nearest centroid
@@ -49,9 +50,7 @@ def find_mirror_plane(centroid, area, tolerance=MIRROR_TOLERANCE, workers=1, tic
     if len(centroid) < 8 or area.sum() <= 0:
         return None, None
     w = area / area.sum()
-    centre = w @ centroid
-    rel = centroid - centre
-    _, axes = np.linalg.eigh((rel * w[:, None]).T @ rel)
+    centre, _, axes = principal_axes(centroid, w, tick)
     # Unshrunk nodes split at the middle: built 1.3x faster, the same answers (as for the
     # rig's mirror plane, where far lookups got 3-5x faster).
     tree = quietly(tick, cKDTree, centroid, balanced_tree=False, compact_nodes=False)
