@@ -18,6 +18,10 @@ import scipy.sparse.csgraph as csgraph
 
 from .cores import SLICE_ROWS, by_slices, flatnonzero, no_tick, quietly
 
+# The Python loops over basin adjacencies call tick() after this many (a 2M-face mesh's
+# smoothed protrusion has about a million basins: each loop 1-2 s).
+TICK_EVERY = 1 << 14
+
 
 @dataclass
 class MergeTree:
@@ -69,6 +73,7 @@ def steepest_ascent_basins(face_a, face_b, rank, tick=None):
     climbs = flatnonzero(tick, highest < m)
     face_of_rank = np.empty(m, np.int64)  # rank is a permutation
     face_of_rank[rank] = np.arange(m)
+    tick()
     parent[climbs] = face_of_rank[highest[climbs]]
     del highest, face_of_rank
     while True:  # pointer jumping: O(log m) vectorised rounds
@@ -107,15 +112,19 @@ def merge_tree(face_a, face_b, c1, tick=None):
     tick()
     cross = ba != bb
     ba, bb = ba[cross], bb[cross]
+    tick()
     # The saddle of an adjacency is its lower face; keep the highest saddle per basin pair.
     lower = np.maximum(rank[face_a[cross]], rank[face_b[cross]])
     lo, hi = np.minimum(ba, bb), np.maximum(ba, bb)
-    order = np.lexsort((lower, lo * np.int64(len(peaks)) + hi))
     tick()
-    key = (lo * np.int64(len(peaks)) + hi)[order]
+    pair = lo * np.int64(len(peaks)) + hi
+    order = quietly(tick, np.lexsort, (lower, pair))
+    key = pair[order]
+    del pair
     first = order[np.r_[True, key[1:] != key[:-1]]] if len(order) else order
     ea, eb, saddle_rank = lo[first], hi[first], lower[first]
-    by_level = np.argsort(saddle_rank, kind="stable")
+    tick()
+    by_level = quietly(tick, np.argsort, saddle_rank, kind="stable")
     ea, eb, saddle_rank = ea[by_level], eb[by_level], saddle_rank[by_level]
     tick()
     order_desc = np.empty_like(rank)  # face of each rank: rank is a permutation
@@ -128,7 +137,7 @@ def merge_tree(face_a, face_b, c1, tick=None):
     persistence = np.full(len(peaks), np.inf)
     parent = list(range(len(peaks)))
     top = list(range(len(peaks)))  # the highest peak of each component
-    for a, b, level in zip(ea.tolist(), eb.tolist(), saddle.tolist()):
+    for a, b, level in _ticking(tick, ea, eb, saddle):
         ra, rb = find_root(parent, a), find_root(parent, b)
         if ra == rb:
             continue
@@ -140,13 +149,21 @@ def merge_tree(face_a, face_b, c1, tick=None):
     return MergeTree(basin, peaks, persistence, ea, eb, saddle)
 
 
+def _ticking(tick, *columns):
+    """zip(*columns) of arrays as Python numbers, converted TICK_EVERY rows at a time
+    with tick() after each."""
+    for at in range(0, len(columns[0]), TICK_EVERY):
+        yield from zip(*(column[at:at + TICK_EVERY].tolist() for column in columns))
+        tick()
+
+
 def kept_maxima(tree, c1, threshold):
     """Basins whose peak persists at least `threshold` times the range of c1."""
     span = float(c1.max() - c1.min())
     return np.flatnonzero(tree.persistence >= threshold * span)
 
 
-def merge_level_neighbourhoods(tree, c1, kept, border=None):
+def merge_level_neighbourhoods(tree, c1, kept, border=None, tick=None):
     """For every kept maximum, its region just before it first merges with a region that
     holds another kept maximum. A maximum that never meets another stops at c1 = 0 (the
     paper's level). Returns a list of boolean face masks, one per kept maximum.
@@ -163,13 +180,15 @@ def merge_level_neighbourhoods(tree, c1, kept, border=None):
     older one; if where it stops it is still no part (Mech 324's bolt: joined with its
     neighbours in turn it took 90 % of the mesh), every maximum in it gets back the region
     it had without the join. Two fingers meeting at the palm, two lenses at the bridge,
-    two flukes at a tail are parts on their own there and stay apart."""
+    two flukes at a tail are parts on their own there and stay apart. `tick()` is called
+    between the steps."""
+    tick = tick or no_tick
     n_basins = len(tree.basin_peak)
     is_kept = np.zeros(n_basins, bool)
     is_kept[kept] = True
     parent = list(range(n_basins))
-    members = [[b] for b in range(n_basins)]
-    live_kept = [b if is_kept[b] else -1 for b in range(n_basins)]
+    members = [[b] for (b,) in _ticking(tick, np.arange(n_basins))]
+    live_kept = np.where(is_kept, np.arange(n_basins), -1).tolist()
     has_kept = is_kept.tolist()
     frozen = {}
     joined = {}  # a live maximum: the maxima it absorbed
@@ -184,10 +203,11 @@ def merge_level_neighbourhoods(tree, c1, kept, border=None):
         face_a, face_b, edge_length, area, max_ratio = border
         if border_ratio(mask, face_a, face_b, edge_length, area) <= max_ratio:
             return False
-        mask = neck_cut(mask, c1, face_a, face_b, edge_length, area)
+        mask = neck_cut(mask, c1, face_a, face_b, edge_length, area, tick)
         return border_ratio(mask, face_a, face_b, edge_length, area) > max_ratio
 
-    for a, b, level in zip(tree.edge_a.tolist(), tree.edge_b.tolist(), tree.saddle.tolist()):
+    tick()
+    for a, b, level in _ticking(tick, tree.edge_a, tree.edge_b, tree.saddle):
         ra, rb = find_root(parent, a), find_root(parent, b)
         if ra == rb:
             continue
@@ -219,22 +239,29 @@ def merge_level_neighbourhoods(tree, c1, kept, border=None):
         live_kept[ra] = ka if ka >= 0 else kb
         has_kept[ra] = has_kept[ra] or has_kept[rb]
     masks = {}
+    at_zero = []  # down to c1 = 0: one search of the regions above zero for them all
     for k in kept.tolist():
         if k in frozen:
             masks[k] = region(*frozen[k])
+            tick()
         elif k not in unjoined or k in joined:
-            masks[k] = zero_level_neighbourhoods(tree, c1, np.array([k]))[0]
+            at_zero.append(k)
+    if at_zero:
+        masks.update(zip(at_zero, zero_level_neighbourhoods(tree, c1, np.array(at_zero), tick)))
     for older, younger in joined.items():
         if no_part_alone(masks[older]):
             for k in [older] + younger:
                 masks[k] = region(*unjoined[k])
+                tick()
     empty = np.zeros(len(c1), bool)
     return [masks.get(k, empty) for k in kept.tolist()]
 
 
-def zero_level_neighbourhoods(tree, c1, kept):
+def zero_level_neighbourhoods(tree, c1, kept, tick=None):
     """The paper's reading: from each kept maximum down to c1 = 0 (the mean of the
-    projection). Maxima in the same region above zero get the same neighbourhood."""
+    projection). Maxima in the same region above zero get the same neighbourhood; each
+    mask depends on its maximum alone. `tick()` between the masks."""
+    tick = tick or no_tick
     n_basins = len(tree.basin_peak)
     above = tree.saddle > 0
     graph = sp.coo_matrix(
@@ -242,27 +269,38 @@ def zero_level_neighbourhoods(tree, c1, kept):
         shape=(n_basins, n_basins),
     )
     _, region = csgraph.connected_components(graph, directed=False)
+    tick()
     positive = c1 > 0
-    return [(region[tree.basin] == region[k]) & positive for k in kept.tolist()]
+    region_of = region[tree.basin]
+    masks = []
+    for k in kept.tolist():
+        masks.append((region_of == region[k]) & positive)
+        tick()
+    return masks
 
 
-def neck_cut(region, c1, face_a, face_b, edge_length, area):
+def neck_cut(region, c1, face_a, face_b, edge_length, area, tick=None):
     """Shrink a neighbourhood to its faces above the level where it meets the body.
 
     Going down from the peak, a limb's superlevel region grows in area while its border
     stays about as long (a tube); past the limb's root the border lengthens quickly.
     The cut is the level where border^2 / area is smallest, computed for every level at
     once: each dual edge is on the border for a range of ranks, added by a difference array.
+    `tick()` between the steps.
     """
+    tick = tick or no_tick
     faces = np.flatnonzero(region)
     if len(faces) < 3:
         return region
-    order = faces[np.argsort(-c1[faces], kind="stable")]
+    order = faces[quietly(tick, np.argsort, -c1[faces], kind="stable")]
     rank = np.full(len(c1), -1, np.int64)
     rank[order] = np.arange(len(order))
-    ra, rb = rank[face_a], rank[face_b]
+    tick()
+    ra = by_slices(tick, len(face_a), lambda rows: rank[face_a[rows]])
+    rb = by_slices(tick, len(face_b), lambda rows: rank[face_b[rows]])
     touching = (ra >= 0) | (rb >= 0)
     ra, rb, length = ra[touching], rb[touching], edge_length[touching]
+    tick()
     inner = (ra >= 0) & (rb >= 0)
     n = len(order)
     # An inner edge is on the border from the rank of its higher face until its lower

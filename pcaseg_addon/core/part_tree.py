@@ -595,7 +595,8 @@ def stub_limbs(labels, protrusion, face_a, face_b, edge_mid, edge_length, centro
     if not in_body.any() or labels.max() == 0:
         return []
     largest = float(np.bincount(labels, area)[1:].max())
-    regions = labelling.merge_level_neighbourhoods(tree, protrusion, kept)
+    tick()
+    regions = labelling.merge_level_neighbourhoods(tree, protrusion, kept, tick=tick)
     tick()
     body = labels == 0
     stubs = []
@@ -604,7 +605,8 @@ def stub_limbs(labels, protrusion, face_a, face_b, edge_mid, edge_length, centro
             continue
         ratio = labelling.border_ratio(region, face_a, face_b, edge_length, area)
         if ratio > max_border_ratio:
-            region = labelling.neck_cut(region, protrusion, face_a, face_b, edge_length, area)
+            region = labelling.neck_cut(region, protrusion, face_a, face_b, edge_length, area,
+                                        tick)
         tick()
         rim = region[face_a] != region[face_b]
         if not rim.any() or not (body[face_a[rim]] & body[face_b[rim]]).all():
