@@ -8,7 +8,7 @@ from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from .. import parameters
 from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
-from .cores import Cores, by_slices, flatnonzero, nearest_in_chunks, no_tick
+from .cores import Cores, by_slices, flatnonzero, nearest_in_chunks, no_tick, quietly
 from .dual_graph import (DualGraph, build_dual_graph, dual_topology, face_edge_pairs,
                          orient_normals, symmetric_matrix, weigh)
 from .mesh import MeshError, face_geometry, flatten_faces, prepare_mesh
@@ -244,6 +244,7 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
         labels[idx[part_mask]] = sub_labels[part_mask] + next_label - 1
         next_label += int(sub_labels.max()) if len(sub_labels) else 0
         p_all[idx], projection[idx] = p_sub, proj
+        tracker.beat()
         if rank == 0:
             ratio_main, axes_main = ratio, axes
     if n_pieces > 1:
@@ -257,10 +258,12 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
                      "large piece")
         messages.append(text + ".")
         small = ~np.isin(piece, significant)
+        tracker.beat()
         if small.any():
             # Unshrunk nodes split at the middle: the same answers, looked up 1.7x faster
             # (the 2M-face ogre's 1.15M faces in 43 small pieces, many inside it: 5.5 -> 3.2 s).
-            tree = cKDTree(centroid_orig[~small], balanced_tree=False, compact_nodes=False)
+            tree = quietly(tracker.beat, cKDTree, centroid_orig[~small], balanced_tree=False,
+                           compact_nodes=False)
             tracker.beat()
             _, nearest = nearest_in_chunks(tree, centroid_orig[small], cores.n, tracker.beat)
             big_faces = np.flatnonzero(~small)
@@ -485,7 +488,7 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
         # (labelling.merge_level_neighbourhoods says where it was measured).
         border = ((graph.face_a, graph.face_b, length, area_orig, params["max_border_ratio"])
                   if params["max_border_ratio"] > 0 else None)
-        hoods = labelling.merge_level_neighbourhoods(tree, c1, kept, border)
+        hoods = labelling.merge_level_neighbourhoods(tree, c1, kept, border, tracker.beat)
         tracker.beat()
         if params["cut"] == "neck":
             # A region that spilled into the body (its border is long for its area) is cut
@@ -500,7 +503,8 @@ def _decompose_piece(graph, area, centroid, area_orig, centroid_orig, normal_ori
             cut = []
             for h, f in zip(hoods, flood):
                 tracker.beat()
-                cut.append(labelling.neck_cut(h, c1, graph.face_a, graph.face_b, length, area_orig)
+                cut.append(labelling.neck_cut(h, c1, graph.face_a, graph.face_b, length, area_orig,
+                                              tracker.beat)
                            if f or labelling.border_ratio(h, graph.face_a, graph.face_b, length,
                                                           area_orig) > limit
                            else h)
