@@ -382,6 +382,12 @@ class _Surface:
         self.tick = tick or no_tick
         self.cores = cores
 
+    def gather(self, values, idx):
+        """values[idx] (in slices, with a tick between and after)."""
+        out = by_slices(self.tick, len(idx), lambda rows: values[idx[rows]])
+        self.tick()
+        return out
+
     def across(self, flags):
         """Per dual edge, flags[face_a] and flags[face_b] (in slices, with a tick between)."""
         fa, fb = self.face_a, self.face_b
@@ -666,7 +672,7 @@ def _stub_base(surface, leaves, stub):
     wide = np.flatnonzero(perimeter[start:] >= (1.0 + STUB_BASE_WIDENING) * limb)
     if not len(wide):
         return none
-    base = _before_ring(surface, d, near, surface.centroid[idx], line,
+    base = _before_ring(surface, d, near, surface.gather(surface.centroid, idx), line,
                         max(0, start + int(wide[0]) - 1), width, radius)
     if base is not None:
         none[idx[base & ~own]] = True
@@ -950,11 +956,12 @@ def _arm(surface, labels, body, parts, roots, finger_radius):
         return None
     pos = np.full(len(labels), -1, np.int64)
     pos[idx] = np.arange(len(idx))
+    surface.tick()
     sub = surface.restrict(idx)
     width = ARM_BIN_RADII * finger_radius
     n_bins = ARM_MAX_BINS
     d, near, perimeter, line = _rings_from(surface, sub, idx, pos[source], width)
-    x = surface.centroid[idx]
+    x = surface.gather(surface.centroid, idx)
     # Past the palm's first rings (where those round each finger's root have merged).
     spread = float(np.linalg.norm(roots - roots.mean(0), axis=1).max())
     start = min(n_bins - 1, int(np.ceil(spread / width)))
@@ -1011,10 +1018,12 @@ def _rings_from(surface, sub, idx, sources, width):
                          limit=n_bins * width)
     surface.tick()
     near = np.isfinite(d)
-    b = np.minimum((np.where(near, d, 0.0) / width).astype(np.int64), n_bins - 1)
-    a = np.where(near, surface.area[idx], 0.0)
+    b = by_slices(surface.tick, len(idx), lambda rows: np.minimum(
+        (np.where(near[rows], d[rows], 0.0) / width).astype(np.int64), n_bins - 1))
+    a = by_slices(surface.tick, len(idx), lambda rows: np.where(near[rows],
+                                                                 surface.area[idx[rows]], 0.0))
     surface.tick()
-    x = surface.centroid[idx]
+    x = surface.gather(surface.centroid, idx)
     sigma = ARM_SMOOTHING_RADII / ARM_BIN_RADII
     bin_area = np.bincount(b, a, n_bins)
     perimeter = _smooth(bin_area / width, sigma)
@@ -1039,12 +1048,14 @@ def _before_ring(surface, d, near, x, line, c, width, radius):
     if norm <= 0:
         return None
     direction /= norm
-    band = near & (np.abs(d - level) <= radius)
+    band = by_slices(surface.tick, len(d), lambda rows: near[rows] & (np.abs(d[rows] - level)
+                                                                       <= radius))
     surface.tick()
     # One product over the faces (a BLAS call: on a thread while the caller reports).
     toward = quietly(surface.tick, lambda: (x - line[c]) @ direction < 0)
     surface.tick()
-    before = near & np.where(band, toward, d < level)
+    before = by_slices(surface.tick, len(d), lambda rows: near[rows] & np.where(
+        band[rows], toward[rows], d[rows] < level))
     surface.tick()
     return before
 
@@ -1233,7 +1244,7 @@ def _palm(surface, leaves, node, fingers):
     arm_radius = thinnest / (2 * np.pi)
     if far - (c + 0.5) * width < PALM_MIN_ARM_RADII * arm_radius:
         return None
-    palm = _before_ring(surface, d, near, surface.centroid[idx], line, c, width,
+    palm = _before_ring(surface, d, near, surface.gather(surface.centroid, idx), line, c, width,
                         arm_radius)
     if palm is None:
         return None
