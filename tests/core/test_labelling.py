@@ -42,6 +42,33 @@ def test_neighbourhoods_stop_where_they_meet_or_at_zero():
     assert sorted(np.flatnonzero(m).tolist() for m in zero) == [[1, 2, 3, 4, 5], [7, 8, 9, 10, 11]]
 
 
+def test_zero_level_neighbourhoods_of_several_maxima_are_each_ones_alone():
+    # merge_level_neighbourhoods takes all its maxima down to zero in one call.
+    rng = np.random.default_rng(3)
+    c1 = rng.normal(size=400)
+    face_a = np.r_[np.arange(399), rng.integers(0, 400, 200)]
+    face_b = np.r_[np.arange(1, 400), rng.integers(0, 400, 200)]
+    keep = face_a != face_b
+    tree = labelling.merge_tree(face_a[keep], face_b[keep], c1)
+    kept = labelling.kept_maxima(tree, c1, 0.05)
+    assert len(kept) >= 3
+    ticks = []
+    together = labelling.zero_level_neighbourhoods(tree, c1, kept, lambda: ticks.append(1))
+    assert len(ticks) == len(kept) + 1
+    for k, mask in zip(kept, together):
+        alone = labelling.zero_level_neighbourhoods(tree, c1, np.array([k]))[0]
+        np.testing.assert_array_equal(mask, alone)
+
+
+def test_ticking_is_zip_with_a_tick_every_slice(monkeypatch):
+    monkeypatch.setattr(labelling, "TICK_EVERY", 4)
+    ticks = []
+    a, b = np.arange(10), np.linspace(0, 1, 10)
+    rows = list(labelling._ticking(lambda: ticks.append(1), a, b))
+    assert rows == list(zip(a.tolist(), b.tolist()))
+    assert len(ticks) == 3
+
+
 def test_neck_cut_and_border_ratio_on_a_tube_that_widens():
     # Faces 0..5 of a chain of 7, c1 falling from face 0: the border is short (a thin
     # tube) for the top three faces, then long (the limb's root widens into the body).
