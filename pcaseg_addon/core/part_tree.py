@@ -495,6 +495,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     premade = []
     not_border = np.zeros(len(leaves), bool)  # the fingers' roots are no node's border
     digit_parts = {int(leaves[mask][0]) for mask in digits if mask.any()}
+    hand_parts = {int(leaves[mask][0]) for mask in fingers if mask.any()}
     for mask in fingers:
         premade.append(len(parent))
         parent.append(int(leaves[mask][0]))
@@ -530,7 +531,8 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
             # Bearing 344 0.024 against 0.118, Vase 362 0.123 against 0.143;
             # Armadillo 284 +0.0005).
             blind = blind | ((leaves != 0) & (leaves != node))
-        return blind, top not in digit_parts, level[node] == 1
+        return blind, top not in digit_parts and top not in premade, level[node] == 1, \
+            level[node] == 1 and node in hand_parts
 
     def grow(queue):
         # Generation by generation, as a queue would take them: a node's refinement reads
@@ -1221,6 +1223,8 @@ def _palm(surface, leaves, node, fingers):
         # one radius only, where the border's slant weighs a sixth of a ring.
         end = min(len(perimeter), int((first - reach / 2) / width))
     if end - start < 3:
+        end = min(len(perimeter), int(first / width))
+    if end - start < 3:
         return None
     p = perimeter[:end]
     thinnest = float(p[start:].min())
@@ -1301,7 +1305,8 @@ def _refine_alone(args):
                    *flags)
 
 
-def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_neck=False):
+def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_neck=False,
+            hand_arm=False):
     """Face masks of the children of `node` (possibly none). The faces of `not_border`
     (fingers) make no border of the node where it touches them; without `bends` (a
     finger's knuckles) the node is not cut at a bend; with `short_neck` (a level-1 part)
@@ -1315,6 +1320,8 @@ def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_
     surface.tick()
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
     surface.tick()
+    if profile is not None and hand_arm:
+        profile.hand = _hand_bin(surface, own, idx, not_border, profile)
     if profile is not None and _jointed(profile, surface.scale):
         split = _split_at_joint(surface, sub, idx, border[idx], profile, bends, short_neck)
         surface.tick()
@@ -1324,6 +1331,17 @@ def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_
             mask[idx[child]] = True
             return [(mask, kind)]
     return _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
+
+
+def _hand_bin(surface, own, idx, fingers, profile):
+    """The bin of the first ring of a hand's arm that its fingers (the faces `fingers`)
+    leave, or None."""
+    _, root, _ = surface.contact(own, fingers)
+    if not len(root):
+        return None
+    pos = np.full(len(own), -1, np.int64)
+    pos[idx] = np.arange(len(idx))
+    return int(profile.distance[pos[root]].min() / profile.width)
 
 
 def _jointed(profile, scale):
@@ -1346,6 +1364,7 @@ class _Profile:
     graph: sp.csr_matrix  # the node's dual graph
     area: np.ndarray  # (n,)
     tick: object = no_tick  # a sign of life between long steps
+    hand: int = None  # on a hand's arm: the bin of the first ring its fingers leave
 
     def one_loop(self, i):
         """Whether the ring at bin i is one loop: the faces before it and the faces beyond
@@ -1430,12 +1449,13 @@ def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True, shor
     bend_reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
     t = (np.arange(n) + 0.5) * w
     length = n * w
-    corners = _corners(c, p, r, w, t, length, bend_reach) if bends else {}
-    kink_share = _kink_share(c, p, r, w, t, length) if corners else None
+    corners = _corners(c, p, r, w, t, length, bend_reach, profile.hand) if bends else {}
+    kink_share = _kink_share(c, p, r, w, t, length, profile.hand) if corners else None
     start = int(np.searchsorted(t, r[0]))
     found = []
     for i in range(1, n - 1):
         short = t[i] < MIN_SEGMENT_RADII * r[i]
+        short_bone = short and not (profile.hand is not None and t[i] >= SHORT_NECK_RADII * r[i])
         if length - t[i] < MIN_SEGMENT_RADII * r[i] or \
                 (short and not (short_neck and t[i] >= SHORT_NECK_RADII * r[i])):
             continue
@@ -1447,7 +1467,7 @@ def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True, shor
             lo, hi = max(start, i - reach[i]), min(n, i + reach[i] + 1)
             if lo < i and min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= narrowing:
                 kind = "narrowing"
-        if kind is None and not short and i in corners:
+        if kind is None and not short_bone and i in corners:
             # A corner of the centre line that turns enough, as a kink rather than a
             # steady curl.
             a = corners[i]
@@ -1499,23 +1519,26 @@ def _cross_section_start(perimeter, radius, width):
     return last
 
 
-def _corner_span(perimeter, radius, width, t, length):
+def _corner_span(perimeter, radius, width, t, length, hand=None):
     """(first, last) bin where the centre line's corners are sought: from its first
-    cross-section (_cross_section_start) to a radius from the tip."""
-    return (_cross_section_start(perimeter, radius, width),
-            int(np.searchsorted(t, length - radius[-1])) - 1)
+    cross-section (_cross_section_start) to a radius from the tip, or on a hand's arm to
+    the first ring its fingers leave (`hand`)."""
+    last = int(np.searchsorted(t, length - radius[-1])) - 1
+    if hand is not None:
+        last = min(last, hand)
+    return _cross_section_start(perimeter, radius, width), last
 
 
-def _corners(centre, perimeter, radius, width, t, length, reach):
+def _corners(centre, perimeter, radius, width, t, length, reach, hand=None):
     """{bin: reach} of the corners of the centre line between its first cross-section
     (_cross_section_start) and a radius from the tip: the vertices of its Douglas-Peucker simplification with a
     tolerance of CORNER_TOLERANCE radii. A corner's reach is the distance to its
     neighbouring corners (at most `reach`), so the turn at an elbow is measured along
     the upper arm and the forearm only, however short they are."""
-    lo, hi = _corner_span(perimeter, radius, width, t, length)
+    lo, hi = _corner_span(perimeter, radius, width, t, length, hand)
     if hi - lo < 2:
         return {}
-    tolerance = _corner_tolerance(lo, radius, length)
+    tolerance = _corner_tolerance(lo, radius, length if hand is None else t[hi])
     kept = {lo, hi}
     stack = [(lo, hi)]
     while stack:
@@ -1591,13 +1614,13 @@ def _pieces(c, r, w, i, a):
     return axes, own
 
 
-def _kink_share(centre, perimeter, radius, width, t, length):
+def _kink_share(centre, perimeter, radius, width, t, length, hand=None):
     """share(i): the part of the centre line's whole turning (between its first
     cross-section and a radius from the tip, as _corners searches) that lies within
     KINK_CLEARANCE radii of bin i. The turning is the angle between the centre line's
     directions over TANGENT_RADII on each side, bin to bin."""
     n = len(centre)
-    lo, hi = _corner_span(perimeter, radius, width, t, length)
+    lo, hi = _corner_span(perimeter, radius, width, t, length, hand)
     h = max(1, int(round(TANGENT_RADII * float(np.median(radius)) / width)))
     j = np.arange(n)
     tangent = centre[np.minimum(j + h, n - 1)] - centre[np.maximum(j - h, 0)]
@@ -1695,7 +1718,7 @@ def _kink(profile, i, point, direction):
     n = len(c)
     t = (np.arange(n) + 0.5) * w
     reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
-    a = _corners(c, profile.perimeter, r, w, t, n * w, reach).get(i, int(reach[i]))
+    a = _corners(c, profile.perimeter, r, w, t, n * w, reach, profile.hand).get(i, int(reach[i]))
     found = _pieces(c, r, w, i, a)
     if found is None:
         return point, direction, i
