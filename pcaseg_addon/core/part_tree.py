@@ -146,6 +146,18 @@ MIN_SEGMENT_RADII = 1.5
 # abdomen, Bust 301's shoulders, Vase 364's foot), which the human segmentations do not
 # cut (PSB leaves 0.1394 with them against 0.1389).
 SHORT_NECK_RADII = 1.0
+# ... and on a hand's arm (a level-1 part group_hands made of an arm and its fingers) a
+# bend may leave a bone of SHORT_NECK_RADII before it too: that part's border is where
+# the rings rise into the shoulder (`_arm`), on the upper arm, no fillet, and a bone as
+# long as it is thick is a bone. Its centre line's corners are sought up to the first ring
+# its fingers leave (`_hand_bin`; beyond, the rings over the palm and the fingers' stubs
+# swing to the longest finger), with the finer tolerance of a short limb on that length
+# (SHORT_CORNER_SHARE). Measured (session 10): creature 24's first arm (upper arm 1.2
+# radii from the generator's shoulder, 0.9 of them in its part; forearm 0.7) had its one
+# corner at the palm, 2.3 radii out (0.77 radius off the chord), and was cut through the
+# palm; up to its fingers (2.7 radii) its elbow is a corner 1.005 radii out, 0.145 radius
+# off the chord (tolerance 0.136), turning 26.4 degrees: cut there (joint error 0.30 ->
+# 0.027 of the limb's length). No PSB model has a grouped hand.
 # Profile bins are at least BIN_RADII of the part's mean radius wide, and the perimeter is
 # smoothed over SMOOTHING_RADII (a Gaussian's sigma): what is left of a 10k-face limb's
 # noise is 2-5%, of a regular tube's rows under 1%.
@@ -315,10 +327,11 @@ MISSED_FINGER_SHARE = 0.3
 # segmentations 41 have the fingers whole, 3 cut them at every knuckle. Four alike parts
 # are a body's limbs as often (the PSB Humans' arms and legs, the Armadillos', a chair's
 # legs pass the hands' tests as four), never five (an ant's six legs and an octopus'
-# tentacles pass as digits, thinner than MIN_JOINT_SCALE: they are not cut anyway). The
-# grouped hands' fingers (kind finger) keep their bends: where level 1 made a finger's
-# part reach into the palm its bend is the palm's edge (as digits, creature 24 lost two
-# of its 15 leaves).
+# tentacles pass as digits, thinner than MIN_JOINT_SCALE: they are not cut anyway). A
+# grouped hand's fingers (kind finger) are not cut at a bend either (session 10: before
+# `_palm` cut the palms off, a bend where a finger's part reached into the palm was the
+# palm's edge, and as digits creature 24 lost two of its 15 leaves; since, it cut 24's
+# two fingers, whole capsules, 22-25% along, one leaf too many each).
 DIGIT_COUNT = 5
 # A digit under DIGIT_SHORT of its hand's median digit area was cut short by level 1 (its
 # base left in the palm: PSB 183's thumb, 0.43 of the median, 35% of its human segment);
@@ -1223,6 +1236,10 @@ def _palm(surface, leaves, node, fingers):
         # one radius only, where the border's slant weighs a sixth of a ring.
         end = min(len(perimeter), int((first - reach / 2) / width))
     if end - start < 3:
+        # Shorter still (creature 24's first forearm, 0.7 of its radius long beyond its
+        # elbow: the rings reach the border at bin 17.7, the fingers' spread ends at
+        # 13.8): up to the border's first ring. The palm's rings narrow into the wrist
+        # before it (6.65 to 3.93 of the thinnest; cut at bin 13, the true palm to 13.9).
         end = min(len(perimeter), int(first / width))
     if end - start < 3:
         return None
@@ -1310,7 +1327,9 @@ def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_
     """Face masks of the children of `node` (possibly none). The faces of `not_border`
     (fingers) make no border of the node where it touches them; without `bends` (a
     finger's knuckles) the node is not cut at a bend; with `short_neck` (a level-1 part)
-    it may be cut where it widens past a neck shorter than MIN_SEGMENT_RADII."""
+    it may be cut where it widens past a neck shorter than MIN_SEGMENT_RADII; with
+    `hand_arm` (a level-1 part that is an arm with its fingers) it is profiled as a limb up
+    to its hand (see SHORT_NECK_RADII)."""
     own = leaves == node
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
@@ -1441,7 +1460,9 @@ def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True, shor
     piece shorter than MIN_SEGMENT_RADII before it (SHORT_NECK_RADII): level 1 cuts a head's part somewhere
     on its neck, and what it leaves of the neck may be a radius long (creature 12: 1.2).
     Below a widening a node starts where its rings widen already, so no deeper node
-    gets that (a head cut again in a band next to its neck: creatures 8, 16)."""
+    gets that (a head cut again in a band next to its neck: creatures 8, 16). On a hand's
+    arm (`profile.hand` set) a bend may leave SHORT_NECK_RADII before it too, and corners
+    are sought up to its fingers."""
     p, c, r, w = profile.perimeter, profile.centre, profile.radius, profile.width
     n = len(p)
     window = np.maximum(1, np.round(NARROWING_WINDOW * r / w)).astype(np.int64)
@@ -1455,6 +1476,7 @@ def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True, shor
     found = []
     for i in range(1, n - 1):
         short = t[i] < MIN_SEGMENT_RADII * r[i]
+        # (a hand's arm: its upper arm starts on the shoulder's rise, no fillet)
         short_bone = short and not (profile.hand is not None and t[i] >= SHORT_NECK_RADII * r[i])
         if length - t[i] < MIN_SEGMENT_RADII * r[i] or \
                 (short and not (short_neck and t[i] >= SHORT_NECK_RADII * r[i])):

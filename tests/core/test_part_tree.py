@@ -457,8 +457,11 @@ def test_articulated_creatures(index, max_ri, max_joint):
 # (no ring left before the border less two radii) are cut at their wrists. 24's 15 was
 # right by chance before: two leaves held two true leaves each (that palm with its
 # forearm, another arm's upper arm with its forearm) and two fingers were cut at a knuckle.
+# 24 every leaf (15, leaf RI 0.0093, joint error 0.027) since a hand's arm bends at its
+# elbow however short its bones, a grouped finger keeps its knuckles and a short node's
+# palm is sought up to its border (session 10, test below).
 @pytest.mark.parametrize("index, leaves, parts, max_ri, max_joint", [
-    (12, 16, 3, 0.02, 0.035), (24, 16, 3, 0.015, 0.03), (6, 31, 5, 0.021, 0.02),
+    (12, 16, 3, 0.02, 0.035), (24, 15, 3, 0.012, 0.03), (6, 31, 5, 0.021, 0.02),
     (3, 39, 5, 0.03, 0.015)])
 def test_hands_at_depth_4(index, leaves, parts, max_ri, max_joint):
     from bench.articulated import articulated_creature, joint_errors
@@ -470,6 +473,29 @@ def test_hands_at_depth_4(index, leaves, parts, max_ri, max_joint):
     assert r.n_parts == parts
     assert rand_index_error(r.leaves, c.leaf_labels) <= max_ri
     assert np.median(joint_errors(c, r)) <= max_joint
+
+
+def test_a_hands_short_arm_bends_at_its_elbow_and_its_fingers_stay_whole():
+    # Creature 24's first arm (a grouped hand's: upper arm 1.2 radii from the shoulder,
+    # 0.9 of them in its part, forearm 0.7, palm, three fingers): its centre line up to
+    # the first ring its fingers leave has a corner 1.0 radius out turning 26 degrees,
+    # 0.145 radius off the chord (tolerance 5% of those 2.7 radii, 0.136); before, the
+    # one corner sought to a radius from the tip was the palm's (2.3 radii out) and the
+    # cut went through the palm, upper arm and forearm one leaf. The forearm-and-palm
+    # node is then cut at its wrist from the rings up to its border. Its second hand's
+    # fingers (whole capsules) were cut 22-25% along (a bend at level 4).
+    from bench.articulated import articulated_creature, joint_errors
+
+    c = articulated_creature(24)
+    r = decompose(c.vertices, c.faces, depth=4)
+    errors = joint_errors(c, r)
+    assert errors[1] <= 0.04  # the elbow (0.30 of the limb's length off before)
+    leaves = c.leaf_labels
+    found = [np.bincount(r.leaves[leaves == t]).argmax() for t in (3, 4, 5)]
+    assert len(set(found)) == 3  # upper arm, forearm, palm
+    for finger in (12, 14):  # 159 and 166 of their faces a leaf of their own before
+        share = np.bincount(r.leaves[leaves == finger]).max() / (leaves == finger).sum()
+        assert share >= 0.95
 
 
 def test_an_arm_beyond_a_waist_carries_its_fingers():
