@@ -146,6 +146,18 @@ MIN_SEGMENT_RADII = 1.5
 # abdomen, Bust 301's shoulders, Vase 364's foot), which the human segmentations do not
 # cut (PSB leaves 0.1394 with them against 0.1389).
 SHORT_NECK_RADII = 1.0
+# ... and on a hand's arm (a level-1 part group_hands made of an arm and its fingers) a
+# bend may leave a bone of SHORT_NECK_RADII before it too: that part's border is where
+# the rings rise into the shoulder (`_arm`), on the upper arm, no fillet, and a bone as
+# long as it is thick is a bone. Its centre line's corners are sought up to the first ring
+# its fingers leave (`_hand_bin`; beyond, the rings over the palm and the fingers' stubs
+# swing to the longest finger), with the finer tolerance of a short limb on that length
+# (SHORT_CORNER_SHARE). Measured (session 10): creature 24's first arm (upper arm 1.2
+# radii from the generator's shoulder, 0.9 of them in its part; forearm 0.7) had its one
+# corner at the palm, 2.3 radii out (0.77 radius off the chord), and was cut through the
+# palm; up to its fingers (2.7 radii) its elbow is a corner 1.005 radii out, 0.145 radius
+# off the chord (tolerance 0.136), turning 26.4 degrees: cut there (joint error 0.30 ->
+# 0.027 of the limb's length). No PSB model has a grouped hand.
 # Profile bins are at least BIN_RADII of the part's mean radius wide, and the perimeter is
 # smoothed over SMOOTHING_RADII (a Gaussian's sigma): what is left of a 10k-face limb's
 # noise is 2-5%, of a regular tube's rows under 1%.
@@ -315,10 +327,11 @@ MISSED_FINGER_SHARE = 0.3
 # segmentations 41 have the fingers whole, 3 cut them at every knuckle. Four alike parts
 # are a body's limbs as often (the PSB Humans' arms and legs, the Armadillos', a chair's
 # legs pass the hands' tests as four), never five (an ant's six legs and an octopus'
-# tentacles pass as digits, thinner than MIN_JOINT_SCALE: they are not cut anyway). The
-# grouped hands' fingers (kind finger) keep their bends: where level 1 made a finger's
-# part reach into the palm its bend is the palm's edge (as digits, creature 24 lost two
-# of its 15 leaves).
+# tentacles pass as digits, thinner than MIN_JOINT_SCALE: they are not cut anyway). A
+# grouped hand's fingers (kind finger) are not cut at a bend either (session 10: before
+# `_palm` cut the palms off, a bend where a finger's part reached into the palm was the
+# palm's edge, and as digits creature 24 lost two of its 15 leaves; since, it cut 24's
+# two fingers, whole capsules, 22-25% along, one leaf too many each).
 DIGIT_COUNT = 5
 # A digit under DIGIT_SHORT of its hand's median digit area was cut short by level 1 (its
 # base left in the palm: PSB 183's thumb, 0.43 of the median, 35% of its human segment);
@@ -501,6 +514,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     premade = []
     not_border = np.zeros(len(leaves), bool)  # the fingers' roots are no node's border
     digit_parts = {int(leaves[mask][0]) for mask in digits if mask.any()}
+    hand_parts = {int(leaves[mask][0]) for mask in fingers if mask.any()}
     for mask in fingers:
         premade.append(len(parent))
         parent.append(int(leaves[mask][0]))
@@ -536,7 +550,8 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
             # Bearing 344 0.024 against 0.118, Vase 362 0.123 against 0.143;
             # Armadillo 284 +0.0005).
             blind = blind | ((leaves != 0) & (leaves != node))
-        return blind, top not in digit_parts, level[node] == 1
+        return blind, top not in digit_parts and top not in premade, level[node] == 1, \
+            level[node] == 1 and node in hand_parts
 
     def grow(queue):
         # Generation by generation, as a queue would take them: a node's refinement reads
@@ -1234,6 +1249,12 @@ def _palm(surface, leaves, node, fingers):
         # one radius only, where the border's slant weighs a sixth of a ring.
         end = min(len(perimeter), int((first - reach / 2) / width))
     if end - start < 3:
+        # Shorter still (creature 24's first forearm, 0.7 of its radius long beyond its
+        # elbow: the rings reach the border at bin 17.7, the fingers' spread ends at
+        # 13.8): up to the border's first ring. The palm's rings narrow into the wrist
+        # before it (6.65 to 3.93 of the thinnest; cut at bin 13, the true palm to 13.9).
+        end = min(len(perimeter), int(first / width))
+    if end - start < 3:
         return None
     p = perimeter[:end]
     thinnest = float(p[start:].min())
@@ -1314,11 +1335,14 @@ def _refine_alone(args):
                    *flags)
 
 
-def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_neck=False):
+def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_neck=False,
+            hand_arm=False):
     """Face masks of the children of `node` (possibly none). The faces of `not_border`
     (fingers) make no border of the node where it touches them; without `bends` (a
     finger's knuckles) the node is not cut at a bend; with `short_neck` (a level-1 part)
-    it may be cut where it widens past a neck shorter than MIN_SEGMENT_RADII."""
+    it may be cut where it widens past a neck shorter than MIN_SEGMENT_RADII; with
+    `hand_arm` (a level-1 part that is an arm with its fingers) it is profiled as a limb up
+    to its hand (see SHORT_NECK_RADII)."""
     own = leaves == node
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
@@ -1328,6 +1352,8 @@ def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_
     surface.tick()
     profile = _profile(surface, sub, idx, border[idx]) if border.any() else None
     surface.tick()
+    if profile is not None and hand_arm:
+        profile.hand = _hand_bin(surface, own, idx, not_border, profile)
     if profile is not None and _jointed(profile, surface.scale):
         split = _split_at_joint(surface, sub, idx, border[idx], profile, bends, short_neck)
         surface.tick()
@@ -1337,6 +1363,17 @@ def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_
             mask[idx[child]] = True
             return [(mask, kind)]
     return _salient_children(surface, leaves, sub, idx, border, profile, salient_parts)
+
+
+def _hand_bin(surface, own, idx, fingers, profile):
+    """The bin of the first ring of a hand's arm that its fingers (the faces `fingers`)
+    leave, or None."""
+    _, root, _ = surface.contact(own, fingers)
+    if not len(root):
+        return None
+    pos = np.full(len(own), -1, np.int64)
+    pos[idx] = np.arange(len(idx))
+    return int(profile.distance[pos[root]].min() / profile.width)
 
 
 def _jointed(profile, scale):
@@ -1359,6 +1396,7 @@ class _Profile:
     graph: sp.csr_matrix  # the node's dual graph
     area: np.ndarray  # (n,)
     tick: object = no_tick  # a sign of life between long steps
+    hand: int = None  # on a hand's arm: the bin of the first ring its fingers leave
 
     def one_loop(self, i):
         """Whether the ring at bin i is one loop: the faces before it and the faces beyond
@@ -1435,7 +1473,9 @@ def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True, shor
     piece shorter than MIN_SEGMENT_RADII before it (SHORT_NECK_RADII): level 1 cuts a head's part somewhere
     on its neck, and what it leaves of the neck may be a radius long (creature 12: 1.2).
     Below a widening a node starts where its rings widen already, so no deeper node
-    gets that (a head cut again in a band next to its neck: creatures 8, 16)."""
+    gets that (a head cut again in a band next to its neck: creatures 8, 16). On a hand's
+    arm (`profile.hand` set) a bend may leave SHORT_NECK_RADII before it too, and corners
+    are sought up to its fingers."""
     p, c, r, w = profile.perimeter, profile.centre, profile.radius, profile.width
     n = len(p)
     window = np.maximum(1, np.round(NARROWING_WINDOW * r / w)).astype(np.int64)
@@ -1443,12 +1483,14 @@ def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True, shor
     bend_reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
     t = (np.arange(n) + 0.5) * w
     length = n * w
-    corners = _corners(c, p, r, w, t, length, bend_reach) if bends else {}
-    kink_share = _kink_share(c, p, r, w, t, length) if corners else None
+    corners = _corners(c, p, r, w, t, length, bend_reach, profile.hand) if bends else {}
+    kink_share = _kink_share(c, p, r, w, t, length, profile.hand) if corners else None
     start = int(np.searchsorted(t, r[0]))
     found = []
     for i in range(1, n - 1):
         short = t[i] < MIN_SEGMENT_RADII * r[i]
+        # (a hand's arm: its upper arm starts on the shoulder's rise, no fillet)
+        short_bone = short and not (profile.hand is not None and t[i] >= SHORT_NECK_RADII * r[i])
         if length - t[i] < MIN_SEGMENT_RADII * r[i] or \
                 (short and not (short_neck and t[i] >= SHORT_NECK_RADII * r[i])):
             continue
@@ -1460,7 +1502,7 @@ def joint_candidates(profile, first=False, narrowing=NARROWING, bends=True, shor
             lo, hi = max(start, i - reach[i]), min(n, i + reach[i] + 1)
             if lo < i and min(p[lo:i].max(), p[i + 1:hi].max()) / p[i] - 1.0 >= narrowing:
                 kind = "narrowing"
-        if kind is None and not short and i in corners:
+        if kind is None and not short_bone and i in corners:
             # A corner of the centre line that turns enough, as a kink rather than a
             # steady curl.
             a = corners[i]
@@ -1512,23 +1554,26 @@ def _cross_section_start(perimeter, radius, width):
     return last
 
 
-def _corner_span(perimeter, radius, width, t, length):
+def _corner_span(perimeter, radius, width, t, length, hand=None):
     """(first, last) bin where the centre line's corners are sought: from its first
-    cross-section (_cross_section_start) to a radius from the tip."""
-    return (_cross_section_start(perimeter, radius, width),
-            int(np.searchsorted(t, length - radius[-1])) - 1)
+    cross-section (_cross_section_start) to a radius from the tip, or on a hand's arm to
+    the first ring its fingers leave (`hand`)."""
+    last = int(np.searchsorted(t, length - radius[-1])) - 1
+    if hand is not None:
+        last = min(last, hand)
+    return _cross_section_start(perimeter, radius, width), last
 
 
-def _corners(centre, perimeter, radius, width, t, length, reach):
+def _corners(centre, perimeter, radius, width, t, length, reach, hand=None):
     """{bin: reach} of the corners of the centre line between its first cross-section
     (_cross_section_start) and a radius from the tip: the vertices of its Douglas-Peucker simplification with a
     tolerance of CORNER_TOLERANCE radii. A corner's reach is the distance to its
     neighbouring corners (at most `reach`), so the turn at an elbow is measured along
     the upper arm and the forearm only, however short they are."""
-    lo, hi = _corner_span(perimeter, radius, width, t, length)
+    lo, hi = _corner_span(perimeter, radius, width, t, length, hand)
     if hi - lo < 2:
         return {}
-    tolerance = _corner_tolerance(lo, radius, length)
+    tolerance = _corner_tolerance(lo, radius, length if hand is None else t[hi])
     kept = {lo, hi}
     stack = [(lo, hi)]
     while stack:
@@ -1604,13 +1649,13 @@ def _pieces(c, r, w, i, a):
     return axes, own
 
 
-def _kink_share(centre, perimeter, radius, width, t, length):
+def _kink_share(centre, perimeter, radius, width, t, length, hand=None):
     """share(i): the part of the centre line's whole turning (between its first
     cross-section and a radius from the tip, as _corners searches) that lies within
     KINK_CLEARANCE radii of bin i. The turning is the angle between the centre line's
     directions over TANGENT_RADII on each side, bin to bin."""
     n = len(centre)
-    lo, hi = _corner_span(perimeter, radius, width, t, length)
+    lo, hi = _corner_span(perimeter, radius, width, t, length, hand)
     h = max(1, int(round(TANGENT_RADII * float(np.median(radius)) / width)))
     j = np.arange(n)
     tangent = centre[np.minimum(j + h, n - 1)] - centre[np.maximum(j - h, 0)]
@@ -1708,7 +1753,7 @@ def _kink(profile, i, point, direction):
     n = len(c)
     t = (np.arange(n) + 0.5) * w
     reach = np.maximum(1, np.round(BEND_REACH * r / w)).astype(np.int64)
-    a = _corners(c, profile.perimeter, r, w, t, n * w, reach).get(i, int(reach[i]))
+    a = _corners(c, profile.perimeter, r, w, t, n * w, reach, profile.hand).get(i, int(reach[i]))
     found = _pieces(c, r, w, i, a)
     if found is None:
         return point, direction, i
