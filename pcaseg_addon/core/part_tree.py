@@ -242,6 +242,21 @@ STUB_LENGTH_RADII = 1.5
 # stay under STUB_BASE_WIDENING over the limb's median ring (the creatures' stubs end
 # where they have widened by 1.1-1.3, rings from the tip tilted at the elbow).
 STUB_BASE_WIDENING = 0.25
+# A stub limb is short (the creatures' two: 3.0 and 3.9 of their radii past the body) and
+# its first segment mostly in the body's fillet, its seam aslant across its rings: the ring
+# centres average the elbow's turn away (10's stub: 0.03 radius off its chord, 14 degrees
+# between the tip's rings' pieces, against a true 49). Its segments' surfaces say it: a
+# tube's normals are square to its axis, so the axis of a piece of tube is the direction
+# its faces' normals least point along (the eigenvector of the least eigenvalue of their
+# area-weighted n n^T; on the creatures' true segments within 4-8 degrees of the
+# generator's axes, 1.5 radii long or more). A stub node no longer than STUB_BEND_RADII
+# of its radii, with no joint along its rings, is bent at its elbow when the pieces on
+# each side of the ring halfway from its tip are tubes (the least eigenvalue under
+# TUBE_NORMAL_SPREAD of the middle one: a ball's 1, a cylinder's 0; 10's pieces 0.24 and
+# 0.31) whose axes turn by BEND_DEGREES (10's 36). It is cut where the axes meet, across
+# their bisector (as at a kink, _kink).
+STUB_BEND_RADII = 5.0
+TUBE_NORMAL_SPREAD = 0.5
 # Protrusion inside a node with fewer base patches than level 1 (a sub-part only has to
 # stand out from its node; 32 keeps mu within 1-3%).
 TREE_BASE_PATCHES = 32
@@ -530,7 +545,7 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
             # Bearing 344 0.024 against 0.118, Vase 362 0.123 against 0.143;
             # Armadillo 284 +0.0005).
             blind = blind | ((leaves != 0) & (leaves != node))
-        return blind, top not in digit_parts, level[node] == 1
+        return blind, top not in digit_parts, level[node] == 1, node in stub_nodes
 
     def grow(queue):
         # Generation by generation, as a queue would take them: a node's refinement reads
@@ -1301,11 +1316,14 @@ def _refine_alone(args):
                    *flags)
 
 
-def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_neck=False):
+def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_neck=False,
+            stub=False):
     """Face masks of the children of `node` (possibly none). The faces of `not_border`
     (fingers) make no border of the node where it touches them; without `bends` (a
     finger's knuckles) the node is not cut at a bend; with `short_neck` (a level-1 part)
-    it may be cut where it widens past a neck shorter than MIN_SEGMENT_RADII."""
+    it may be cut where it widens past a neck shorter than MIN_SEGMENT_RADII; a `stub`
+    (stub_limbs) with no joint along its rings may be bent where its pieces' axes turn
+    (_bent_stub)."""
     own = leaves == node
     idx = np.flatnonzero(own)
     if len(idx) < MIN_NODE_FACES:
@@ -1317,6 +1335,8 @@ def _refine(surface, leaves, node, salient_parts, not_border, bends=True, short_
     surface.tick()
     if profile is not None and _jointed(profile, surface.scale):
         split = _split_at_joint(surface, sub, idx, border[idx], profile, bends, short_neck)
+        if split is None and stub and bends:
+            split = _bent_stub(surface, sub, idx, border[idx], profile)
         surface.tick()
         if split is not None:
             child, kind = split
@@ -1683,6 +1703,87 @@ def _split_at_joint(surface, sub, idx, border, profile, bends=True, short_neck=F
     if child is None:
         return None
     return child, kind
+
+
+def _face_normals(surface, idx):
+    """(n, 3) unit normals (up to sign) of the faces idx, from the midpoints of their three
+    edges (the triangle they make is parallel to the face); zero where a face has not
+    three dual edges (a mesh's open border)."""
+    own = np.zeros(len(surface.area), bool)
+    own[idx] = True
+    edges = np.flatnonzero(own[surface.face_a] | own[surface.face_b])
+    faces = np.r_[surface.face_a[edges], surface.face_b[edges]]
+    mids = np.r_[surface.edge_mid[edges], surface.edge_mid[edges]]
+    keep = own[faces]
+    faces, mids = faces[keep], mids[keep]
+    order = np.argsort(faces, kind="stable")
+    faces, mids = faces[order], mids[order]
+    pos = np.searchsorted(idx, faces)
+    count = np.bincount(pos, minlength=len(idx))
+    normals = np.zeros((len(idx), 3))
+    whole = np.flatnonzero(count == 3)
+    if len(whole):
+        start = np.r_[0, np.cumsum(count)[:-1]][whole]
+        m0, m1, m2 = mids[start], mids[start + 1], mids[start + 2]
+        n = np.cross(m1 - m0, m2 - m0)
+        norm = np.linalg.norm(n, axis=1)
+        ok = norm > 0
+        normals[whole[ok]] = n[ok] / norm[ok, None]
+    return normals
+
+
+def _tube_axis(normals, area):
+    """(axis, spread) of a piece of tube: the direction its faces' normals least point
+    along and the least eigenvalue of their area-weighted n n^T over the middle one (a
+    cylinder's 0, a ball's 1)."""
+    weight = area / max(float(area.sum()), 1e-300)
+    values, vectors = np.linalg.eigh((normals * weight[:, None]).T @ normals)
+    return vectors[:, 0], float(values[0] / max(values[1], 1e-300))
+
+
+def _bent_stub(surface, sub, idx, border, profile):
+    """(mask over idx of the stub's part beyond its elbow, 'bend') or None: a stub no
+    longer than STUB_BEND_RADII whose pieces on each side of the ring halfway from its tip
+    are tubes (TUBE_NORMAL_SPREAD) whose axes turn by BEND_DEGREES. Cut where the axes
+    (through each piece's centroid) meet, across their bisector."""
+    radius = float(np.median(profile.radius))
+    if len(profile.radius) * profile.width > STUB_BEND_RADII * radius:
+        return None
+    tip = int(np.argmax(profile.distance))
+    from_tip = surface.dijkstra(sub, indices=tip)
+    surface.tick()
+    if not np.isfinite(from_tip).all():
+        return None
+    near = from_tip < 0.5 * float(from_tip.max())
+    normals = _face_normals(surface, idx)
+    x, area = surface.centroid[idx], surface.area[idx]
+    lines = []
+    for side in (~near, near):  # the base's piece first, then the tip's
+        if not area[side].sum() > 0:
+            return None
+        axis, spread = _tube_axis(normals[side], area[side])
+        if spread > TUBE_NORMAL_SPREAD:
+            return None
+        centroid = area[side] @ x[side] / area[side].sum()
+        lines.append((centroid, axis))
+    (p1, u), (p2, v) = lines
+    u = u if (p2 - p1) @ u >= 0 else -u  # both towards the tip
+    tip_point = x[tip]
+    v = v if (tip_point - p2) @ v >= 0 else -v
+    if np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))) < BEND_DEGREES:
+        return None
+    cross = 1.0 - (u @ v) ** 2
+    w0 = p1 - p2
+    s1 = ((u @ v) * (v @ w0) - (u @ w0)) / cross
+    s2 = ((v @ w0) - (u @ v) * (u @ w0)) / cross
+    elbow = 0.5 * ((p1 + s1 * u) + (p2 + s2 * v))
+    bisector = (u + v) / np.linalg.norm(u + v)
+    child = (x - elbow) @ bisector > 0
+    surface.tick()
+    child = _tidy(sub, child, border, surface.tick, surface.cores)
+    if child is None or not child[tip]:
+        return None
+    return child, "bend"
 
 
 def _kink(profile, i, point, direction):

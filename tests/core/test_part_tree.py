@@ -340,8 +340,8 @@ def test_a_thin_limb_is_jointed_only_when_stubby():
 # Creatures 2 and 10: a small limb each (0.079 of the mesh's size, 6.3 and 8.6 radii long)
 # bent 2.8 and 4.5 radii out, cut since SHORT_LIMB_SCALE (9 of 11 leaves then; the stub
 # limb that level 1 leaves in the body is the rest, a body sub-part since stub_limbs: 2
-# 11 leaves, 10 10, its stub not cut): 10's joint error 0.055 against 0.095.
-@pytest.mark.parametrize("index, leaves, max_joint", [(2, 11, 0.03), (10, 10, 0.06)])
+# 11 leaves, 10 10; 10's stub cut since _bent_stub, 11): 10's joint error 0.055 against 0.095.
+@pytest.mark.parametrize("index, leaves, max_joint", [(2, 11, 0.03), (10, 11, 0.06)])
 def test_small_stubby_limbs_are_cut_at_their_elbow(index, leaves, max_joint):
     from bench.articulated import articulated_creature, joint_errors
 
@@ -351,29 +351,70 @@ def test_small_stubby_limbs_are_cut_at_their_elbow(index, leaves, max_joint):
     assert np.median(joint_errors(c, r)) <= max_joint
 
 
-def test_a_stub_limb_left_in_the_body_is_a_body_sub_part():
-    # Creature 2's stub limb (two segments of 131 and 209 faces, 1.6% of the mesh) is
-    # body at level 1: the maximum of c1 on it persists 0.092 of c1's range, under the
-    # 0.10 kept. Its protrusion maximum persists 0.094 and sticks out of its region's rim
-    # by 3.3 of the rim's radius (stub_limbs): at depth >= 2 it is a node below the body
-    # (kind sub-part, grown down to where its rings from the tip widen into the body),
-    # cut at its elbow (a bend). Level 1 (r.labels) is as at depth 1.
+# Creature 2's stub limb (two segments of 131 and 209 faces, 1.6% of the mesh) is body at
+# level 1: the maximum of c1 on it persists 0.092 of c1's range, under the 0.10 kept. Its
+# protrusion maximum persists 0.094 and sticks out of its region's rim by 3.3 of the rim's
+# radius (stub_limbs): at depth >= 2 it is a node below the body (kind sub-part, grown
+# down to where its rings from the tip widen into the body), cut at its elbow (a bend
+# along its rings). Creature 10's (146 and 231 faces; 336 of its 377 and 26 of the
+# body's) has no joint along its rings; its pieces' axes (by their normals) turn by 36
+# degrees: cut there since _bent_stub (231 of the tip segment's 231 faces and 31 of the
+# first's beyond the cut). Level 1 (r.labels) is as at depth 1.
+@pytest.mark.parametrize("index, found, extra, max_ri", [(2, 0.95, 0.15, 0.017),
+                                                        (10, 0.85, 0.1, 0.042)])
+def test_a_stub_limb_left_in_the_body_is_a_body_sub_part(index, found, extra, max_ri):
     from bench.articulated import articulated_creature
     from bench.metrics import rand_index_error
 
-    c = articulated_creature(2)
+    c = articulated_creature(index)
     one, r = decompose(c.vertices, c.faces, depth=1), decompose(c.vertices, c.faces, depth=3)
     assert np.array_equal(r.labels, one.labels)
     stubs = [n for n in range(1, len(r.parent)) if r.parent[n] == 0 and r.level[n] == 2]
     assert len(stubs) == 1 and r.joints[stubs[0] - 1].kind == "sub-part"
     stub = part_tree.subtree_mask(r.leaves, r.parent, stubs[0])
-    true_stub = c.labels == 3
-    assert (stub & true_stub).sum() >= 0.95 * true_stub.sum()
-    assert (stub & ~true_stub).sum() <= 0.15 * true_stub.sum()
+    true_stub = c.labels == {2: 3, 10: 3}[index]
+    assert (stub & true_stub).sum() >= found * true_stub.sum()
+    assert (stub & ~true_stub).sum() <= extra * true_stub.sum()
     children = [n for n in range(len(r.parent)) if r.parent[n] == stubs[0]]
     assert len(children) == 1 and r.joints[children[0] - 1].kind == "bend"
     assert len(np.unique(r.leaves)) == 11
-    assert rand_index_error(r.leaves, c.leaf_labels) <= 0.017
+    assert rand_index_error(r.leaves, c.leaf_labels) <= max_ri
+
+
+def test_a_tube_axis_from_its_normals():
+    # A piece of tube: its axis is the direction its faces' normals least point along
+    # (spread 0 on a cylinder); a ball's normals point everywhere (spread near 1).
+    t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    ring = np.stack([np.cos(t), np.sin(t), np.zeros_like(t)], 1)
+    axis, spread = part_tree._tube_axis(np.tile(ring, (5, 1)), np.ones(120))
+    assert abs(axis[2]) == pytest.approx(1.0) and spread == pytest.approx(0.0, abs=1e-12)
+    rng = np.random.default_rng(0)
+    ball = rng.normal(size=(4000, 3))
+    ball /= np.linalg.norm(ball, axis=1)[:, None]
+    assert part_tree._tube_axis(ball, np.ones(4000))[1] > 0.9
+
+
+def test_face_normals_from_edge_midpoints():
+    # The midpoints of a face's three edges make a triangle parallel to it (none where a
+    # face has not three neighbours: an open end).
+    from pcaseg_addon.core.dual_graph import build_dual_graph
+    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
+
+    v, f = tube(np.full(30, 0.2), straight_axis(3.0, 30))
+    mesh, _ = prepare_mesh(v, f)
+    area, centroid, _ = face_geometry(mesh)
+    assert np.allclose(centroid, v[f].mean(1))
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    ends = mesh.vertices[graph.vertex_a], mesh.vertices[graph.vertex_b]
+    mid, length = 0.5 * (ends[0] + ends[1]), np.linalg.norm(ends[0] - ends[1], axis=1)
+    surface = part_tree._Surface(graph.face_a, graph.face_b, mid, length, centroid, area)
+    idx = np.arange(len(f))[::2]
+    n = part_tree._face_normals(surface, idx)
+    true = np.cross(v[f[idx, 1]] - v[f[idx, 0]], v[f[idx, 2]] - v[f[idx, 0]])
+    true /= np.linalg.norm(true, axis=1)[:, None]
+    whole = np.linalg.norm(n, axis=1) > 0  # not on the open end (its 24 faces: even ones)
+    assert (~whole).sum() == 24
+    assert np.allclose(np.abs((n[whole] * true[whole]).sum(1)), 1.0)
 
 
 def test_chain_of_joints_follows_depth():
