@@ -2,8 +2,9 @@
 
     python -m bench.short_limb_probe CREATURE [--depth 4]
 
-For the first node of the tree (bench/articulated.py's creature, at `depth`) that holds
-the bulk of two true segments of one limb and has no children: the true turn between the
+For the smallest node of the tree (bench/articulated.py's creature, at `depth`) that
+held the bulk of two true segments of one limb when it was refined (and its children,
+if any): the true turn between the
 segments (joint to joint, joint to tip) and their lengths in the tip segment's radii; the
 node's profile from its border (per bin: the ring's perimeter over the median ring's, the
 share of the first segment's faces); the corners `_corners` finds and what
@@ -72,17 +73,18 @@ def main(argv=None):
         decompose(c.vertices, c.faces, depth=args.depth)
     finally:
         pt._refine = refine
-    for surface, own, not_border, out in seen:
+    found = []
+    for surface, own, not_border, children in seen:
         inner = [leaf for leaf in range(1, len(c.leaf_parent)) if c.leaf_parent[leaf] > 0
                  and own[truth == leaf].mean() > 0.5 and own[truth == c.leaf_parent[leaf]].mean() > 0.5]
-        if out or not inner:
-            continue
-        second = inner[0]
-        first = int(c.leaf_parent[second])
-        break
-    else:
-        print("no childless node holds two segments of a limb")
+        if inner:
+            found.append((int(own.sum()), inner[0], surface, own, not_border, children))
+    if not found:
+        print("no node holds two segments of a limb")
         return
+    # The smallest such node: the one nearest the two segments alone.
+    _, second, surface, own, not_border, children = min(found, key=lambda row: row[0])
+    first = int(c.leaf_parent[second])
     x_all = c.vertices[c.faces].mean(1)
     tip_faces = x_all[truth == second]
     j1, j2 = c.joints[first], c.joints[second]
@@ -148,6 +150,19 @@ def main(argv=None):
         if half <= j < bins - half:
             turn = np.degrees(np.arccos(np.clip(_axis(centre[j - half:j + 1]) @ _axis(centre[j:j + half + 1]), -1, 1)))
         print(f"  {j:3d} {(j + 0.5) * pt.BIN_RADII:5.2f} {share:5.2f} {turn:5.1f}")
+    normals = pt._face_normals(surface, idx)
+    for lab in (first, second):
+        axis, spread = pt._tube_axis(normals[tr == lab], area[tr == lab])
+        true_axis = u if lab == first else v
+        print(f"leaf {lab}'s axis by its normals {np.degrees(np.arccos(min(1.0, abs(axis @ true_axis) / np.linalg.norm(true_axis)))):.0f} "
+              f"degrees from the generator's, spread {spread:.2f}")
+    near = from_tip < 0.5 * from_tip.max()
+    (a, sa), (b2, sb) = (pt._tube_axis(normals[m], area[m]) for m in (~near, near))
+    print(f"pieces each side of the ring halfway from the tip (_bent_stub): spreads {sa:.2f} "
+          f"(base) and {sb:.2f} (tip), axes {np.degrees(np.arccos(min(1.0, abs(a @ b2)))):.0f} degrees apart")
+    for mask, kind in children:
+        got = mask[idx]
+        print(f"child ({kind}): {got.sum()} faces ({', '.join(f'{(tr[got] == k).sum()} of leaf {k}' for k in np.unique(tr[got]))})")
     for name, dist in (("tip", from_tip), ("border", prof.distance)):
         s, share, angle, near = _two_lines(x, area, dist, med)
         print(f"two lines from the {name}: split {s:.2f} radii out, residual {share:.2f} of one "
