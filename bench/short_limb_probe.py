@@ -22,6 +22,7 @@ import numpy as np
 
 from bench.articulated import articulated_creature
 from pcaseg_addon.core import decompose
+from pcaseg_addon.core import limb_profile as lp
 from pcaseg_addon.core import part_tree as pt
 
 
@@ -103,7 +104,7 @@ def main(argv=None):
     border = surface.border(own, not_border)[idx]
     tr = truth[idx]
     x, area = surface.centroid[idx], surface.area[idx]
-    prof = pt._profile(surface, sub, idx, border)
+    prof = lp._profile(surface, sub, idx, border)
     r, w = prof.radius, prof.width
     med = float(np.median(r))
     n = len(r)
@@ -116,31 +117,31 @@ def main(argv=None):
         m = b == j
         share = (tr[m] == first).mean() if m.any() else float("nan")
         print(f"  {j:3d} {t[j] / med:5.2f} {prof.perimeter[j] / (2 * np.pi * med):5.2f} {share:5.2f}")
-    lo, hi = pt._corner_span(prof.perimeter, r, w, t, n * w)
-    reach = np.maximum(1, np.round(pt.BEND_REACH * r / w)).astype(np.int64)
+    lo, hi = lp._corner_span(prof.perimeter, r, w, t, n * w)
+    reach = np.maximum(1, np.round(lp.BEND_REACH * r / w)).astype(np.int64)
     chord = prof.centre[hi] - prof.centre[lo]
     off = prof.centre[lo:hi + 1] - prof.centre[lo]
     off = off - np.outer(off @ chord / (chord @ chord), chord)
     print(f"corner span bins {lo}-{hi}, tolerance "
-          f"{pt._corner_tolerance(lo, r, n * w) / med:.3f} radius, the centre line at most "
+          f"{lp._corner_tolerance(lo, r, n * w) / med:.3f} radius, the centre line at most "
           f"{np.linalg.norm(off, axis=1).max() / med:.3f} radius off its chord; corners "
-          f"{pt._corners(prof.centre, prof.perimeter, r, w, t, n * w, reach)}; joints "
-          f"{pt.joint_candidates(prof)}")
+          f"{lp._corners(prof.centre, prof.perimeter, r, w, t, n * w, reach)}; joints "
+          f"{lp.joint_candidates(prof)}")
 
     d_rim = surface.dijkstra(sub, indices=np.flatnonzero(border), min_only=True)
     tip = int(np.argmax(np.where(np.isfinite(d_rim), d_rim, -1.0)))
     from_tip = surface.dijkstra(sub, indices=tip)
-    step = pt.BIN_RADII * med
+    step = lp.BIN_RADII * med
     bins = int(np.ceil(from_tip.max() / step))
     k = np.minimum((from_tip / step).astype(np.int64), bins - 1)
     bin_area = np.bincount(k, area, bins)
-    sigma = max(1.0, pt.SMOOTHING_RADII / pt.BIN_RADII)
-    weight = pt._smooth(bin_area, sigma)
-    centre = np.stack([pt._smooth(np.bincount(k, area * x[:, j], bins), sigma) for j in range(3)], 1) \
+    sigma = max(1.0, lp.SMOOTHING_RADII / lp.BIN_RADII)
+    weight = lp._smooth(bin_area, sigma)
+    centre = np.stack([lp._smooth(np.bincount(k, area * x[:, j], bins), sigma) for j in range(3)], 1) \
         / np.maximum(weight, 1e-300)[:, None]
-    half = max(2, int(round(1.0 / pt.BIN_RADII)))  # a radius each side
+    half = max(2, int(round(1.0 / lp.BIN_RADII)))  # a radius each side
     rim = from_tip[border].min() / med
-    print(f"from the tip (rings {pt.BIN_RADII} radius apart, the rim from {rim:.2f} radii): "
+    print(f"from the tip (rings {lp.BIN_RADII} radius apart, the rim from {rim:.2f} radii): "
           "bin, radii, share of the first segment, turn between the centre line's pieces "
           "a radius each side (degrees)")
     for j in range(bins):
@@ -149,15 +150,15 @@ def main(argv=None):
         turn = float("nan")
         if half <= j < bins - half:
             turn = np.degrees(np.arccos(np.clip(_axis(centre[j - half:j + 1]) @ _axis(centre[j:j + half + 1]), -1, 1)))
-        print(f"  {j:3d} {(j + 0.5) * pt.BIN_RADII:5.2f} {share:5.2f} {turn:5.1f}")
-    normals = pt._face_normals(surface, idx)
+        print(f"  {j:3d} {(j + 0.5) * lp.BIN_RADII:5.2f} {share:5.2f} {turn:5.1f}")
+    normals = lp._face_normals(surface, idx)
     for lab in (first, second):
-        axis, spread = pt._tube_axis(normals[tr == lab], area[tr == lab])
+        axis, spread = lp._tube_axis(normals[tr == lab], area[tr == lab])
         true_axis = u if lab == first else v
         print(f"leaf {lab}'s axis by its normals {np.degrees(np.arccos(min(1.0, abs(axis @ true_axis) / np.linalg.norm(true_axis)))):.0f} "
               f"degrees from the generator's, spread {spread:.2f}")
     near = from_tip < 0.5 * from_tip.max()
-    (a, sa), (b2, sb) = (pt._tube_axis(normals[m], area[m]) for m in (~near, near))
+    (a, sa), (b2, sb) = (lp._tube_axis(normals[m], area[m]) for m in (~near, near))
     print(f"pieces each side of the ring halfway from the tip (_bent_stub): spreads {sa:.2f} "
           f"(base) and {sb:.2f} (tip), axes {np.degrees(np.arccos(min(1.0, abs(a @ b2)))):.0f} degrees apart")
     for mask, kind in children:

@@ -129,7 +129,7 @@ def _unchanged(before, tree):
 def _joints(tree, old, same):
     """The joints of the nodes whose faces did not change (the others are measured again
     by whoever needs them: the armature)."""
-    from ..core.part_tree import Joint
+    from ..core.tree_surface import Joint
 
     joints = []
     for n in range(1, len(tree.parent)):

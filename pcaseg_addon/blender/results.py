@@ -66,10 +66,10 @@ def tree_of(result):
 
 
 def in_subtree(parent, node):
-    """(n_nodes,) True for `node` and its descendants (core.part_tree.in_subtree)."""
-    from ..core import part_tree
+    """(n_nodes,) True for `node` and its descendants (core.tree_surface.in_subtree)."""
+    from ..core import tree_surface
 
-    return part_tree.in_subtree(parent, node)
+    return tree_surface.in_subtree(parent, node)
 
 
 def node_faces(parent, leaves, node):

@@ -7,7 +7,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from .. import parameters
-from . import boolean, boundary, features, labelling, part_tree, protrusion, symmetry
+from . import boolean, boundary, features, hands, labelling, part_tree, protrusion, symmetry
 from .cores import Cores, by_slices, flatnonzero, nearest_in_chunks, no_tick, quietly
 from .dual_graph import (DualGraph, build_dual_graph, dual_topology, face_edge_pairs,
                          orient_normals, symmetric_matrix, weigh)
@@ -403,7 +403,7 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
     fingers, digits, pieces = [], [], None
     if depth >= 2:
         before = labels
-        labels, fingers, digits, pieces = part_tree.group_hands(
+        labels, fingers, digits, pieces = hands.group_hands(
             labels, graph.face_a, graph.face_b, mid, length, centroid_orig, area_orig,
             tracker.beat, cores)
         tracker.beat()

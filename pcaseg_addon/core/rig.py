@@ -2,7 +2,7 @@
 
 Input: the mesh, the finest node of every face (`leaves`), each node's parent (-1 for the
 body, parents numbered before their children or not) and, per node but the body, the
-joint where it meets its parent (part_tree.Joint, or just a centre). Output (`Rig`):
+joint where it meets its parent (tree_surface.Joint, or just a centre). Output (`Rig`):
 
 - **Bones**, one per node; node 0 (the body) is the root bone. A node's bone starts at its
   joint's centre and points along the node's centre line (the centres of rings of equal
@@ -92,7 +92,7 @@ def build_rig(vertices, faces, leaves, parent, joints=None, names=None, blend=DE
     """The Rig of a mesh whose faces belong to the nodes `leaves` of the tree `parent`.
 
     joints: per node 1..n-1 (n-1 entries) a centre (3,) or an object/dict with `centre`
-    and `radius` (part_tree.Joint); or (n, 3) centres with row 0 ignored; None measures
+    and `radius` (tree_surface.Joint); or (n, 3) centres with row 0 ignored; None measures
     each ring. names: per node (default 'Body', 'Part 1', ...). blend: zone half-width in
     joint radii. mirror: find the mirror plane (False: no .L/.R names).
     """

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pcaseg_addon.core import MeshError, decompose, part_tree
+from pcaseg_addon.core import MeshError, decompose, limb_profile, part_tree, tree_surface
 from bench.creatures import make_creature
 
 
@@ -120,7 +120,7 @@ def test_tree_fields(creature):
         top = node
         while r.parent[top] != 0:
             top = r.parent[top]
-        inside = part_tree.subtree_mask(r.leaves, r.parent, node)
+        inside = tree_surface.subtree_mask(r.leaves, r.parent, node)
         assert np.all(r.labels[inside] == top)
     names = r.node_names
     assert names[0] == "Body" and names[1] == "Part 1"
@@ -242,7 +242,7 @@ def _centre_line(turn_at, n=100, width=0.2):
     s = (np.arange(n) + 0.5) * width
     angle = np.radians(turn_at(s))
     line = np.cumsum(np.stack([np.sin(angle), np.zeros(n), np.cos(angle)], 1), 0) * width
-    return np.stack([part_tree._smooth(line[:, j], 2.0) for j in range(3)], 1)
+    return np.stack([limb_profile._smooth(line[:, j], 2.0) for j in range(3)], 1)
 
 
 def test_a_rounded_elbow_is_a_bend_and_a_curl_is_not():
@@ -252,11 +252,11 @@ def test_a_rounded_elbow_is_a_bend_and_a_curl_is_not():
     # turns as much over the chords, but its pieces are no straight bones: no bend.
     r, width, i, a = np.ones(100), 0.2, 50, 12
     elbow = _centre_line(lambda s: 30 * np.clip((s - 9.25) / 1.5, 0, 1))
-    assert part_tree._turn(elbow, i, a) < part_tree.BEND_DEGREES
-    assert part_tree._straight_turn(elbow, r, width, i, a) == pytest.approx(30, abs=1.5)
+    assert limb_profile._turn(elbow, i, a) < limb_profile.BEND_DEGREES
+    assert limb_profile._straight_turn(elbow, r, width, i, a) == pytest.approx(30, abs=1.5)
     curl = _centre_line(lambda s: 10 * s)
-    assert part_tree._turn(curl, i, a) == pytest.approx(24, abs=1)
-    assert part_tree._straight_turn(curl, r, width, i, a) == 0.0
+    assert limb_profile._turn(curl, i, a) == pytest.approx(24, abs=1)
+    assert limb_profile._straight_turn(curl, r, width, i, a) == 0.0
 
 
 def test_a_kink_holds_the_limbs_turning_and_a_curl_spreads_it():
@@ -272,14 +272,14 @@ def test_a_kink_holds_the_limbs_turning_and_a_curl_spreads_it():
     p = np.full(n, 2 * np.pi)
     elbow = _centre_line(lambda s: 30 * np.clip((s - 9.25) / 1.5, 0, 1)
                          + 10 * np.clip((s - 12) / 0.5, 0, 1))
-    share = part_tree._kink_share(elbow, p, r, width, t, n * width)(i)
-    assert share >= part_tree.KINK_SHARE
-    assert part_tree._straight_turn(elbow, r, width, i, a) == 0.0
-    assert part_tree._straight_turn(elbow, r, width, i, a, share) == pytest.approx(32, abs=3)
+    share = limb_profile._kink_share(elbow, p, r, width, t, n * width)(i)
+    assert share >= limb_profile.KINK_SHARE
+    assert limb_profile._straight_turn(elbow, r, width, i, a) == 0.0
+    assert limb_profile._straight_turn(elbow, r, width, i, a, share) == pytest.approx(32, abs=3)
     curl = _centre_line(lambda s: 10 * s)
-    share = part_tree._kink_share(curl, p, r, width, t, n * width)(i)
+    share = limb_profile._kink_share(curl, p, r, width, t, n * width)(i)
     assert share < 0.15
-    assert part_tree._straight_turn(curl, r, width, i, a, share) == 0.0
+    assert limb_profile._straight_turn(curl, r, width, i, a, share) == 0.0
 
 
 def test_a_kinks_forearm_turns_where_it_leaves_the_elbow():
@@ -291,13 +291,13 @@ def test_a_kinks_forearm_turns_where_it_leaves_the_elbow():
     n, t = len(r), (np.arange(100) + 0.5) * width
     elbow = _centre_line(lambda s: 30 * np.clip((s - 9.25) / 1.5, 0, 1)
                          - 15 * np.clip((s - 11.5) / 1.0, 0, 1))
-    share = part_tree._kink_share(elbow, np.full(n, 2 * np.pi), r, width, t, n * width)(i)
-    assert share >= part_tree.KINK_SHARE
-    assert part_tree._turn(elbow, i, a) < part_tree.BEND_DEGREES
-    ((_, u), (_, v)), _ = part_tree._pieces(elbow, r, width, i, a)
-    assert np.degrees(np.arccos(u @ v)) < part_tree.BEND_DEGREES
-    assert part_tree._straight_turn(elbow, r, width, i, a, share) >= part_tree.BEND_DEGREES
-    assert part_tree._straight_turn(elbow, r, width, i, a) == 0.0
+    share = limb_profile._kink_share(elbow, np.full(n, 2 * np.pi), r, width, t, n * width)(i)
+    assert share >= limb_profile.KINK_SHARE
+    assert limb_profile._turn(elbow, i, a) < limb_profile.BEND_DEGREES
+    ((_, u), (_, v)), _ = limb_profile._pieces(elbow, r, width, i, a)
+    assert np.degrees(np.arccos(u @ v)) < limb_profile.BEND_DEGREES
+    assert limb_profile._straight_turn(elbow, r, width, i, a, share) >= limb_profile.BEND_DEGREES
+    assert limb_profile._straight_turn(elbow, r, width, i, a) == 0.0
 
 
 def test_a_short_limbs_elbow_is_a_corner_when_its_border_is_clean():
@@ -314,11 +314,11 @@ def test_a_short_limbs_elbow_is_a_corner_when_its_border_is_clean():
     fillet = clean.copy()
     fillet[:5] *= 1.15
     reach = np.full(n, 12)
-    assert part_tree._corners(elbow, clean, r, width, t, n * width, reach) == {7: 7}
-    assert part_tree._corners(elbow, fillet, r, width, t, n * width, reach) == {}
-    assert part_tree._corner_tolerance(0, r, n * width) == pytest.approx(0.22)
-    assert part_tree._corner_tolerance(5, r, n * width) == part_tree.CORNER_TOLERANCE
-    assert part_tree._corner_tolerance(0, r, 10.0) == part_tree.CORNER_TOLERANCE
+    assert limb_profile._corners(elbow, clean, r, width, t, n * width, reach) == {7: 7}
+    assert limb_profile._corners(elbow, fillet, r, width, t, n * width, reach) == {}
+    assert limb_profile._corner_tolerance(0, r, n * width) == pytest.approx(0.22)
+    assert limb_profile._corner_tolerance(5, r, n * width) == limb_profile.CORNER_TOLERANCE
+    assert limb_profile._corner_tolerance(0, r, 10.0) == limb_profile.CORNER_TOLERANCE
 
 
 def test_a_thin_limb_is_jointed_only_when_stubby():
@@ -331,10 +331,10 @@ def test_a_thin_limb_is_jointed_only_when_stubby():
     def limb(radius, radii_long, bins=50):
         return SimpleNamespace(radius=np.full(bins, radius), width=radii_long * radius / bins)
 
-    assert part_tree._jointed(limb(0.08, 30), 1.0)
-    assert part_tree._jointed(limb(0.079, 10.6), 1.0)
-    assert not part_tree._jointed(limb(0.078, 16), 1.0)
-    assert not part_tree._jointed(limb(0.07, 6), 1.0)
+    assert limb_profile._jointed(limb(0.08, 30), 1.0)
+    assert limb_profile._jointed(limb(0.079, 10.6), 1.0)
+    assert not limb_profile._jointed(limb(0.078, 16), 1.0)
+    assert not limb_profile._jointed(limb(0.07, 6), 1.0)
 
 
 # Creatures 2 and 10: a small limb each (0.079 of the mesh's size, 6.3 and 8.6 radii long)
@@ -371,7 +371,7 @@ def test_a_stub_limb_left_in_the_body_is_a_body_sub_part(index, found, extra, ma
     assert np.array_equal(r.labels, one.labels)
     stubs = [n for n in range(1, len(r.parent)) if r.parent[n] == 0 and r.level[n] == 2]
     assert len(stubs) == 1 and r.joints[stubs[0] - 1].kind == "sub-part"
-    stub = part_tree.subtree_mask(r.leaves, r.parent, stubs[0])
+    stub = tree_surface.subtree_mask(r.leaves, r.parent, stubs[0])
     true_stub = c.labels == {2: 3, 10: 3}[index]
     assert (stub & true_stub).sum() >= found * true_stub.sum()
     assert (stub & ~true_stub).sum() <= extra * true_stub.sum()
@@ -386,12 +386,12 @@ def test_a_tube_axis_from_its_normals():
     # (spread 0 on a cylinder); a ball's normals point everywhere (spread near 1).
     t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
     ring = np.stack([np.cos(t), np.sin(t), np.zeros_like(t)], 1)
-    axis, spread = part_tree._tube_axis(np.tile(ring, (5, 1)), np.ones(120))
+    axis, spread = limb_profile._tube_axis(np.tile(ring, (5, 1)), np.ones(120))
     assert abs(axis[2]) == pytest.approx(1.0) and spread == pytest.approx(0.0, abs=1e-12)
     rng = np.random.default_rng(0)
     ball = rng.normal(size=(4000, 3))
     ball /= np.linalg.norm(ball, axis=1)[:, None]
-    assert part_tree._tube_axis(ball, np.ones(4000))[1] > 0.9
+    assert limb_profile._tube_axis(ball, np.ones(4000))[1] > 0.9
 
 
 def test_face_normals_from_edge_midpoints():
@@ -407,9 +407,9 @@ def test_face_normals_from_edge_midpoints():
     graph = build_dual_graph(mesh, mesh.vertices, centroid)
     ends = mesh.vertices[graph.vertex_a], mesh.vertices[graph.vertex_b]
     mid, length = 0.5 * (ends[0] + ends[1]), np.linalg.norm(ends[0] - ends[1], axis=1)
-    surface = part_tree._Surface(graph.face_a, graph.face_b, mid, length, centroid, area)
+    surface = tree_surface._Surface(graph.face_a, graph.face_b, mid, length, centroid, area)
     idx = np.arange(len(f))[::2]
-    n = part_tree._face_normals(surface, idx)
+    n = limb_profile._face_normals(surface, idx)
     true = np.cross(v[f[idx, 1]] - v[f[idx, 0]], v[f[idx, 2]] - v[f[idx, 0]])
     true /= np.linalg.norm(true, axis=1)[:, None]
     whole = np.linalg.norm(n, axis=1) > 0  # not on the open end (its 24 faces: even ones)
