@@ -3,8 +3,9 @@ reports progress (and can be cancelled), or computes something else meanwhile.
 
 scipy's csgraph (Dijkstra, in scipy 1.10, 1.17 and 1.18) holds the GIL: two threads of
 it are no faster than one, and a thread that waits on it cannot report progress either.
-So the patch graph's two multi-source Dijkstras, its scale row and the parts' border
-clean-ups (Cores.map, Cores.start) run in workers. numpy's sorts, scipy's sparse products
+So the patch graph's two Voronoi searches (numpy's gathers and ufunc.at hold the GIL
+too), its scale row and the parts' border clean-ups (Cores.map, Cores.start) run in
+workers. numpy's sorts, scipy's sparse products
 and cKDTree do release the GIL, so the smoothing (beside the edge sort) and the mirror
 test (beside the labelling) run on threads (Cores.beside), and one long sort or matrix
 build runs on a thread while the caller reports (quietly).

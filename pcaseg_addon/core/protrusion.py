@@ -4,7 +4,7 @@ Up to FINE_MAX_FACES faces, the k base patches' Dijkstras run on the dual graph 
 (max relative error of mu against the exact all-pairs sum 0.3-0.7% at k = 128). Above,
 k Dijkstras over a million faces would take a minute, so they run on a patch graph: the
 dual graph clustered into about PATCH_CELLS geodesic Voronoi cells (one multi-source
-Dijkstra per grid), whose edges are true dual-graph path lengths between neighbouring
+search per grid), whose edges are true dual-graph path lengths between neighbouring
 cell seeds; mu is then interpolated back to the faces, linearly within each cell. A path
 through cell seeds is a few per cent longer than the dual graph's own shortest path,
 almost uniformly: one Dijkstra on the dual graph measures the factor and divides it out.
@@ -218,9 +218,15 @@ def _grid_seeds(frame, side, g, area, centroid, tick=None):
     tick = tick or (lambda: None)
     # Boxes symmetric about the centre: the same grid whichever way an axis points.
     shift = (0.5, 0.0, 0.25, 0.75)[g % 4]
-    box = by_slices(tick, m, lambda rows: np.floor(frame[rows] / side + shift).astype(np.int64))
-    box -= box.min(0)
-    span = box.max(0) + 1
+    # Boxes counted from the lowest. floor(x / side + shift) does not decrease with x, so
+    # the lowest and highest boxes are those of the frame's extremes, per column (box.min(0)
+    # and box.max(0) over the (m, 3) boxes took 0.11 s of the grids' 0.31 s at 1M faces).
+    def box_of_point(x):
+        return np.floor(x / side + shift).astype(np.int64)
+
+    low = box_of_point(np.array([column.min() for column in frame.T]))
+    span = box_of_point(np.array([column.max() for column in frame.T])) - low + 1
+    box = by_slices(tick, m, lambda rows: box_of_point(frame[rows]) - low)
     key = by_slices(tick, m, lambda rows: (box[rows, 0] * span[1] + box[rows, 1]) * span[2]
                     + box[rows, 2])
     n_keys = int(span[0]) * int(span[1]) * int(span[2])
@@ -262,12 +268,76 @@ def _grid_seeds(frame, side, g, area, centroid, tick=None):
     return seed
 
 
-def _voronoi(matrix_and_seed):
-    """(distance to the nearest seed, that seed) of every node: one multi-source Dijkstra."""
+def _voronoi(matrix_and_seed, tick=None, cores=None):
+    """(distance to the nearest seed, that seed) of every node, as a multi-source Dijkstra
+    (min_only, with its sources) gives them, -9999 where no seed reaches.
+
+    At 1.1M faces and 7,400 seeds, the Dijkstra took 0.64-0.74 s a grid (a heap holding
+    every cell's front); rounds of relaxations over the nodes improved in the last round
+    take 0.28-0.30 s (26 rounds, each edge relaxed 1.04 times on average). The distances
+    are the same floats: each is the least over paths of the path's sum taken from the
+    seed on, whatever the order (rounding is monotone). The sources are the same unless
+    a node has two shortest predecessors from different seeds, which the Dijkstra's heap
+    order decides: then (no such tie on the benchmark meshes) it runs instead, in a
+    worker where `cores` (a core.cores.Cores) would put it. `tick()` after each round."""
     matrix, seed = matrix_and_seed
+    dist, source = _relaxed_voronoi(matrix, seed, tick)
+    if _tied(matrix, seed, dist, source):
+        job = (cores or Cores()).start(_dijkstra_voronoi, matrix, seed, size=len(dist))
+        try:
+            return job.result()
+        finally:
+            job.release()  # its worker collected, also on cancel
+    return dist, source
+
+
+def _dijkstra_voronoi(matrix, seed):
     dist, _, source = csgraph.dijkstra(matrix, directed=True, indices=seed, min_only=True,
                                        return_predecessors=True)
     return dist, source
+
+
+def _relaxed_voronoi(matrix, seed, tick=None):
+    """Multi-source shortest distances and a nearest seed of each node (its source as the
+    dijkstra's int32 sources, -9999 unreached), by label correcting: each round relaxes
+    the edges out of the nodes whose distance dropped in the round before."""
+    tick = tick or (lambda: None)
+    m = matrix.shape[0]
+    dist = np.full(m, np.inf)
+    dist[seed] = 0.0
+    source = np.full(m, -9999, np.int32)
+    source[seed] = seed
+    dropped = np.zeros(m, bool)
+    active = np.unique(seed)
+    while len(active):
+        first = matrix.indptr[active]
+        count = matrix.indptr[active + 1] - first
+        edge = np.repeat(first - (np.cumsum(count) - count), count) + np.arange(count.sum())
+        head = matrix.indices[edge]
+        reach = np.repeat(dist[active], count) + matrix.data[edge]
+        shorter = np.flatnonzero(reach < dist[head])
+        head, reach = head[shorter], reach[shorter]
+        np.minimum.at(dist, head, reach)
+        best = np.flatnonzero(reach == dist[head])  # one of them for each improved node
+        source[head[best]] = np.repeat(source[active], count)[shorter[best]]
+        dropped[head] = True
+        active = np.flatnonzero(dropped)
+        dropped[active] = False
+        tick()
+    return dist, source
+
+
+def _tied(matrix, seed, dist, source):
+    """Whether a node other than a seed has a shortest predecessor (dist[u] + w(u, v) ==
+    dist[v]) whose source is not its own: where the Dijkstra's choice could differ."""
+    head = matrix.indices
+    across = np.flatnonzero(np.repeat(source, np.diff(matrix.indptr)) != source[head])
+    tail = np.searchsorted(matrix.indptr, across, side="right") - 1
+    head = head[across]
+    shortest = dist[tail] + matrix.data[across] == dist[head]
+    is_seed = np.zeros(len(dist), bool)
+    is_seed[seed] = True
+    return bool(np.any(shortest & ~is_seed[head]))
 
 
 def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progress=None,
@@ -277,7 +347,7 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     Seeds: the face nearest the area-weighted centre of each occupied box of a grid laid in
     the surface's own principal frame (so the cells do not depend on how the mesh is placed,
     turned or scaled), box side sqrt(area / n_cells). Cells: the geodesic Voronoi regions of
-    the seeds (one multi-source Dijkstra), connected by construction. Two cells are
+    the seeds (one multi-source search, _voronoi), connected by construction. Two cells are
     neighbours when a dual edge joins them; their edge weight is the shortest dual-graph
     path between their seeds that crosses from one cell into the other, d(u) + w(u, v) +
     d(v) over the dual edges (u, v) between them (Mehlhorn's construction), a true path
@@ -308,8 +378,13 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
         tick()
         seeds.append(_grid_seeds(frame, side, g, area, centroid, reports))
     tick()
-    # The grids' multi-source Dijkstras, side by side on `cores`.
-    voronoi = (cores or Cores()).map(_voronoi, [(matrix, seed) for seed in seeds], size=m)
+    # The grids' Voronoi cells, side by side on `cores` (else in the caller, which reports
+    # between the rounds).
+    cores = cores or Cores()
+    if cores.worth(m):
+        voronoi = cores.map(_voronoi, [(matrix, seed) for seed in seeds], size=m)
+    else:
+        voronoi = [_voronoi((matrix, seed), reports, cores) for seed in seeds]
     cells, dists, parts = [], [], []
     offset = 0
     for g, (seed, (dist, source)) in enumerate(zip(seeds, voronoi)):

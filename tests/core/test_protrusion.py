@@ -37,3 +37,46 @@ def test_normalisation_by_range_or_by_max():
     np.testing.assert_allclose(protrusion.normalise_protrusion(mu), [0, 0.25, 1])
     np.testing.assert_allclose(protrusion.normalise_protrusion(mu, "max"), [0, 1 / 6, 4 / 6])
     np.testing.assert_array_equal(protrusion.normalise_protrusion(np.full(3, 4.0)), np.zeros(3))
+
+
+def _grid(n, weights):
+    """An n x n grid of nodes, 4-neighbours, each edge once per direction with `weights`."""
+    node = np.arange(n * n).reshape(n, n)
+    a = np.r_[node[:, :-1].ravel(), node[:-1, :].ravel()]
+    b = np.r_[node[:, 1:].ravel(), node[1:, :].ravel()]
+    w = weights(len(a))
+    return sp.csr_matrix((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(n * n, n * n))
+
+
+def _dijkstra(matrix, seed):
+    import scipy.sparse.csgraph as csgraph
+
+    dist, _, source = csgraph.dijkstra(matrix, directed=True, indices=seed, min_only=True,
+                                       return_predecessors=True)
+    return dist, source
+
+
+def test_voronoi_cells_are_the_dijkstras_without_ties():
+    matrix = _grid(40, lambda e: np.random.default_rng(1).uniform(0.5, 1.5, e))
+    seed = np.random.default_rng(2).choice(1600, 30, replace=False)
+    dist, source = protrusion._relaxed_voronoi(matrix, seed)
+    assert not protrusion._tied(matrix, seed, dist, source)
+    for got, want in zip(protrusion._voronoi((matrix, seed)), _dijkstra(matrix, seed)):
+        assert got.dtype == want.dtype
+        np.testing.assert_array_equal(got, want)
+
+
+def test_voronoi_cells_with_ties_are_the_dijkstras():
+    # Unit weights: many nodes are as near to two seeds; the Dijkstra's heap decides.
+    matrix = _grid(40, np.ones)
+    seed = np.random.default_rng(3).choice(1600, 30, replace=False)
+    assert protrusion._tied(matrix, seed, *protrusion._relaxed_voronoi(matrix, seed))
+    for got, want in zip(protrusion._voronoi((matrix, seed)), _dijkstra(matrix, seed)):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_voronoi_of_a_graph_in_pieces_leaves_the_other_piece_unreached():
+    matrix = sp.block_diag([_path(4), _path(3)]).tocsr()
+    dist, source = protrusion._voronoi((matrix, np.array([1])))
+    np.testing.assert_array_equal(dist, [1, 0, 1, 2, np.inf, np.inf, np.inf])
+    np.testing.assert_array_equal(source, [1, 1, 1, 1, -9999, -9999, -9999])
