@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
-from .cores import SLICE_ROWS, Cores, by_slices, quietly
+from .cores import SLICE_ROWS, Cores, by_slices, no_tick, quietly, release
 from .features import principal_axes
 
 DEFAULT_BASE_PATCHES = PRESETS["default"]["n_base"]
@@ -37,10 +37,10 @@ GRIDS = 2
 # patch's Dijkstra per node of the graph it runs on, and building the patch graph per face.
 US_PER_PATCH_NODE = 0.2
 US_PER_FACE_PATCH_GRAPH = 5.0
-# With a core to spare, the share of the base patches' progress that choosing them takes
-# (their Dijkstras stop early); the caller's own rows are computed this many at a time.
-SAMPLING_SHARE = 0.1
-ROWS_AT_ONCE = 8
+# With a core to spare, choosing the bases by Dijkstras that stop early takes about this
+# many full rows' work per base (0.043 s against 0.30 s for 128 rows on Hand1's 13k-node
+# patch graph): the worker that does it computes that many fewer rows than the caller.
+SAMPLING_ROWS = 0.14
 
 
 def expected_work(n_faces, k, fine_max_faces=FINE_MAX_FACES):
@@ -62,45 +62,59 @@ def first_base(area, centroid):
 
 
 def _farthest_point_rows(matrix, base, k, progress=None, cores=None):
-    """Bases, distance rows and each face's nearest base (its Voronoi patch), kept up to
-    date row by row (the first base wins ties, as an argmin over the rows would give).
+    """Bases, distance rows and each face's nearest base (its Voronoi patch), by
+    farthest-point sampling from `base` (_farthest_first).
 
-    With a core to spare (`cores`), the sampling's Dijkstras stop at the distance of the
-    node farthest from the bases so far (no node beyond comes closer to the new base, and
-    a node within it gets the distance a full search gives: its path's nodes are nearer
-    still), a tenth of the work; then the full rows are computed, half in a worker."""
+    With a core to spare (`cores`), a worker chooses all k bases by Dijkstras that stop
+    early, then computes the last rows; meanwhile the caller computes the first rows in
+    full, which choose the same first bases (at 100k faces the sampling no longer runs
+    before the split: 0.02-0.04 s less on the critical path)."""
+    m = matrix.shape[0]
+    first = min(k, int(np.ceil(k * (1 + SAMPLING_ROWS) / 2)))  # the caller's rows
+    if cores is None or first == k or not cores.worth((k - first) * m):
+        return _farthest_first(matrix, base, k, progress)
+    job = cores.start(_bases_and_last_rows, matrix, base, k, first, size=(k - first) * m)
+    try:
+        _, first_rows, _ = _farthest_first(matrix, base, first, progress)
+        bases, owner, last_rows = job.result()
+    finally:
+        job.release()  # its worker collected, also on cancel
+    return bases, np.concatenate([first_rows, last_rows]), owner
+
+
+def _farthest_first(matrix, base, k, progress=None, limited=False):
+    """The first k bases by farthest-point sampling from `base`, the rows (none when
+    `limited`) and each face's nearest base, kept up to date row by row (the first base
+    wins ties, as an argmin over the rows would give).
+
+    `limited`: each Dijkstra stops at the distance of the node farthest from the bases so
+    far (no node beyond comes closer to the new base, and a node within it gets the
+    distance a full search gives: its path's nodes are nearer still), a seventh of the
+    work for the same bases and patches."""
     m = matrix.shape[0]
     bases = np.empty(k, np.int64)
-    rows = np.empty((k, m), np.float64)
+    rows = np.empty((0 if limited else k, m), np.float64)
     nearest = np.full(m, np.inf)
     owner = np.zeros(m, np.int64)
-    later = k // 2  # the rows from here on in a worker
-    split = cores is not None and k > 1 and cores.worth((k - later) * m)
-    sampling = SAMPLING_SHARE if split else 1.0  # the sampling's share of the progress
     for i in range(k):
         bases[i] = base
         row = csgraph.dijkstra(matrix, directed=True, indices=base,
-                               limit=nearest.max() if split else np.inf)
-        if not split:
+                               limit=nearest.max() if limited else np.inf)
+        if not limited:
             rows[i] = row
         closer = row < nearest
         owner[closer] = i
         nearest[closer] = row[closer]
         base = int(np.argmax(nearest))
         if progress is not None:
-            progress(sampling * (i + 1) / k)
-    if split:
-        job = cores.start(geodesic_rows, matrix, bases[later:], size=(k - later) * m)
-        try:
-            for at in range(0, later, ROWS_AT_ONCE):
-                end = min(at + ROWS_AT_ONCE, later)
-                rows[at:end] = geodesic_rows(matrix, bases[at:end])
-                if progress is not None:  # the worker's half comes in about as fast
-                    progress(sampling + (1 - sampling) * end / later)
-            rows[later:] = job.result()
-        finally:
-            job.release()  # its worker collected, also on cancel
+            progress((i + 1) / k)
     return bases, rows, owner
+
+
+def _bases_and_last_rows(matrix, base, k, first):
+    """In a worker: the k bases, the faces' nearest bases, and the rows from `first` on."""
+    bases, _, owner = _farthest_first(matrix, base, k, limited=True)
+    return bases, owner, geodesic_rows(matrix, bases[first:])
 
 
 def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
@@ -340,6 +354,34 @@ def _tied(matrix, seed, dist, source):
     return bool(np.any(shortest & ~is_seed[head]))
 
 
+def _grid_cells(args, tick=None, cores=None):
+    """Grid g's seeds, each face's cell (numbered from 0 in the grid) and distance to its
+    seed, and the edges (a, b, length) between the cells, a < b, sorted (see patch_graph);
+    None if some face is reached from no seed. `args`: (matrix, its tocoo, frame, side, g,
+    area, centroid)."""
+    matrix, coo, frame, side, g, area, centroid = args
+    tick = tick or no_tick
+    m = matrix.shape[0]
+    seed = _grid_seeds(frame, side, g, area, centroid, tick)
+    tick()
+    dist, source = _voronoi((matrix, seed), tick, cores)
+    if np.any(source < 0):
+        return None
+    node_of_seed = np.full(m, -1, np.int64)
+    node_of_seed[seed] = np.arange(len(seed))
+    cell = node_of_seed[source]
+    tick()
+    u, v = coo.row, coo.col
+    cu = by_slices(tick, len(u), lambda rows: cell[u[rows]])
+    cv = by_slices(tick, len(v), lambda rows: cell[v[rows]])
+    cross = np.flatnonzero(cu < cv)
+    tick()
+    length = by_slices(tick, len(cross), lambda rows: dist[u[cross[rows]]]
+                       + coo.data[cross[rows]] + dist[v[cross[rows]]])
+    tick()
+    return seed, cell, dist, _shortest_per_pair(cu[cross], cv[cross], length, len(seed), tick)
+
+
 def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progress=None,
                 cores=None):
     """About n_cells connected cells of roughly equal area, and the graph between them.
@@ -372,42 +414,32 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     del centred
     side = np.sqrt(grids * total / max(n_cells, 1)) if total > 0 else 1.0
     coo = quietly(reports, matrix.tocoo)
-    u, v = coo.row, coo.col
-    seeds = []
-    for g in range(grids):
-        tick()
-        seeds.append(_grid_seeds(frame, side, g, area, centroid, reports))
     tick()
-    # The grids' Voronoi cells, side by side on `cores` (else in the caller, which reports
-    # between the rounds).
+    # The grids, each from its seeds to its cells' edges: the first in the caller (which
+    # reports between the steps), the others meanwhile in workers when there are cores to
+    # spare (at 1.1M faces, 0.55 s a grid).
+    grid_args = [(matrix, coo, frame, side, g, area, centroid) for g in range(grids)]
     cores = cores or Cores()
-    if cores.worth(m):
-        voronoi = cores.map(_voronoi, [(matrix, seed) for seed in seeds], size=m)
-    else:
-        voronoi = [_voronoi((matrix, seed), reports, cores) for seed in seeds]
-    cells, dists, parts = [], [], []
+    aside = cores.each(_grid_cells, grid_args[1:], size=m) if cores.worth(m) else []
+    try:
+        found = [_grid_cells(args, reports, cores) for args in grid_args[:grids - len(aside)]]
+        done[0] = len(found) / (grids + 1)
+        found += [job.result() for job in aside]
+    finally:
+        release(aside)  # their workers collected, also on cancel
+    if any(grid is None for grid in found):
+        return None  # a face no seed reaches: the graph is not connected
+    seeds, cells, dists, parts = [], [], [], []
     offset = 0
-    for g, (seed, (dist, source)) in enumerate(zip(seeds, voronoi)):
-        if np.any(source < 0):
-            return None  # a face no seed reaches: the graph is not connected
-        node_of_seed = np.full(m, -1, np.int64)
-        node_of_seed[seed] = offset + np.arange(len(seed))
-        cell = node_of_seed[source]
-        tick()
-        cu = by_slices(tick, len(u), lambda rows: cell[u[rows]])
-        cv = by_slices(tick, len(v), lambda rows: cell[v[rows]])
-        cross = np.flatnonzero(cu < cv)
-        tick()
-        length = by_slices(tick, len(cross), lambda rows: dist[u[cross[rows]]]
-                           + coo.data[cross[rows]] + dist[v[cross[rows]]])
-        tick()
-        parts.append(_shortest_per_pair(cu[cross], cv[cross], length, offset + len(seed),
-                                         reports))
-        cells.append(cell)
+    for seed, cell, dist, (a, b, length) in found:  # the grids' nodes one after the other
+        seeds.append(seed)
+        cells.append(by_slices(tick, m, lambda rows, cell=cell, offset=offset:
+                               cell[rows] + offset))
         dists.append(dist)
+        parts.append((a + offset, b + offset, length))
         offset += len(seed)
-        done[0] = (g + 1) / (grids + 1)
-        tick()
+    done[0] = grids / (grids + 1)
+    tick()
     c = offset
     edges = [(a, b) for a, b, _ in parts]
     for g in range(grids):

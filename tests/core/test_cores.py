@@ -2,6 +2,9 @@
 the patch graph's Dijkstras, threads for the mirror test), a clean fall-back to one core,
 and a cancel honoured while a worker runs. No timing here (bench.benchmark)."""
 
+import os
+import time
+
 import numpy as np
 import pytest
 
@@ -67,11 +70,12 @@ def test_cancel_while_a_worker_runs(small_patch_graph, monkeypatch):
     c = small_patch_graph
     seen = []
 
-    def slow_voronoi(matrix_and_seed):
-        import time
+    caller = os.getpid()
 
-        time.sleep(0.5)  # in the worker: the caller must keep reporting meanwhile
-        return voronoi(matrix_and_seed)
+    def slow_voronoi(matrix_and_seed, *in_the_caller):
+        if os.getpid() != caller:
+            time.sleep(0.5)  # in the worker: the caller must keep reporting meanwhile
+        return voronoi(matrix_and_seed, *in_the_caller)
 
     voronoi = protrusion._voronoi
     monkeypatch.setattr(protrusion, "_voronoi", slow_voronoi)
