@@ -90,8 +90,9 @@ def test_cancel_while_a_worker_runs(small_patch_graph, monkeypatch):
 
 @pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
 def test_base_patches_chosen_by_short_searches_have_the_rows_of_full_ones(monkeypatch):
-    """With a core to spare the farthest-point sampling's Dijkstras stop early and the
-    rows come afterwards, half from a worker: the bases, rows and patches of one core."""
+    """With a core to spare a worker chooses the bases by Dijkstras that stop early and
+    computes the last rows, the caller the first ones: the bases, rows and patches of one
+    core."""
     from pcaseg_addon.core.dual_graph import build_dual_graph
     from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
 
