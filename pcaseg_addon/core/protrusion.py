@@ -55,6 +55,12 @@ def geodesic_rows(matrix, sources):
     return csgraph.dijkstra(matrix, directed=True, indices=np.asarray(sources))
 
 
+def _distances_to(matrix, source, targets):
+    """Dijkstra distances from `source` to `targets` (from a worker, only they come back:
+    15k values instead of the 1.1M of the row at 1M faces)."""
+    return geodesic_rows(matrix, [source])[0][targets]
+
+
 def first_base(area, centroid):
     """The face farthest (in space) from the area-weighted centre."""
     centre = (area[:, None] * centroid).sum(0) / max(area.sum(), 1e-300)
@@ -143,13 +149,13 @@ def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
     # while the base patches' Dijkstras run on the patch graph). (p, the normalised
     # protrusion, does not depend on it; mu itself then does not either.)
     first = first_base(cells.area, cells.centroid)
-    exact = cores.start(geodesic_rows, matrix, [cells.seed[first]], size=m)
+    exact = cores.start(_distances_to, matrix, cells.seed[first], cells.seed, size=m)
     try:
         mu_cells, base, row = _sampled_mu(
             cells.matrix, cells.area, cells.centroid, k,
             None if progress is None else lambda f: progress(split + (1 - split) * f),
             first_row=True, cores=cores)
-        exact_row = exact.result()[0][cells.seed]
+        exact_row = exact.result()
     finally:
         exact.release()  # its worker collected, also on cancel
     scale = float(cells.area @ exact_row) / max(float(cells.area @ row), 1e-300)
