@@ -315,8 +315,8 @@ def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retr
     if not inside.any() or not outside.any():
         return
     tick()
-    band, inside, outside = _fill_band_holes(graph, band, inside, outside, movable, m, seen,
-                                             tick)
+    band, inside, outside, touch = _fill_band_holes(graph, band, inside, outside, movable, m,
+                                                    seen, tick)
     tick()
     n_comp, comp = _components(graph.restricted(band, one_way=True, tick=tick), tick)
     tick()
@@ -326,7 +326,9 @@ def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retr
     failed = cut = False
     for c in np.flatnonzero(size >= 2).tolist():
         members = band & (comp == c)
-        if _cut_band(labels, part, members, inside, outside, graph, cost, tick, cores):
+        # Where the part's interior touches the rest, no loop in the band separates them.
+        if not touch and _cut_band(labels, part, members, inside, outside, graph, cost, tick,
+                                   cores):
             cut = True
         else:
             failed = True
@@ -341,7 +343,7 @@ def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retr
 
 
 def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None, tick=no_tick):
-    """(band, inside, outside) with every island off the band (a speck of body inside the
+    """(band, inside, outside, touch) with every island off the band (a speck of body inside the
     part's side of the band, a dent of the part out in the body, a stray patch) made band.
 
     The loop must go once around the part between the part's interior and the body; an
@@ -350,21 +352,24 @@ def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None, tick=n
     the head of PSB 383 (a 124-edge border, jaggedness 1.41) and of 381 kept their
     saw-toothed borders that way. Only the largest piece of the part's interior and of
     the rest stay fixed; the islands' faces go to the side of the loop they fall on (other
-    parts' faces never move).
+    parts' faces never move). `touch`: whether the interior and the rest left touch (a
+    dual edge between them, off the band).
     """
     off_band = inside | outside
     n_comp, comp = _components(graph.restricted(off_band, one_way=True, tick=tick), tick)
     tick()
+    size = [np.bincount(comp[side], minlength=n_comp) for side in (inside, outside)]
+    largest = [int(np.argmax(n)) for n in size]
     keep = np.zeros(n_comp, bool)
-    for side in (inside, outside):
-        size = np.bincount(comp[side], minlength=n_comp)
-        keep[int(np.argmax(size))] = True
+    keep[largest] = True
+    # The two sides are joined off the band where a piece kept holds faces of both.
+    touch = bool(size[1][largest[0]] or size[0][largest[1]])
     if seen is not None:
         seen |= off_band & ~keep[comp]
     island = off_band & ~keep[comp] & movable
     if not island.any():
-        return band, inside, outside
-    return band | island, inside & ~island, outside & ~island
+        return band, inside, outside, touch
+    return band | island, inside & ~island, outside & ~island, touch
 
 
 def _components(matrix, tick=no_tick):
@@ -378,14 +383,17 @@ def _shortest_loop(sheets, sources, nv, tick=no_tick):
     """(i, length, predecessors) of the first source whose loop (the path from it on sheet 0
     to itself on sheet 1) is shortest, as argmin over one Dijkstra per source would give.
 
-    Each Dijkstra from a source a also bounds every other source's loop from below,
-    d(s, s') >= |d(a, s') - d(a, s)| (triangle inequality), so only the sources whose bound
-    does not exceed the best loop so far are searched from: typically a tenth of them.
+    Every source's loop is bounded from below twice, and only the sources whose bounds do
+    not exceed the best loop so far are searched from. Once, by the side of the seam it
+    lies on (_seam_side_bounds). And by each Dijkstra from a source a: d(s, s') >=
+    |d(a, s') - d(a, s)| (triangle inequality). The triangle bounds alone left a tenth of
+    the sources to search (Hand1: 17 a loop; the 1.1M bunny's largest band: 9 Dijkstras of
+    485k nodes, 2.1 s); with the sides' first, that band needs 3.
     """
     n = len(sources)
     loop = np.full(n, np.inf)
     done = np.zeros(n, bool)
-    bound = np.zeros(n)
+    bound = None
     best_len, preds = np.inf, {}
     i = n // 2
     while True:
@@ -398,6 +406,8 @@ def _shortest_loop(sheets, sources, nv, tick=no_tick):
             best_len, preds = loop[i], {i: p}
         elif loop[i] == best_len:
             preds[i] = p
+        if bound is None:
+            bound = _seam_side_bounds(sheets, sources, nv, best_len * (1 + 1e-9), tick)
         with np.errstate(invalid="ignore"):
             lower = np.abs(d[sources + nv] - d[sources])
         lower[np.isnan(lower)] = 0.0  # both unreachable from here: no bound
@@ -409,6 +419,39 @@ def _shortest_loop(sheets, sources, nv, tick=no_tick):
         i = int(todo[np.argmin(bound[todo])])
     best = int(np.argmin(loop))
     return best, loop[best], preds.get(best)
+
+
+def _seam_side_bounds(sheets, sources, nv, limit, tick=no_tick):
+    """A lower bound on each source's loop (inf where beyond `limit`): the shortest path to
+    its twin on sheet 1 from any source on its side of the seam, itself among them. Each
+    seam edge joins the two sides (its two ends; the sides are the two colours of the graph
+    of seam edges, told apart by the components of its bipartite double cover), so the
+    path from a source's own side must still go round the part: about the best loop plus
+    the way along the seam to it, a bound above the best loop for all but the sources
+    near the best (the 1.1M bunny's largest band: 2 of 580). One multi-source Dijkstra a
+    side, as far as `limit` (the best loop so far): 0.36 s there, 1.5 single searches."""
+    n = len(sources)
+    position = np.full(sheets.shape[0], -1)
+    position[sources] = np.arange(n)
+    # The seam edges: sheet 0's entries into sheet 1.
+    indptr = sheets.indptr
+    row = np.repeat(np.arange(nv), np.diff(indptr[:nv + 1]))
+    col = sheets.indices[:indptr[nv]]
+    a, b = position[row[col >= nv]], position[col[col >= nv] - nv]
+    ends = (a >= 0) & (b >= 0)
+    cover = sp.coo_matrix((np.ones(np.count_nonzero(ends)), (a[ends], b[ends] + n)),
+                          shape=(2 * n, 2 * n))
+    _, component = csgraph.connected_components(cover, directed=False)
+    # (Not two colours, if the seam graph has an odd cycle: both sides' bounds stay valid.)
+    side = component[:n] > component[n:]
+    bound = np.zeros(n)
+    for members in (np.flatnonzero(side), np.flatnonzero(~side)):
+        if len(members):
+            d = csgraph.dijkstra(sheets, directed=True, indices=sources[members],
+                                 min_only=True, limit=limit)
+            bound[members] = d[sources[members] + nv]
+            tick()
+    return bound
 
 
 def _two_sheets(a, b, w, flips, nv):
@@ -518,22 +561,47 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick, co
         loop_nodes.append(node)
     loop_vertices = np.array(loop_nodes) % nv
     ea, eb = loop_vertices[:-1], loop_vertices[1:]
-    cut = np.zeros(len(fa), bool)
-    cut[ue[_edges_along(la, lb, ea, eb, nv)]] = True
-
+    cut = np.zeros(len(ue), bool)
+    cut[_edges_along(la, lb, ea, eb, nv)] = True
     tick()
-    # Faces still connected to the part's interior without crossing the loop join the part.
-    n_comp, comp = _components(graph.restricted(region, blocked=cut, one_way=True, tick=tick),
-                               tick)
-    tick()
-    part_comp = np.zeros(n_comp, bool)
-    part_comp[comp[inside]] = True
-    side = part_comp[comp] & region
-    if (side & outside).any():
+    side = _inner_side(band, inside, outside, graph, ue[~cut])
+    if side is None:
         return False  # the loop does not separate: leave this band as it was
     labels[band & side] = part
     labels[band & ~side] = 0
     return True
+
+
+def _inner_side(band, inside, outside, graph, crossable):
+    """The band's faces still connected to the part's interior without crossing the loop
+    (`crossable`: the dual edges with a band face and the other in the band, the interior
+    or the outside, less the loop's), or None if the interior still reaches the outside.
+
+    The faces the components of the whole region less the loop gave (0.1-0.2 s a band at
+    1M faces), from the band's own components: after _fill_band_holes the interior is one
+    piece, not touching the outside (else its `touch`, and no band is cut), so a band
+    face joins it when its component touches the interior, and the two sides meet when
+    one component touches both."""
+    a, b = graph.face_a[crossable], graph.face_b[crossable]
+    faces = np.flatnonzero(band)
+    within = band[a] & band[b]
+    at_a, at_b = np.searchsorted(faces, a), np.searchsorted(faces, b)
+    n = len(faces)
+    links = sp.coo_matrix((np.ones(np.count_nonzero(within)), (at_a[within], at_b[within])),
+                          shape=(n, n))
+    n_comp, comp = csgraph.connected_components(links, directed=False)
+    touches = []
+    for side in (inside, outside):
+        # Each crossable edge has a band face: the other end on this side marks its component.
+        reached = np.zeros(n_comp, bool)
+        reached[comp[at_b[side[a]]]] = True
+        reached[comp[at_a[side[b]]]] = True
+        touches.append(reached)
+    if np.any(touches[0] & touches[1]):
+        return None
+    side = np.zeros(len(band), bool)
+    side[faces[touches[0][comp]]] = True
+    return side
 
 
 def clean_open_borders(labels, graph, vertices, centroid, normal, area,

@@ -135,6 +135,93 @@ def test_shortest_loop_is_the_argmin_over_every_source():
             assert np.array_equal(pred, p[best])
 
 
+def test_shortest_loop_with_many_ties_and_far_sources():
+    # Integer weights on a long thin band: many loops of one length, sources far apart.
+    rng = np.random.default_rng(5)
+    for trial in range(40):
+        nv = int(rng.integers(20, 120))
+        sheets, sources = _random_sheets(rng, nv, 3 * nv)
+        if not len(sources):
+            continue
+        d, p = csgraph.dijkstra(sheets, directed=True, indices=sources, return_predecessors=True)
+        loop = d[np.arange(len(sources)), sources + nv]
+        best = int(np.argmin(loop))
+        got, length, pred = boundary._shortest_loop(sheets, sources, nv)
+        assert got == best
+        if np.isfinite(loop[best]):
+            assert length == loop[best] and np.array_equal(pred, p[best])
+
+
+def _region_side(band, inside, outside, graph, crossable):
+    """_inner_side the straightforward way: the components of the whole region (band,
+    interior, outside) without the band's dual edges that are not crossable."""
+    fa, fb = graph.face_a, graph.face_b
+    region = band | inside | outside
+    crossing = np.zeros(len(fa), bool)
+    crossing[crossable] = True
+    keep = region[fa] & region[fb] & (~(band[fa] | band[fb]) | crossing)
+    m = len(band)
+    links = sp.coo_matrix((np.ones(np.count_nonzero(keep)), (fa[keep], fb[keep])), shape=(m, m))
+    _, comp = csgraph.connected_components(links, directed=False)
+    part_comp = np.zeros(comp.max() + 1, bool)
+    part_comp[comp[inside]] = True
+    side = part_comp[comp] & region
+    return None if (side & outside).any() else side & band
+
+
+@pytest.mark.parametrize("seed, n_limbs", [(1, 3), (8, 5)])
+def test_the_band_s_side_is_the_region_s_component(seed, n_limbs, monkeypatch):
+    # Creatures 1 and 8 have bands whose loop does not separate (None) besides cut ones.
+    inner, fill = boundary._inner_side, boundary._fill_band_holes
+    seen = []
+
+    def checked_inner(band, inside, outside, graph, crossable):
+        got = inner(band, inside, outside, graph, crossable)
+        expected = _region_side(band, inside, outside, graph, crossable)
+        assert (got is None) == (expected is None)
+        assert got is None or np.array_equal(got, expected)
+        seen.append(got is None)
+        return got
+
+    def checked_fill(graph, band, inside, outside, movable, m, *args):
+        out = fill(graph, band, inside, outside, movable, m, *args)
+        _, inside, outside, touch = out
+        fa, fb = graph.face_a, graph.face_b
+        assert touch == bool(np.any((inside[fa] & outside[fb]) | (outside[fa] & inside[fb])))
+        return out
+
+    monkeypatch.setattr(boundary, "_inner_side", checked_inner)
+    monkeypatch.setattr(boundary, "_fill_band_holes", checked_fill)
+    c = make_creature(n_limbs=n_limbs, seed=seed, resolution=16)
+    decompose(c.vertices, c.faces, depth=1, cores=1)
+    assert True in seen and False in seen
+
+
+def test_sides_touching_off_the_band_are_told():
+    # A flat grid: interior | band | outside across it, then half the band made interior,
+    # so that the interior touches the outside off the band (as on venus.off's parts).
+    n = 12
+    x, y = np.meshgrid(np.arange(n + 1.0), np.arange(n + 1.0), indexing="ij")
+    vertices = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], 1)
+    corner = (np.arange(n)[:, None] * (n + 1) + np.arange(n)[None, :]).ravel()
+    faces = np.r_[np.stack([corner, corner + n + 1, corner + n + 2], 1),
+                  np.stack([corner, corner + n + 2, corner + 1], 1)]
+    mesh, _ = prepare_mesh(vertices, faces)
+    _, centroid, _ = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    m = len(centroid)
+    inside = centroid[:, 0] < 4
+    band = ~inside & (centroid[:, 0] < 6)
+    outside = ~inside & ~band
+    movable = np.ones(m, bool)
+    *_, touch = boundary._fill_band_holes(graph, band, inside, outside, movable, m)
+    assert not touch
+    joined = band & (centroid[:, 1] < 6)
+    *_, touch = boundary._fill_band_holes(graph, band & ~joined, inside | joined, outside,
+                                          movable, m)
+    assert touch
+
+
 def _graph(c):
     mesh, _ = prepare_mesh(c.vertices, c.faces)
     area, centroid, _ = face_geometry(mesh)
