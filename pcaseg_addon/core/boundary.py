@@ -584,9 +584,11 @@ def _inner_side(band, inside, outside, graph, crossable):
     one component touches both."""
     a, b = graph.face_a[crossable], graph.face_b[crossable]
     faces = np.flatnonzero(band)
-    within = band[a] & band[b]
-    at_a, at_b = np.searchsorted(faces, a), np.searchsorted(faces, b)
     n = len(faces)
+    position = np.zeros(len(band), np.intp)  # a band face's number among them
+    position[faces] = np.arange(n)
+    within = band[a] & band[b]
+    at_a, at_b = position[a], position[b]
     links = sp.coo_matrix((np.ones(np.count_nonzero(within)), (at_a[within], at_b[within])),
                           shape=(n, n))
     n_comp, comp = csgraph.connected_components(links, directed=False)
