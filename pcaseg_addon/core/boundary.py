@@ -343,8 +343,9 @@ def _clean_part_border(labels, part, graph, cost, length, band_width, tick, retr
 
 
 def _fill_band_holes(graph, band, inside, outside, movable, m, seen=None, tick=no_tick):
-    """(band, inside, outside, touch) with every island off the band (a speck of body inside the
-    part's side of the band, a dent of the part out in the body, a stray patch) made band.
+    """(band, inside, outside, touch) with every island off the band (a speck of body
+    inside the part's side of the band, a dent of the part out in the body, a stray patch)
+    made band.
 
     The loop must go once around the part between the part's interior and the body; an
     island in the band is a hole in it, and the shortest loop crossing the seam once may

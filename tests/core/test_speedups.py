@@ -143,7 +143,8 @@ def test_shortest_loop_with_many_ties_and_far_sources():
         sheets, sources = _random_sheets(rng, nv, 3 * nv)
         if not len(sources):
             continue
-        d, p = csgraph.dijkstra(sheets, directed=True, indices=sources, return_predecessors=True)
+        d, p = csgraph.dijkstra(sheets, directed=True, indices=sources,
+                                return_predecessors=True)
         loop = d[np.arange(len(sources)), sources + nv]
         best = int(np.argmin(loop))
         got, length, pred = boundary._shortest_loop(sheets, sources, nv)
@@ -161,7 +162,8 @@ def _region_side(band, inside, outside, graph, crossable):
     crossing[crossable] = True
     keep = region[fa] & region[fb] & (~(band[fa] | band[fb]) | crossing)
     m = len(band)
-    links = sp.coo_matrix((np.ones(np.count_nonzero(keep)), (fa[keep], fb[keep])), shape=(m, m))
+    links = sp.coo_matrix((np.ones(np.count_nonzero(keep)), (fa[keep], fb[keep])),
+                          shape=(m, m))
     _, comp = csgraph.connected_components(links, directed=False)
     part_comp = np.zeros(comp.max() + 1, bool)
     part_comp[comp[inside]] = True
@@ -187,7 +189,8 @@ def test_the_band_s_side_is_the_region_s_component(seed, n_limbs, monkeypatch):
         out = fill(graph, band, inside, outside, movable, m, *args)
         _, inside, outside, touch = out
         fa, fb = graph.face_a, graph.face_b
-        assert touch == bool(np.any((inside[fa] & outside[fb]) | (outside[fa] & inside[fb])))
+        joined = (inside[fa] & outside[fb]) | (outside[fa] & inside[fb])
+        assert touch == bool(joined.any())
         return out
 
     monkeypatch.setattr(boundary, "_inner_side", checked_inner)
