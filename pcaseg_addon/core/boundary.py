@@ -22,7 +22,7 @@ import scipy.sparse.csgraph as csgraph
 from scipy.spatial import cKDTree
 
 from ..parameters import PRESETS
-from .cores import by_slices, no_tick, quietly, release
+from .cores import Cores, by_slices, no_tick, quietly, release
 
 # Band half-width, in units of the part's radius at its border.
 DEFAULT_BAND_WIDTH = PRESETS["default"]["band_width"]
@@ -190,8 +190,9 @@ def _clean_alone(args):
 
 def _idle(cores, later):
     """`cores` if no later part is still being cleaned in a worker (a core is then free
-    for the part cleaned in the caller), else None."""
-    return cores if all(job.ready() for job in later) else None
+    for the part cleaned in the caller), else one core: the caller's, whose long searches
+    still go to a worker while it waits and reports (Cores.aside)."""
+    return cores if all(job.ready() for job in later) else Cores(1, cores.heartbeat)
 
 
 def _merge_alone(labels, original, part, alone, graph, cost, length, band_width, tick,

@@ -157,17 +157,21 @@ class Cores:
         self.n = max(1, int(n))
         self.heartbeat = heartbeat
         self.parallel = self.n > 1 and can_fork()
-        # With one core, long single calls (a Dijkstra over a million faces) still run in a
-        # worker, one at a time, so that the caller can report and be cancelled meanwhile.
-        self.quiet = self.n == 1 and can_fork() and heartbeat is not None
+        # A long single call (a Dijkstra over a million faces) that the caller would only
+        # wait for runs in a worker when someone listens, so that the caller can report and
+        # be cancelled meanwhile: with one core one at a time, with more on the core the
+        # caller leaves while it waits (the 1.1M bunny's re-cleaned border on two cores was
+        # silent for 0.26-0.70 s in its band's search).
+        self.quiet = can_fork() and heartbeat is not None
 
     def worth(self, size):
         """Whether calls on a graph of `size` nodes go to workers."""
         return self.parallel and size >= MIN_NODES
 
     def aside(self, size):
-        """Whether, with one core, a call on a graph of `size` nodes goes to a worker (run
-        only when its result is asked for) so that the caller can report meanwhile."""
+        """Whether a call on a graph of `size` nodes whose result the caller waits for goes
+        to a worker (with one core, started when its result is asked for) so that the
+        caller can report meanwhile."""
         return self.quiet and size >= MIN_NODES
 
     def start(self, fn, *args, size=0, **kwargs):
@@ -289,6 +293,7 @@ class _Pool:
         executor = self.executor
         processes = list((getattr(executor, "_processes", None) or {}).values())
         manager = getattr(executor, "_executor_manager_thread", None)
+        results = getattr(executor, "_result_queue", None)
         given_up = [future.cancel() or future.done() for future in self.futures]
         if not all(given_up):
             for process in processes:  # a result no one will take: stop its worker
@@ -301,6 +306,13 @@ class _Pool:
                 process.kill()
                 process.join()
         if manager is not None:
+            manager.join(EXIT_SECONDS)
+        if manager is not None and manager.is_alive() and results is not None:
+            # A worker stopped while it wrote its result leaves half a message in the pipe,
+            # and the pool's thread waits for the rest forever (the interpreter then hangs
+            # at exit, joining it). This process's end of the pipe closed, the workers' gone
+            # with them, the thread reads the end of the pipe instead and exits.
+            results._writer.close()
             manager.join(EXIT_SECONDS)
 
 

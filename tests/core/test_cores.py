@@ -407,3 +407,66 @@ def test_one_core_searches_a_large_band_for_its_loop_in_a_worker(monkeypatch):
     assert boundary._shortest_loop in started
     assert any(getattr(fn, "func", None) is boundary.csgraph.dijkstra for fn in started)
     assert multiprocessing.active_children() == [] and set(children()) <= before
+
+
+def test_two_cores_search_a_large_band_in_a_worker_while_the_caller_reports(monkeypatch):
+    """With cores to spare, a part cleaned in the caller (a re-clean) still hands its long
+    searches to a worker while it reports: the labels of the searches in the caller."""
+    from pcaseg_addon.core import boundary
+
+    if not cores.can_fork():
+        pytest.skip("worker processes need fork (Linux)")
+    mesh, graph, centroid, normal, labels = _creature_for_cleanup()
+    cost = boundary.edge_cut_costs(graph, mesh.vertices, centroid, normal)
+    here = labels.copy()
+    boundary.clean_part_border(here, 1, graph, *cost, boundary.DEFAULT_BAND_WIDTH)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    started = []
+    start = cores.Cores.start
+
+    def counted(self, fn, *args, **kwargs):
+        started.append(fn)
+        return start(self, fn, *args, **kwargs)
+
+    monkeypatch.setattr(cores.Cores, "start", counted)
+    for two in (cores.Cores(2, heartbeat=lambda: None),
+                boundary._idle(cores.Cores(2, heartbeat=lambda: None), [cores._Later(id, (), {})])):
+        aside = labels.copy()
+        boundary.clean_part_border(aside, 1, graph, *cost, boundary.DEFAULT_BAND_WIDTH,
+                                   cores=two)
+        assert np.array_equal(here, aside)
+        assert boundary._shortest_loop in started
+        started.clear()
+
+
+HALF_WRITTEN = """
+import os, struct, sys, time
+import concurrent.futures, multiprocessing
+sys.path.insert(0, {root!r})
+from pcaseg_addon.core import cores
+
+pool = concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
+
+def stopped_while_writing():  # a result's header for 1 MB, then 1 kB of it
+    os.write(pool._result_queue._writer.fileno(), struct.pack("!i", 1 << 20) + b"x" * 1000)
+    time.sleep(60)
+
+future = pool.submit(stopped_while_writing)
+time.sleep(0.5)
+cores._Pool(pool, [future]).close()
+"""
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_a_worker_stopped_while_writing_its_result_does_not_hang_the_exit(tmp_path):
+    """A worker stopped in the middle of sending its result left the pool's thread waiting
+    for the rest of it, and the interpreter hung at exit (seen twice, in scripts that
+    decomposed with two cores): the process ends."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = tmp_path / "half_written.py"
+    script.write_text(HALF_WRITTEN.format(root=str(Path(__file__).resolve().parents[2])))
+    done = subprocess.run([sys.executable, str(script)], timeout=60, capture_output=True)
+    assert done.returncode == 0, done.stderr.decode()[-2000:]
