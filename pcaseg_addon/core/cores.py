@@ -112,6 +112,14 @@ def by_slices(tick, n, fn):
     return out
 
 
+def take_rows(array, index):
+    """array[index] for an index array over the first axis of a 2-d array, the same
+    values: numpy's take() gathers whole rows, several times faster than fancy indexing
+    (at 1M faces, mesh.face_geometry's three corner gathers took 36 ms a slice of 262k faces
+    indexed, 14 ms taken; the whole slice 51-54 ms against 28-29 ms)."""
+    return array.take(index, axis=0)
+
+
 def flatnonzero(tick, mask, offset=0, lead=()):
     """np.r_[lead, np.flatnonzero(mask) + offset] (int64), the mask looked at in slices of
     SLICE_ROWS with tick() after each: counted first, then filled into one array. Without

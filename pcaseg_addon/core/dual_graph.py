@@ -6,7 +6,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, flatnonzero, no_tick, quietly
+from .cores import by_slices, flatnonzero, no_tick, quietly, take_rows
 
 # csgraph drops explicit zeros, which would silently disconnect faces at zero-length edges;
 # zero-length dual edges get this share of the longest one.
@@ -237,9 +237,9 @@ def build_dual_graph(mesh, vertices, centroid, tick=None, pairs=None):
 
 
 def _centroid_to_centroid(vertices, centroid, fa, fb, va, vb):
-    mid = 0.5 * (vertices[va] + vertices[vb])
-    weight = np.linalg.norm(centroid[fa] - mid, axis=1)
-    weight += np.linalg.norm(mid - centroid[fb], axis=1)
+    mid = 0.5 * (take_rows(vertices, va) + take_rows(vertices, vb))
+    weight = np.linalg.norm(take_rows(centroid, fa) - mid, axis=1)
+    weight += np.linalg.norm(mid - take_rows(centroid, fb), axis=1)
     return weight
 
 

@@ -4,7 +4,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cores import by_slices, flatnonzero, no_tick
+from .cores import by_slices, flatnonzero, no_tick, take_rows
 
 
 class MeshError(ValueError):
@@ -148,7 +148,7 @@ def prepare_mesh(vertices, faces, face_sizes=None, tick=None):
     # Weld coincident vertices (exact positions), for the analysis only.
     tick()
     used_idx = np.flatnonzero(used)
-    unique_pos, inverse = unique_rows(vertices[used_idx], tick)
+    unique_pos, inverse = unique_rows(take_rows(vertices, used_idx), tick)
     tick()
     welded_of = np.full(len(vertices), -1, np.int64)
     welded_of[used_idx] = inverse
@@ -265,7 +265,7 @@ def face_geometry(mesh, tick=None):
         # Row by row, so in slices of SLICE_ROWS faces with a tick between them.
         for at in range(0, m, SLICE_ROWS):
             rows = slice(at, at + SLICE_ROWS)
-            a, b, c = v[tri[rows, 0]], v[tri[rows, 1]], v[tri[rows, 2]]
+            a, b, c = (take_rows(v, tri[rows, k]) for k in range(3))
             cross = _cross(b - a, c - a)
             area[rows] = 0.5 * np.linalg.norm(cross, axis=1)
             centroid[rows] = (a + b + c) / 3.0
@@ -313,7 +313,7 @@ def unique_rows(points, tick=None):
     order = quietly(tick, lexicographic_order, points)
     tick = tick or no_tick
     # The gathers in slices, with a tick between them (see cores.by_slices).
-    ordered = by_slices(tick, len(order), lambda at: points[order[at]])
+    ordered = by_slices(tick, len(order), lambda at: take_rows(points, order[at]))
     tick()
     new = np.ones(len(points), bool)
     if len(points) > 1:
@@ -328,7 +328,7 @@ def unique_rows(points, tick=None):
     del rank
     tick()
     first = flatnonzero(tick, new)
-    return by_slices(tick, len(first), lambda at: ordered[first[at]]), inverse
+    return by_slices(tick, len(first), lambda at: take_rows(ordered, first[at])), inverse
 
 
 def lexicographic_order(points):
