@@ -380,6 +380,20 @@ def test_a_narrower_band_tried_beside_gives_the_labels_of_the_retry_in_turn(monk
 
 
 @pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def _started_calls(monkeypatch):
+    """The functions Cores.start is given from now on (every call worth a worker)."""
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    started = []
+    start = cores.Cores.start
+
+    def counted(self, fn, *args, **kwargs):
+        started.append(fn)
+        return start(self, fn, *args, **kwargs)
+
+    monkeypatch.setattr(cores.Cores, "start", counted)
+    return started
+
+
 def test_one_core_searches_a_large_band_for_its_loop_in_a_worker(monkeypatch):
     """With one core and someone listening, a large band's loop search and a large part's
     band search run in a worker while the caller reports: the labels of the searches in
@@ -390,15 +404,7 @@ def test_one_core_searches_a_large_band_for_its_loop_in_a_worker(monkeypatch):
 
     mesh, graph, centroid, normal, labels = _creature_for_cleanup()
     here = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal)
-    monkeypatch.setattr(cores, "MIN_NODES", 0)
-    started = []
-    start = cores.Cores.start
-
-    def counted(self, fn, *args, **kwargs):
-        started.append(fn)
-        return start(self, fn, *args, **kwargs)
-
-    monkeypatch.setattr(cores.Cores, "start", counted)
+    started = _started_calls(monkeypatch)
     before = set(children())
     beats = []
     aside = boundary.clean_boundaries(labels, graph, mesh.vertices, centroid, normal,
@@ -420,15 +426,7 @@ def test_two_cores_search_a_large_band_in_a_worker_while_the_caller_reports(monk
     cost = boundary.edge_cut_costs(graph, mesh.vertices, centroid, normal)
     here = labels.copy()
     boundary.clean_part_border(here, 1, graph, *cost, boundary.DEFAULT_BAND_WIDTH)
-    monkeypatch.setattr(cores, "MIN_NODES", 0)
-    started = []
-    start = cores.Cores.start
-
-    def counted(self, fn, *args, **kwargs):
-        started.append(fn)
-        return start(self, fn, *args, **kwargs)
-
-    monkeypatch.setattr(cores.Cores, "start", counted)
+    started = _started_calls(monkeypatch)
     for two in (cores.Cores(2, heartbeat=lambda: None),
                 boundary._idle(cores.Cores(2, heartbeat=lambda: None), [cores._Later(id, (), {})])):
         aside = labels.copy()
