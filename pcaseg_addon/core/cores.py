@@ -15,8 +15,9 @@ fork start method), so they inherit its arrays as they are: only the call's smal
 arguments go to the worker and its result comes back, and no interpreter is started
 (inside Blender ``sys.executable`` is Blender itself). Without fork (Windows, macOS, where
 forking a GUI application is unsafe), on small inputs or if a worker cannot be started,
-every call runs in the caller: the same results on one core. With one core and someone
-listening to the progress, a long call still runs in a worker, one at a time.
+every call runs in the caller: the same results on one core. With someone listening to
+the progress, a long call the caller would only wait for still runs in a worker, on the
+core the caller leaves meanwhile (with one core, one at a time).
 
 Every worker is collected before the call that started it returns (also when the caller
 cancels or fails, or leaves a result it no longer needs): a pool whose results have all
