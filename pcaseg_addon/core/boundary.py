@@ -566,7 +566,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick, co
     cut = np.zeros(len(ue), bool)
     cut[_edges_along(la, lb, ea, eb, nv)] = True
     tick()
-    side = _inner_side(band, inside, outside, graph, ue[~cut])
+    side = _inner_side(band, inside, outside, graph, ue[~cut], tick)
     if side is None:
         return False  # the loop does not separate: leave this band as it was
     labels[band & side] = part
@@ -574,7 +574,7 @@ def _cut_band(labels, part, band, inside, outside, graph, cost, tick=no_tick, co
     return True
 
 
-def _inner_side(band, inside, outside, graph, crossable):
+def _inner_side(band, inside, outside, graph, crossable, tick=no_tick):
     """The band's faces still connected to the part's interior without crossing the loop
     (`crossable`: the dual edges with a band face and the other in the band, the interior
     or the outside, less the loop's), or None if the interior still reaches the outside.
@@ -583,9 +583,11 @@ def _inner_side(band, inside, outside, graph, crossable):
     1M faces), from the band's own components: after _fill_band_holes the interior is one
     piece, not touching the outside (else its `touch`, and no band is cut), so a band
     face joins it when its component touches the interior, and the two sides meet when
-    one component touches both."""
+    one component touches both. `tick()` between the steps (the components on a thread
+    meanwhile: 0.27 s silent at 1M faces otherwise)."""
     a, b = graph.face_a[crossable], graph.face_b[crossable]
     faces = np.flatnonzero(band)
+    tick()
     n = len(faces)
     position = np.zeros(len(band), np.intp)  # a band face's number among them
     position[faces] = np.arange(n)
@@ -593,7 +595,9 @@ def _inner_side(band, inside, outside, graph, crossable):
     at_a, at_b = position[a], position[b]
     links = sp.coo_matrix((np.ones(np.count_nonzero(within)), (at_a[within], at_b[within])),
                           shape=(n, n))
-    n_comp, comp = csgraph.connected_components(links, directed=False)
+    tick()
+    n_comp, comp = _components(links, tick)
+    tick()
     touches = []
     for side in (inside, outside):
         # Each crossable edge has a band face: the other end on this side marks its component.

@@ -177,8 +177,8 @@ def test_the_band_s_side_is_the_region_s_component(seed, n_limbs, monkeypatch):
     inner, fill = boundary._inner_side, boundary._fill_band_holes
     seen = []
 
-    def checked_inner(band, inside, outside, graph, crossable):
-        got = inner(band, inside, outside, graph, crossable)
+    def checked_inner(band, inside, outside, graph, crossable, tick=None):
+        got = inner(band, inside, outside, graph, crossable, tick or boundary.no_tick)
         expected = _region_side(band, inside, outside, graph, crossable)
         assert (got is None) == (expected is None)
         assert got is None or np.array_equal(got, expected)
