@@ -89,16 +89,15 @@ LOCAL_ORDER_ITERATIONS = 30
 def _local_order(step, iterations):
     """An order of the vertices in which neighbours are near in memory, or None where the
     products would not pay for it: breadth first from vertex 0 (the matrix is symmetric,
-    so directed=True follows the same edges without a transpose); on a mesh of several
-    pieces, which that does not reach, reverse Cuthill-McKee, which orders each piece (as
-    good for the products, at 4x the cost: 0.14 s against 0.03 s at 556k vertices)."""
+    so directed=True follows the same edges without a transpose). Not on a mesh of
+    several pieces, which that does not reach: reverse Cuthill-McKee orders each piece,
+    but it holds the GIL (0.14 s at 556k vertices), and on the 2M ogre's pieces the caller
+    was silent for 0.26 s with one core and 0.35 s with two."""
     n = step.shape[0]
     if n < LOCAL_ORDER_VERTICES or iterations < LOCAL_ORDER_ITERATIONS:
         return None
     order = csgraph.breadth_first_order(step, 0, directed=True, return_predecessors=False)
-    if len(order) < n:
-        order = csgraph.reverse_cuthill_mckee(step, symmetric_mode=True)
-    return order.astype(np.int64)
+    return order.astype(np.int64) if len(order) == n else None
 
 
 def _renumbered(step, order):

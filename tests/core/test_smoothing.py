@@ -90,17 +90,19 @@ def test_the_umbrella_operator_is_csr_matrix_s_own(ticking, monkeypatch):
 
 @pytest.mark.parametrize("pieces", [1, 2])
 def test_renumbering_for_the_products_gives_the_same_bits(pieces, monkeypatch):
-    """Large meshes are smoothed with their vertices renumbered for locality (breadth
-    first; reverse Cuthill-McKee on several pieces): each row's entries keep their order,
-    so every sum and the result are the same, bit for bit."""
-    from bench.creatures import make_creature
+    """Large meshes of one piece are smoothed with their vertices renumbered for locality
+    (breadth first): each row's entries keep their order, so every sum and the result are
+    the same, bit for bit; a mesh of several pieces is smoothed as numbered."""
+    from test_robustness import icosphere
+
     from pcaseg_addon.core import smoothing
 
-    c = make_creature(n_limbs=3, seed=1, resolution=16)
-    vertices, faces = c.vertices, np.asarray(c.faces)
+    sphere, triangles = icosphere(4)
+    sphere = sphere * (1.0 + 0.3 * np.sin(5 * sphere[:, :1]))  # not a sphere any more
+    vertices, faces = sphere, np.asarray(triangles)
     if pieces == 2:  # a second copy beside the first
         vertices = np.vstack([vertices, vertices + (10.0, 0.0, 0.0)])
-        faces = np.vstack([faces, faces + len(c.vertices)])
+        faces = np.vstack([faces, faces + len(sphere)])
     mesh = _mesh(vertices, faces)
     as_numbered = smooth_vertices(mesh, 0.5, 40)
     monkeypatch.setattr(smoothing, "LOCAL_ORDER_VERTICES", 0)
@@ -109,6 +111,9 @@ def test_renumbering_for_the_products_gives_the_same_bits(pieces, monkeypatch):
     assert np.array_equal(renumbered, as_numbered)
     assert seen[-1] == 1.0
     order = smoothing._local_order(umbrella_operator(mesh), 40)
+    if pieces == 2:
+        assert order is None
+        return
     assert sorted(order.tolist()) == list(range(len(mesh.vertices)))
     assert not np.array_equal(order, np.arange(len(order)))
     # Too few products to pay for it: as numbered.
