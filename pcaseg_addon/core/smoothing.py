@@ -8,6 +8,16 @@ from .cores import SLICE_ROWS, quietly
 from .dual_graph import symmetric_matrix
 from .mesh import unique_edges
 
+# The vertices are renumbered for the products when there are this many or more: the
+# welded vertices come sorted by x, so a row's neighbours lie up to thousands of rows apart,
+# and beyond the caches that makes each product wait on memory. Measured (CPU s of 100
+# products): the bunny x16's 556k vertices 2.12-2.25 as numbered, 1.10-1.16 renumbered; Hand1's
+# 50k 0.12-0.15 either way (its vertices fit in the caches) ...
+LOCAL_ORDER_VERTICES = 200_000
+# ... and the products are at least this many, twice what the renumbering costs in
+# products' gain (at 556k vertices 0.03 s for the order, 0.1-0.12 s for the matrix).
+LOCAL_ORDER_ITERATIONS = 30
+
 
 def umbrella_operator(mesh, tick=None):
     """Sparse row-stochastic matrix W with (W v)_i = mean of the neighbours of vertex i.
@@ -37,10 +47,12 @@ def smooth_vertices(mesh, delta, iterations, progress=None):
     """Return a smoothed copy of the vertex positions: v <- v + delta * L(v), `iterations` times.
 
     L(v) is the umbrella operator, mean(neighbours) - v. The input array is never modified.
-    (Measured at 1M faces: rows split between two threads, float32 and the products into
-    one reused array were no faster, one coordinate at a time no faster renumbered (and
-    slower at 100k); the sparse product is bound by memory reads, 17-22 ms a product as
-    numbered, 11 ms renumbered: _local_order.)
+    (Measured at 1M faces: float32 and the products into one reused array were no faster,
+    one coordinate at a time no faster renumbered (and slower at 100k); the sparse product
+    is bound by memory reads, 17-22 ms a product as numbered, 11 ms renumbered:
+    _local_order. Rows shared with a second thread: 1.3x faster alone, but with two cores
+    the caller's work beside the smoothing (pipeline._smooth_beside_topology) takes longer
+    than the products at 1M, and at 100k it gained nothing: 0.31-0.34 s against 0.34-0.45.)
     """
     v = np.array(mesh.vertices, dtype=np.float64, copy=True)
     if iterations <= 0 or delta == 0:
@@ -73,17 +85,6 @@ def smooth_vertices(mesh, delta, iterations, progress=None):
         renumbered, v = v, np.empty_like(v)
         v[order] = renumbered
     return v
-
-
-# The vertices are renumbered for the products when there are this many or more: the
-# welded vertices come sorted by x, so a row's neighbours lie up to thousands of rows apart,
-# and beyond the caches that makes each product wait on memory. Measured (CPU s of 100
-# products): the bunny x16's 556k vertices 2.12-2.25 as numbered, 1.10-1.16 renumbered; Hand1's
-# 50k 0.12-0.15 either way (its vertices fit in the caches) ...
-LOCAL_ORDER_VERTICES = 200_000
-# ... and the products are at least this many, twice what the renumbering costs in
-# products' gain (at 556k vertices 0.03 s for the order, 0.1-0.12 s for the matrix).
-LOCAL_ORDER_ITERATIONS = 30
 
 
 def _local_order(step, iterations):
