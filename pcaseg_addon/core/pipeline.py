@@ -185,11 +185,9 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
     m_in = len(valid)
     cores = Cores(params["cores"], heartbeat=None if progress is None else tracker.beat)
 
-    smoothed, topology, (area_orig, centroid_orig, normal_orig), beside = tracker.run(
-        "smoothing", _smooth_beside_topology, mesh, delta, iterations, tracker, cores,
-        params["boundary_cleanup"])
-    area, centroid, _ = face_geometry(mesh.with_vertices(smoothed), tracker.beat)
-    tracker.beat()
+    smoothed, (area, centroid, _), topology, (area_orig, centroid_orig, normal_orig), beside = (
+        tracker.run("smoothing", _smooth_beside_topology, mesh, delta, iterations, tracker,
+                    cores, params["boundary_cleanup"]))
     if isinstance(topology, DualGraph):
         graph = tracker.run("dual_graph", weigh, topology, smoothed, centroid, tick=tracker.beat)
     else:  # the face pairs (two faces share two edges: their copies go by weight)
@@ -319,9 +317,10 @@ def decompose(vertices, faces, delta=None, iterations=None, lam=None, preset="de
 
 
 def _smooth_beside_topology(mesh, delta, iterations, tracker, cores, boundary_cleanup):
-    """(smoothed vertices, the dual graph's topology (dual_topology(), or the face pairs
-    when two faces share two edges), the input's face_geometry, what was found beside).
-    With cores to spare the smoothing (sparse products, which release the GIL) runs on a
+    """(smoothed vertices, their face_geometry, the dual graph's topology (dual_topology(),
+    or the face pairs when two faces share two edges), the input's face_geometry, what was
+    found beside). With cores to spare the smoothing (sparse products, which release the
+    GIL, then the smoothed faces' geometry, whose numpy steps mostly do too) runs on a
     thread while the caller works out everything that depends on the faces and the input
     vertices alone: the dual graph's edges and structure, its components and, for one
     piece (the common case), the outward normals and the clean-up's edge costs, which
@@ -331,12 +330,19 @@ def _smooth_beside_topology(mesh, delta, iterations, tracker, cores, boundary_cl
         smoothed = smooth_vertices(mesh, delta, iterations,
                                    progress=lambda f: tracker.report("smoothing", f))
         tracker.beat()
-        return smoothed, _topology(mesh, tracker.beat), face_geometry(mesh, tracker.beat), {}
+        return (smoothed, face_geometry(mesh.with_vertices(smoothed), tracker.beat),
+                _topology(mesh, tracker.beat), face_geometry(mesh, tracker.beat), {})
 
     def seen(fraction):  # on the thread: only noted, the caller reports it
         tracker.last = ("smoothing", fraction)
 
-    job = cores.beside(smooth_vertices, mesh, delta, iterations, progress=seen)
+    def smoothed_and_geometry():
+        # At 1M faces the caller's work here outlasts the products (by 0.2-0.3 s): the
+        # smoothed geometry, 0.25-0.4 s after them in the caller, then is off its path.
+        smoothed = smooth_vertices(mesh, delta, iterations, progress=seen)
+        return smoothed, face_geometry(mesh.with_vertices(smoothed))
+
+    job = cores.beside(smoothed_and_geometry)
     topology = _topology(mesh, tracker.beat)
     area, centroid, normal = geometry = face_geometry(mesh, tracker.beat)
     tracker.beat()
@@ -352,7 +358,8 @@ def _smooth_beside_topology(mesh, delta, iterations, tracker, cores, boundary_cl
                 found["costs"] = boundary.edge_cut_costs(topology, mesh.vertices, centroid,
                                                          found["oriented"], tick=tracker.beat)
                 tracker.beat()
-    return job.result(), topology, geometry, found
+    smoothed, smoothed_geometry = job.result()
+    return smoothed, smoothed_geometry, topology, geometry, found
 
 
 def _topology(mesh, tick):
