@@ -105,10 +105,29 @@ class DualGraph:
             return cached[1]
         a, b = self.vertex_a, self.vertex_b
         length = by_slices(tick, len(a), lambda rows: np.linalg.norm(
-            vertices[a[rows]] - vertices[b[rows]], axis=1))
+            take_rows(vertices, a[rows]) - take_rows(vertices, b[rows]), axis=1))
         length.flags.writeable = False
         self._edge_length = (vertices, length)
         return length
+
+    def edge_midpoints(self, vertices):
+        """The midpoint of the mesh edge each dual edge crosses, with these vertices, as
+        `EdgeMidpoints`: indexed like the (d, 3) array, each asked-for row computed then."""
+        return EdgeMidpoints(self.vertex_a, self.vertex_b, vertices)
+
+
+class EdgeMidpoints:
+    """(vertices[vertex_a] + vertices[vertex_b]) * 0.5, each row computed when it is asked
+    for (`[edges]`: an index array or a mask over the dual edges), the same floats. The
+    part tree asks for its borders' and rings' edges only: all 1.6M rows at 1.1M faces took
+    0.17-0.32 s."""
+
+    def __init__(self, vertex_a, vertex_b, vertices):
+        self.vertex_a, self.vertex_b, self.vertices = vertex_a, vertex_b, vertices
+
+    def __getitem__(self, edges):
+        return (take_rows(self.vertices, self.vertex_a[edges])
+                + take_rows(self.vertices, self.vertex_b[edges])) * 0.5
 
 
 

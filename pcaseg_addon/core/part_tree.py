@@ -106,7 +106,8 @@ def build_tree(labels, face_a, face_b, edge_mid, edge_length, centroid, area, de
     """The tree below the level-1 `labels` (0 = body), down to level `depth`.
 
     face_a/face_b: dual edges; edge_mid/edge_length: their shared mesh edge's midpoint and
-    length; centroid/area: per face, input coordinates. salient_parts(idx) returns the
+    length (edge_mid indexed by dual edges: an array, or dual_graph.EdgeMidpoints);
+    centroid/area: per face, input coordinates. salient_parts(idx) returns the
     labels 0..k of the pipeline run on the faces idx (one connected piece) as a body.
     fingers: face masks of nodes already known below a level-1 part (group_hands): each
     hangs below the node of its part's chain it touches most (as deep as `depth` allows)

@@ -402,9 +402,7 @@ def _part_tree(labels, depth, graph, vertices, area, centroid, area_orig, centro
         return out[0]
 
     tracker.beat()
-    a, b = graph.vertex_a, graph.vertex_b
-    mid = by_slices(tracker.beat, len(a), lambda rows: (vertices[a[rows]] + vertices[b[rows]]) * 0.5)
-    tracker.beat()
+    mid = graph.edge_midpoints(vertices)
     length = graph.edge_length(vertices, tracker.beat)
     tracker.beat()
     fingers, digits, pieces = [], [], None

@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .cores import by_slices, flatnonzero, no_tick, quietly
+from .cores import by_slices, flatnonzero, no_tick, quietly, take_rows
 from .dual_graph import entries_within, kept_entries
 
 
@@ -52,7 +52,7 @@ class _Surface:
 
     def gather(self, values, idx):
         """values[idx] (in slices, with a tick between and after)."""
-        out = by_slices(self.tick, len(idx), lambda rows: values[idx[rows]])
+        out = by_slices(self.tick, len(idx), lambda rows: take_rows(values, idx[rows]))
         self.tick()
         return out
 

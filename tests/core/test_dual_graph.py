@@ -164,3 +164,22 @@ def test_a_restricted_matrix_is_the_one_built_from_its_edges(monkeypatch):
         ids, inverse = np.unique(np.r_[va, vb], return_inverse=True)
         got_ids, ia, ib = _renumbered(va, vb)
         assert np.array_equal(got_ids, ids) and np.array_equal(np.r_[ia, ib], inverse)
+
+
+def test_edge_midpoints_are_computed_when_asked_for_and_the_same_floats():
+    """The part tree asks for a few of the dual edges' midpoints: each row asked for (by
+    index or by mask) is what the whole (d, 3) array would hold, bit for bit."""
+    from test_robustness import icosphere
+
+    sphere, triangles = icosphere(3)
+    mesh = prepare_mesh(sphere * (1.0 + 0.3 * np.sin(5 * sphere[:, :1])), triangles)[0]
+    _, centroid, _ = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    whole = (mesh.vertices[graph.vertex_a] + mesh.vertices[graph.vertex_b]) * 0.5
+    mid = graph.edge_midpoints(mesh.vertices)
+    some = np.arange(0, len(whole), 7)
+    assert np.array_equal(mid[some], whole[some])
+    mask = np.zeros(len(whole), bool)
+    mask[some] = True
+    assert np.array_equal(mid[mask], whole[mask])
+    assert mid[some[:0]].shape == (0, 3)
