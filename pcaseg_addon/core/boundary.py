@@ -22,7 +22,7 @@ import scipy.sparse.csgraph as csgraph
 from scipy.spatial import cKDTree
 
 from ..parameters import PRESETS
-from .cores import Cores, by_slices, no_tick, quietly, release
+from .cores import Cores, by_slices, no_tick, quietly, release, take_rows
 
 # Band half-width, in units of the part's radius at its border.
 DEFAULT_BAND_WIDTH = PRESETS["default"]["band_width"]
@@ -65,9 +65,10 @@ def edge_cut_costs(graph, vertices, centroid, normal, tick=None):
 
     def cost(rows):
         fa, fb = graph.face_a[rows], graph.face_b[rows]
-        na = normal[fa]
-        bend = np.clip(1.0 - np.einsum("ij,ij->i", na, normal[fb]), 0.0, 2.0)
-        concave = np.einsum("ij,ij->i", centroid[fb] - centroid[fa], na) > 0
+        na = take_rows(normal, fa)
+        bend = np.clip(1.0 - np.einsum("ij,ij->i", na, take_rows(normal, fb)), 0.0, 2.0)
+        concave = np.einsum("ij,ij->i", take_rows(centroid, fb) - take_rows(centroid, fa),
+                            na) > 0
         return np.maximum(length[rows] / (1.0 + CONCAVITY_DISCOUNT * bend * concave), 1e-15)
 
     return by_slices(tick, len(length), cost), length
