@@ -15,6 +15,7 @@ shortest path between its two ends.
 """
 
 import functools
+import itertools
 
 import numpy as np
 import scipy.sparse as sp
@@ -88,12 +89,13 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
     if cores is not None and n_parts > 1 and cores.worth(size):
         groups = _near_groups(labels, graph, centroid, length, band_width, n_parts,
                               -(-n_parts // cores.n))
-        jobs = cores.each(_clean_in_turn, [(labels, group, graph, cost, length, band_width)
-                                           for group in groups], size=size)
+        clean_up = next(_clean_ups)
+        jobs = cores.each(_clean_in_turn, [(clean_up, labels, group, graph, cost, length,
+                                            band_width) for group in groups], size=size)
         group_of = {part: (g, k) for g, group in enumerate(groups)
                     for k, part in enumerate(group)}
         original = labels.copy()
-        bases = [original if len(group) == 1 else original.copy() for group in groups]
+        bases = [None] * len(groups)  # the labels each group's first part was cleaned on
         results = [None] * len(groups)
     try:
         for part in parts:
@@ -117,7 +119,11 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
                                   cores=_idle(cores, later))
             else:
                 if results[g] is None:
-                    results[g] = jobs[g].result()
+                    faces, values, results[g] = jobs[g].result()
+                    bases[g] = original
+                    if len(faces) or len(results[g]) > 1:
+                        bases[g] = original.copy()
+                        bases[g][faces] = values
                 alone = results[g][k]
                 _merge_alone(labels, bases[g], part, alone, graph, cost, length, band_width,
                              tick, _idle(cores, later))
@@ -127,6 +133,8 @@ def clean_boundaries(labels, graph, vertices, centroid, normal, band_width=DEFAU
                 progress(part / n_parts)
     finally:
         release(jobs or [])  # every worker collected before this returns, also on cancel
+        if jobs is not None:
+            _in_this_process.pop(clean_up, None)  # (its calls ran here: no worker started)
     return labels
 
 
@@ -164,17 +172,30 @@ def _near_groups(labels, graph, centroid, length, band_width, n_parts, most):
     return [list(map(int, g)) for g in sorted(groups, key=len, reverse=True)]
 
 
+# Per clean-up (a number from _clean_ups), the labels a worker process left after the parts
+# it cleaned so far: a worker takes the groups in turn, and each starts from the borders
+# its worker's earlier groups drew, nearer to the labels in turn (Hand1: its fourth finger,
+# which the first's new border reaches, was cleaned again in the caller when its worker had
+# cleaned it on the labelling's labels).
+_in_this_process = {}
+_clean_ups = itertools.count()
+
+
 def _clean_in_turn(args):
     """_clean_alone of each part of a group in turn (in a worker), each on the labels the
-    group's earlier ones left: their results."""
-    labels, parts, graph, cost, length, band_width = args
-    labels = labels.copy()
+    parts this process cleaned before it left (the group's and its earlier groups'): the
+    faces where the group's first part saw other labels than `labels`, those labels, and
+    the parts' results."""
+    clean_up, labels, parts, graph, cost, length, band_width = args
+    here = _in_this_process.setdefault(clean_up, labels.copy())
+    faces = np.flatnonzero(here != labels)
+    values = here[faces]
     out = []
     for part in parts:
-        alone = _clean_alone((labels, part, graph, cost, length, band_width))
-        labels[alone[0]] = alone[1]
+        alone = _clean_alone((here, part, graph, cost, length, band_width))
+        here[alone[0]] = alone[1]
         out.append(alone)
-    return out
+    return faces, values, out
 
 
 def _clean_alone(args):

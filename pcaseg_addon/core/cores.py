@@ -40,8 +40,11 @@ from ..parameters import machine_cores as available
 HEARTBEAT = 0.05
 # Seconds a worker whose results are all in may take to exit before it is terminated.
 EXIT_SECONDS = 2.0
-# Calls on graphs smaller than this run in the caller: forking a worker (10-50 ms for a
-# process holding 1 GB) would cost more than the call.
+# Calls smaller than this (the nodes their searches visit, about: a call's `size`) run in
+# the caller: forking a worker would cost more than the call. Measured, a call that does
+# nothing started, waited for and collected: 29-31 ms (16-19 ms of the caller's CPU) in a
+# process holding 370 MB (decompose at Hand1's 100k faces), 75-98 ms at 1.2 GB; a search
+# of 200k nodes takes about 0.05 s.
 MIN_NODES = 200_000
 
 # Nearest-neighbour queries run in chunks of about this many seconds (the first of

@@ -33,6 +33,10 @@ FINE_MAX_FACES = 60000
 PATCH_CELLS = 10000
 # Grids of cells (a second one, shifted by half a box, halves the error).
 GRIDS = 2
+# A grid's cells (its seeds, Voronoi cells and their edges) cost about as much as this many
+# Dijkstras over the faces (Hand1, CPU: 0.067 s a grid, 0.033 s one search from a face), the
+# size by which Cores.worth weighs the second grid's worker.
+GRID_SEARCHES = 2
 # Expected cost in microseconds (measured on the paper's meshes, 4k-100k faces): one base
 # patch's Dijkstra per node of the graph it runs on, and building the patch graph per face.
 US_PER_PATCH_NODE = 0.2
@@ -423,10 +427,11 @@ def patch_graph(matrix, area, centroid, n_cells=PATCH_CELLS, grids=GRIDS, progre
     tick()
     # The grids, each from its seeds to its cells' edges: the first in the caller (which
     # reports between the steps), the others meanwhile in workers when there are cores to
-    # spare (at 1.1M faces, 0.55 s a grid).
+    # spare (at 1.1M faces, 0.55 s a grid; at Hand1's 100k, 0.045-0.067 s).
     grid_args = [(matrix, coo, frame, side, g, area, centroid) for g in range(grids)]
     cores = cores or Cores()
-    aside = cores.each(_grid_cells, grid_args[1:], size=m) if cores.worth(m) else []
+    size = GRID_SEARCHES * m
+    aside = cores.each(_grid_cells, grid_args[1:], size=size) if cores.worth(size) else []
     try:
         found = [_grid_cells(args, reports, cores) for args in grid_args[:grids - len(aside)]]
         done[0] = len(found) / (grids + 1)

@@ -180,6 +180,33 @@ def test_parts_cleaned_in_turn_in_one_worker_match_the_parts_cleaned_in_turn(gro
     assert np.array_equal(in_turn, side_by_side)
 
 
+def test_a_worker_cleans_its_next_group_on_the_labels_it_left():
+    """A worker process takes the clean-up's groups in turn: the next group starts from the
+    borders the worker's earlier groups drew (nearer to the labels in turn), and says which
+    labels it started from: what _clean_alone gives on those labels."""
+    from pcaseg_addon.core import boundary
+
+    mesh, graph, centroid, normal, labels = _creature_for_cleanup()
+    cost, length = boundary.edge_cut_costs(graph, mesh.vertices, centroid, normal)
+    width = boundary.DEFAULT_BAND_WIDTH
+    clean_up = next(boundary._clean_ups)
+    try:
+        faces, _, (first,) = boundary._clean_in_turn(
+            (clean_up, labels, [1], graph, cost, length, width))
+        assert len(faces) == 0  # the first group: the labelling's labels
+        faces, values, (second,) = boundary._clean_in_turn(
+            (clean_up, labels, [2], graph, cost, length, width))
+    finally:
+        boundary._in_this_process.pop(clean_up, None)
+    after_first = labels.copy()
+    after_first[first[0]] = first[1]
+    assert len(first[0]) and np.array_equal(faces, np.flatnonzero(after_first != labels))
+    assert np.array_equal(values, after_first[faces])
+    for got, expected in zip(second, boundary._clean_alone(
+            (after_first, 2, graph, cost, length, width))):
+        assert np.array_equal(got, expected)
+
+
 def test_one_core_runs_long_calls_in_a_worker_while_reporting(monkeypatch):
     """With one core a long call still goes to a worker (one at a time) when someone is
     listening, so that the caller keeps reporting; the answer is the caller's own."""
@@ -468,3 +495,37 @@ def test_a_worker_stopped_while_writing_its_result_does_not_hang_the_exit(tmp_pa
     script.write_text(HALF_WRITTEN.format(root=str(Path(__file__).resolve().parents[2])))
     done = subprocess.run([sys.executable, str(script)], timeout=60, capture_output=True)
     assert done.returncode == 0, done.stderr.decode()[-2000:]
+
+
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_the_second_grid_goes_aside_by_its_work(monkeypatch):
+    """The patch graph's second grid costs about GRID_SEARCHES searches of the faces: it
+    goes to a worker when that work reaches MIN_NODES though the faces alone do not
+    (Hand1: 100k faces, 200k the threshold); the same patch graph either way."""
+    from pcaseg_addon.core.dual_graph import build_dual_graph
+    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
+
+    c = make_creature(n_limbs=4, seed=1, resolution=20)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    area, centroid, _ = face_geometry(mesh)
+    matrix = build_dual_graph(mesh, mesh.vertices, centroid).matrix
+    m = matrix.shape[0]
+    forked = []
+    fork = cores._forked
+
+    def counted(calls, workers):
+        forked.extend(fn for fn, _, _ in calls)
+        return fork(calls, workers)
+
+    monkeypatch.setattr(cores, "_forked", counted)
+    monkeypatch.setattr(cores, "MIN_NODES", m + 1)
+    here = protrusion.patch_graph(matrix, area, centroid, 400, cores=cores.Cores(1))
+    assert forked == []
+    aside = protrusion.patch_graph(matrix, area, centroid, 400, cores=cores.Cores(2))
+    assert forked == [protrusion._grid_cells]
+    for name in ("area", "centroid", "seed"):
+        assert np.array_equal(getattr(here, name), getattr(aside, name))
+    for a, b in zip(here.cells, aside.cells):
+        assert np.array_equal(a, b)
+    for part in ("data", "indices", "indptr"):
+        assert np.array_equal(getattr(here.matrix, part), getattr(aside.matrix, part))
