@@ -202,6 +202,20 @@ class Cores:
             return _Later(fn, args, kwargs)
         return _InWorker(future, fn, args, kwargs, self.heartbeat)
 
+    def in_turn(self, calls, size=0):
+        """Handles, as from start(), of calls [(fn, args)] run one after another in one
+        worker: the later ones need no fork of their own and never run beside the earlier
+        ones (one core besides the caller's). Without a worker, each as start() runs it."""
+        if not self.worth(size):
+            return [self.start(fn, *args, size=size) for fn, args in calls]
+        try:
+            futures = _forked([(fn, args, {}) for fn, args in calls], 1)
+        except (OSError, RuntimeError, ValueError):
+            self.parallel = False
+            return [_Later(fn, args, {}) for fn, args in calls]
+        return [_InWorker(f, fn, args, {}, self.heartbeat)
+                for f, (fn, args) in zip(futures, calls)]
+
     def beside(self, fn, *args, **kwargs):
         """fn(*args, **kwargs) on a thread beside the caller when there are cores to spare
         (for numpy sorts, sparse products and cKDTree queries, which release the GIL);

@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
-from .cores import SLICE_ROWS, Cores, by_slices, no_tick, quietly, release
+from .cores import Cores, by_slices, no_tick, quietly, release, take_rows
 from .features import principal_axes
 
 DEFAULT_BASE_PATCHES = PRESETS["default"]["n_base"]
@@ -41,6 +41,14 @@ US_PER_FACE_PATCH_GRAPH = 5.0
 # many full rows' work per base (0.043 s against 0.30 s for 128 rows on Hand1's 13k-node
 # patch graph): the worker that does it computes that many fewer rows than the caller.
 SAMPLING_ROWS = 0.14
+# Per node, in rows of the patch graph's Dijkstras per patch node: the scale row's Dijkstra
+# over the dual graph and the interpolation back to the faces (at 1.1M faces, 14.8k patch
+# nodes, CPU seconds: 4.8-5.8 ms a patch row, 0.29-0.34 s the scale row, 0.07-0.10 s the
+# interpolation). The worker that computes the last rows then computes the scale row while
+# the caller interpolates: the caller takes (DUAL_NODE_ROWS - INTERPOLATION_FACE_ROWS)
+# * faces / patch nodes / 2 rows more (23 at 1.1M faces: 96 of 128).
+DUAL_NODE_ROWS = 0.8
+INTERPOLATION_FACE_ROWS = 0.2
 
 
 def expected_work(n_faces, k, fine_max_faces=FINE_MAX_FACES):
@@ -67,25 +75,41 @@ def first_base(area, centroid):
     return int(np.argmax(np.einsum("ij,ij->i", centroid - centre, centroid - centre)))
 
 
-def _farthest_point_rows(matrix, base, k, progress=None, cores=None):
+def _farthest_point_rows(matrix, base, k, progress=None, cores=None, then=None):
     """Bases, distance rows and each face's nearest base (its Voronoi patch), by
     farthest-point sampling from `base` (_farthest_first).
 
     With a core to spare (`cores`), a worker chooses all k bases by Dijkstras that stop
     early, then computes the last rows; meanwhile the caller computes the first rows in
     full, which choose the same first bases (at 100k faces the sampling no longer runs
-    before the split: 0.02-0.04 s less on the critical path)."""
+    before the split: 0.02-0.04 s less on the critical path).
+
+    `then`: (fn, args, size, rows), one more call whose result the caller takes after this
+    returns (the scale row); `rows` is its expected cost less the caller's own work before
+    it takes the result, in rows of this graph. With the worker, the call runs there after
+    the last rows (no second worker beside the two: one busy process a core) and the
+    caller computes rows / 2 rows more; without, cores.start runs it. Returns also its
+    handle (None without `then`), for the caller to take or release."""
     m = matrix.shape[0]
-    first = min(k, int(np.ceil(k * (1 + SAMPLING_ROWS) / 2)))  # the caller's rows
+    extra = max(then[3], 0.0) if then is not None else 0.0
+    first = min(k, int(np.ceil((k * (1 + SAMPLING_ROWS) + extra) / 2)))  # the caller's rows
     if cores is None or first == k or not cores.worth((k - first) * m):
-        return _farthest_first(matrix, base, k, progress)
-    job = cores.start(_bases_and_last_rows, matrix, base, k, first, size=(k - first) * m)
+        later = None if then is None else (cores or Cores()).start(then[0], *then[1],
+                                                                    size=then[2])
+        try:
+            return (*_farthest_first(matrix, base, k, progress), later)
+        except BaseException:
+            release([later] if later is not None else [])  # its worker collected on cancel
+            raise
+    calls = [(_bases_and_last_rows, (matrix, base, k, first))] + ([then[:2]] if then else [])
+    jobs = cores.in_turn(calls, size=(k - first) * m)
     try:
         _, first_rows, _ = _farthest_first(matrix, base, first, progress)
-        bases, owner, last_rows = job.result()
-    finally:
-        job.release()  # its worker collected, also on cancel
-    return bases, np.concatenate([first_rows, last_rows]), owner
+        bases, owner, last_rows = jobs[0].result()
+    except BaseException:
+        release(jobs)  # their worker collected, also on cancel
+        raise
+    return bases, np.concatenate([first_rows, last_rows]), owner, (jobs[1] if then else None)
 
 
 def _farthest_first(matrix, base, k, progress=None, limited=False):
@@ -136,41 +160,42 @@ def protrusion_mu(matrix, area, centroid, k=DEFAULT_BASE_PATCHES, progress=None,
     m = matrix.shape[0]
     limit = FINE_MAX_FACES if fine_max_faces is None else fine_max_faces
     if m <= limit:
-        return _sampled_mu(matrix, area, centroid, k, progress, cores=cores)
+        return _sampled_mu(matrix, area, centroid, k, progress, cores=cores)[0]
     build, sample = expected_work(m, k, limit)
     split = build / (build + sample)  # the share of the progress that building takes
     cells = patch_graph(matrix, area, centroid, PATCH_CELLS, GRIDS,
                         progress=None if progress is None else lambda f: progress(split * f),
                         cores=cores)
     if cells is None:  # not one connected piece (decompose() passes one at a time)
-        return _sampled_mu(matrix, area, centroid, k, progress, cores=cores)
+        return _sampled_mu(matrix, area, centroid, k, progress, cores=cores)[0]
     # Paths through seeds are a few per cent longer than the dual graph's, nearly uniformly:
-    # one Dijkstra on the dual graph from the first base measures the factor (in a worker,
-    # while the base patches' Dijkstras run on the patch graph). (p, the normalised
-    # protrusion, does not depend on it; mu itself then does not either.)
+    # one Dijkstra on the dual graph from the first base measures the factor (in the
+    # worker that computes the last rows, after them, while the caller interpolates). (p,
+    # the normalised protrusion, does not depend on it; mu itself then does not either.)
     first = first_base(cells.area, cells.centroid)
-    exact = cores.start(_distances_to, matrix, cells.seed[first], cells.seed, size=m)
+    rows = (DUAL_NODE_ROWS - INTERPOLATION_FACE_ROWS) * m / cells.matrix.shape[0]
+    mu_cells, row, exact = _sampled_mu(
+        cells.matrix, cells.area, cells.centroid, k,
+        None if progress is None else lambda f: progress(split + (1 - split) * f),
+        cores=cores, then=(_distances_to, (matrix, cells.seed[first], cells.seed), m, rows))
     try:
-        mu_cells, base, row = _sampled_mu(
-            cells.matrix, cells.area, cells.centroid, k,
-            None if progress is None else lambda f: progress(split + (1 - split) * f),
-            first_row=True, cores=cores)
+        mu = cells.interpolate(mu_cells, centroid,
+                               tick=None if progress is None else lambda: progress(1.0))
         exact_row = exact.result()
     finally:
         exact.release()  # its worker collected, also on cancel
     scale = float(cells.area @ exact_row) / max(float(cells.area @ row), 1e-300)
-    return cells.interpolate(mu_cells, centroid,
-                             tick=None if progress is None else lambda: progress(1.0)) * scale
+    return mu * scale
 
 
-def _sampled_mu(matrix, area, centroid, k, progress=None, first_row=False, cores=None):
+def _sampled_mu(matrix, area, centroid, k, progress=None, cores=None, then=None):
+    """(mu, the first base's row, the handle of `then`, see _farthest_point_rows)."""
     m = matrix.shape[0]
     k = int(max(1, min(k, m)))
-    bases, rows, owner = _farthest_point_rows(matrix, first_base(area, centroid), k, progress,
-                                              cores)
+    bases, rows, owner, later = _farthest_point_rows(matrix, first_base(area, centroid), k,
+                                                     progress, cores, then)
     patch_area = np.bincount(owner, weights=area, minlength=k)
-    mu = patch_area @ rows
-    return (mu, int(bases[0]), rows[0]) if first_row else mu
+    return patch_area @ rows, rows[0], later
 
 
 @dataclass
@@ -209,17 +234,23 @@ class PatchGraph:
             gradient = np.linalg.solve(normal_eq, rhs[:, :, None])[:, :, 0]
             tick()
             out += by_slices(tick, len(cell), lambda rows, cell=cell, gradient=gradient: (
-                values[cell[rows]] + np.einsum("ij,ij->i", gradient[cell[rows]],
-                                               face_centroid[rows] - anchor[cell[rows]])))
+                _linear_fit_at(values, gradient, anchor, cell[rows], face_centroid[rows])))
             tick()
         return out / len(self.cells)
+
+
+def _linear_fit_at(values, gradient, anchor, cell, point):
+    """Each point's value by its cell's linear fit (rows gathered by take_rows: at 1.1M
+    faces, 0.034 s a grid against 0.062 s indexed)."""
+    return values[cell] + np.einsum("ij,ij->i", take_rows(gradient, cell),
+                                    point - take_rows(anchor, cell))
 
 
 def _shortest_per_pair(a, b, length, n, tick=None):
     """For each distinct (a, b), the shortest length: (a, b, length), sorted by (a, b);
     `tick()` between the steps (the sort on a thread while the caller ticks)."""
     pair = a * np.int64(n) + b
-    order = quietly(tick, np.argsort, pair, kind="stable")
+    order = quietly(tick, _stable_order, a, b, n)
     tick = tick or (lambda: None)
     ordered = pair[order]
     tick()
@@ -229,6 +260,16 @@ def _shortest_per_pair(a, b, length, n, tick=None):
     shortest = np.minimum.reduceat(length[order], start) if len(order) else length[:0]
     tick()
     return a[first], b[first], shortest
+
+
+def _stable_order(a, b, n):
+    """np.argsort(a * n + b, kind="stable") for a, b in range(n): for n up to 65,536 by two
+    stable radix sorts of 16-bit keys, b's then a's (at 1.1M faces, the cross-grid pairs:
+    0.03 s against 0.06 s)."""
+    if n > 1 << 16:
+        return np.argsort(a * np.int64(n) + b, kind="stable")
+    by_b = np.argsort(b.astype(np.uint16), kind="stable")
+    return by_b[np.argsort(a[by_b].astype(np.uint16), kind="stable")]
 
 
 def _grid_seeds(frame, side, g, area, centroid, tick=None):
@@ -269,23 +310,30 @@ def _grid_seeds(frame, side, g, area, centroid, tick=None):
     tick()
 
     def squared_gap(rows):
-        gap = centroid[rows] - box_centre[box_of[rows]]
+        gap = centroid[rows] - take_rows(box_centre, box_of[rows])
         return np.einsum("ij,ij->i", gap, gap)
 
     gap = by_slices(tick, m, squared_gap)
-    # Per box, the first face at the smallest gap (what a lexsort would pick), in O(m);
-    # minimum.at in slices (the minimum does not depend on them), a sign of life between.
-    least = np.full(n_box, np.inf)
-    for at in range(0, m, SLICE_ROWS):
-        np.minimum.at(least, box_of[at:at + SLICE_ROWS], gap[at:at + SLICE_ROWS])
-        tick()
-    at_least = np.flatnonzero(gap == least[box_of])
-    seed = np.full(n_box, m, np.int64)
-    for at in range(0, len(at_least), SLICE_ROWS):
-        part = at_least[at:at + SLICE_ROWS]
-        np.minimum.at(seed, box_of[part], part)
-        tick()
-    return seed
+    return _first_least(box_of, gap, n_box, tick)
+
+
+def _first_least(group, value, n_groups, tick=None):
+    """Per group (0..n_groups-1, none empty), the first index at the group's least value
+    (what a lexsort would pick): the indices ordered by group by a stable sort, a radix
+    sort on up to 65,536 groups, the least values per run of a group. At 1.1M faces and
+    7.4k boxes, 0.027 s against 0.084 s for np.minimum.at and a second pass."""
+    tick = tick or (lambda: None)
+    order = quietly(tick, np.argsort, group.astype(np.min_scalar_type(n_groups - 1)),
+                    kind="stable")
+    count = np.bincount(group, minlength=n_groups)
+    start = np.cumsum(count) - count
+    ordered = value[order]
+    tick()
+    least = np.minimum.reduceat(ordered, start)
+    at_least = np.flatnonzero(ordered == np.repeat(least, count))
+    tick()
+    group_at = np.searchsorted(start, at_least, side="right")  # the group + 1, ascending
+    return order[at_least[np.r_[True, group_at[1:] != group_at[:-1]]]]
 
 
 def _voronoi(matrix_and_seed, tick=None, cores=None):

@@ -110,6 +110,40 @@ def test_base_patches_chosen_by_short_searches_have_the_rows_of_full_ones(monkey
     assert (np.diff(seen) >= 0).all() and seen[-1] == 1.0
 
 
+@pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
+def test_the_scale_row_runs_in_the_rows_worker_after_them(monkeypatch):
+    """The call given to run after the last rows (the scale row) runs in their worker, one
+    after the other (one fork), and the caller takes more rows for it: the bases, rows and
+    patches of one core, the call's own result."""
+    from pcaseg_addon.core.dual_graph import build_dual_graph
+    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
+
+    c = make_creature(n_limbs=4, seed=2, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    area, centroid, _ = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    base = protrusion.first_base(area, centroid)
+    one = protrusion._farthest_point_rows(graph.matrix, base, 24)
+    monkeypatch.setattr(cores, "MIN_NODES", 0)
+    forks = []
+    forked = cores._forked
+    monkeypatch.setattr(cores, "_forked", lambda calls, n: forks.append(n) or forked(calls, n))
+    caller_rows = []
+    farthest_first = protrusion._farthest_first
+    monkeypatch.setattr(protrusion, "_farthest_first", lambda matrix, base, k, *args, **kw: (
+        caller_rows.append(k) or farthest_first(matrix, base, k, *args, **kw)))
+    then = (os.getpid, (), 0, 6.0)
+    *two, later = protrusion._farthest_point_rows(graph.matrix, base, 24, None,
+                                                   cores.Cores(2), then)
+    pid = later.result()
+    for a, b in zip(one[:3], two):
+        assert np.array_equal(a, b)
+    assert forks == [1]  # one worker for both calls
+    assert pid != os.getpid()
+    # ceil(24 * 1.14 / 2) = 14 rows without the call, 3 more for its 6 rows.
+    assert caller_rows == [17]
+
+
 def test_cores_defaults_to_the_machine_and_is_checked():
     assert parameters.resolve()["cores"] == parameters.machine_cores() >= 1
     with pytest.raises(parameters.ParameterError, match="Cores"):

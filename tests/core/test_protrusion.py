@@ -1,6 +1,7 @@
 """The protrusion degree mu (Eq. 4) and its normalisation (Eq. 5) (core/protrusion.py)."""
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 
 from pcaseg_addon.core import protrusion
@@ -80,3 +81,25 @@ def test_voronoi_of_a_graph_in_pieces_leaves_the_other_piece_unreached():
     dist, source = protrusion._voronoi((matrix, np.array([1])))
     np.testing.assert_array_equal(dist, [1, 0, 1, 2, np.inf, np.inf, np.inf])
     np.testing.assert_array_equal(source, [1, 1, 1, 1, -9999, -9999, -9999])
+
+
+@pytest.mark.parametrize("n_groups", [7, 300, 70000])  # 70,000: past the radix sort
+def test_first_least_is_the_first_index_at_each_group_s_minimum(n_groups):
+    rng = np.random.default_rng(n_groups)
+    group = np.r_[np.arange(n_groups), rng.integers(0, n_groups, 5 * n_groups)]
+    rng.shuffle(group)
+    value = rng.integers(0, 4, len(group)).astype(float)  # many ties
+    least = np.full(n_groups, np.inf)
+    np.minimum.at(least, group, value)
+    want = np.full(n_groups, len(group))
+    at_least = np.flatnonzero(value == least[group])
+    np.minimum.at(want, group[at_least], at_least)
+    np.testing.assert_array_equal(protrusion._first_least(group, value, n_groups), want)
+
+
+@pytest.mark.parametrize("n", [5, 70000])  # 70,000: past the 16-bit radix sorts
+def test_stable_order_is_the_stable_argsort_of_the_pairs(n):
+    rng = np.random.default_rng(n)
+    a, b = rng.integers(0, n, (2, 20000))
+    np.testing.assert_array_equal(protrusion._stable_order(a, b, n),
+                                  np.argsort(a * np.int64(n) + b, kind="stable"))
