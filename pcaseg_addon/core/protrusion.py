@@ -250,7 +250,7 @@ def _shortest_per_pair(a, b, length, n, tick=None):
     """For each distinct (a, b), the shortest length: (a, b, length), sorted by (a, b);
     `tick()` between the steps (the sort on a thread while the caller ticks)."""
     pair = a * np.int64(n) + b
-    order = quietly(tick, _stable_order, a, b, n)
+    order = _stable_order(a, b, n, tick)
     tick = tick or (lambda: None)
     ordered = pair[order]
     tick()
@@ -262,12 +262,14 @@ def _shortest_per_pair(a, b, length, n, tick=None):
     return a[first], b[first], shortest
 
 
-def _stable_order(a, b, n):
+def _stable_order(a, b, n, tick=None):
     """np.argsort(a * n + b, kind="stable") for a, b in range(n): for n up to 65,536 by two
     stable radix sorts of 16-bit keys, b's then a's (at 1.1M faces, the cross-grid pairs:
-    0.03 s against 0.06 s)."""
+    0.03 s against 0.06 s; in the caller's thread, whose freed memory goes back to the
+    system: sorted on a thread, its arena kept up to 35 MB more at 1.1M faces); above, the
+    one sort on a thread while the caller ticks."""
     if n > 1 << 16:
-        return np.argsort(a * np.int64(n) + b, kind="stable")
+        return quietly(tick, np.argsort, a * np.int64(n) + b, kind="stable")
     by_b = np.argsort(b.astype(np.uint16), kind="stable")
     return by_b[np.argsort(a[by_b].astype(np.uint16), kind="stable")]
 
@@ -323,8 +325,11 @@ def _first_least(group, value, n_groups, tick=None):
     sort on up to 65,536 groups, the least values per run of a group. At 1.1M faces and
     7.4k boxes, 0.027 s against 0.084 s for np.minimum.at and a second pass."""
     tick = tick or (lambda: None)
-    order = quietly(tick, np.argsort, group.astype(np.min_scalar_type(n_groups - 1)),
-                    kind="stable")
+    key = group.astype(np.min_scalar_type(n_groups - 1))
+    # A radix sort (0.01 s) in the caller's thread, a longer one on a thread (_stable_order).
+    order = (np.argsort(key, kind="stable") if key.itemsize <= 2
+             else quietly(tick, np.argsort, key, kind="stable"))
+    del key
     count = np.bincount(group, minlength=n_groups)
     start = np.cumsum(count) - count
     ordered = value[order]
