@@ -583,8 +583,21 @@ def _inner_side(band, inside, outside, graph, crossable, tick=no_tick):
     1M faces), from the band's own components: after _fill_band_holes the interior is one
     piece, not touching the outside (else its `touch`, and no band is cut), so a band
     face joins it when its component touches the interior, and the two sides meet when
-    one component touches both. `tick()` between the steps (the components on a thread
-    meanwhile: 0.27 s silent at 1M faces otherwise)."""
+    one component touches both."""
+    faces, (to_inside, to_outside) = _touching_sides(band, (inside, outside), graph,
+                                                     crossable, tick)
+    if np.any(to_inside & to_outside):
+        return None
+    side = np.zeros(len(band), bool)
+    side[faces[to_inside]] = True
+    return side
+
+
+def _touching_sides(band, sides, graph, crossable, tick=no_tick):
+    """(the band's faces, and for each of `sides` (masks of faces off the band) which of
+    them lie in a component of the band, joined by the `crossable` dual edges (each with
+    a band face), that a crossable edge joins to that side). `tick()` between the steps
+    (the components on a thread meanwhile: 0.27 s silent at 1M faces otherwise)."""
     a, b = graph.face_a[crossable], graph.face_b[crossable]
     faces = np.flatnonzero(band)
     tick()
@@ -599,17 +612,13 @@ def _inner_side(band, inside, outside, graph, crossable, tick=no_tick):
     n_comp, comp = _components(links, tick)
     tick()
     touches = []
-    for side in (inside, outside):
+    for side in sides:
         # Each crossable edge has a band face: the other end on this side marks its component.
         reached = np.zeros(n_comp, bool)
         reached[comp[at_b[side[a]]]] = True
         reached[comp[at_a[side[b]]]] = True
-        touches.append(reached)
-    if np.any(touches[0] & touches[1]):
-        return None
-    side = np.zeros(len(band), bool)
-    side[faces[touches[0][comp]]] = True
-    return side
+        touches.append(reached[comp])
+    return faces, touches
 
 
 def clean_open_borders(labels, graph, vertices, centroid, normal, area,
@@ -680,23 +689,24 @@ def clean_open_borders(labels, graph, vertices, centroid, normal, area,
 def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_width,
                   tick=no_tick, reach=None):
     """Replace one open border (dual edges `edges`) by the shortest path between its end
-    vertices inside a band of its two labels' faces, in place."""
+    vertices inside a band of its two labels' faces, in place.
+
+    All of it on the band and its neighbours, none of it over the whole mesh (the 1.1M
+    bunny's three chains: 0.15-0.3 s each before, of the caller's time with any cores)."""
     fa, fb = graph.face_a, graph.face_b
     a_label, b_label = labels[fa[edges[0]]], labels[fb[edges[0]]]
     low, high = min(a_label, b_label), max(a_label, b_label)
     movable = (labels == low) | (labels == high)
-    sub = graph.restricted(movable, tick=tick)
-    tick()
     if reach is None:
         reach = CHAIN_BAND * band_width * length[edges].sum() / (2 * np.pi)
     # Towards the body the band reaches further, as for loops; between two parts alike.
     share_low, share_high = (OUTWARD_SHARE, INWARD_SHARE) if low == 0 else (1.0, 1.0)
     seeds = np.unique(np.r_[fa[edges], fb[edges]])
-    dist = csgraph.dijkstra(sub, directed=True, indices=seeds, min_only=True,
-                            limit=reach * max(share_low, share_high))
+    dist = _distances_within(graph, movable, seeds, reach * max(share_low, share_high), tick)
     tick()
     band = movable & np.where(labels == low, dist <= reach * share_low, dist <= reach * share_high)
-    inner = band[fa] & band[fb]
+    band_a, band_b = band[fa], band[fb]
+    inner = band_a & band_b
     ue = np.flatnonzero(inner)
     verts, ea, eb = _renumbered(graph.vertex_a[ue], graph.vertex_b[ue])
     nv = len(verts)
@@ -715,26 +725,50 @@ def _redraw_chain(labels, edges, end_vertices, graph, cost, length, area, band_w
     while path[-1] != where[0]:
         path.append(int(pred[path[-1]]))
     path = np.array(path)
-    # The two labels' other borders stay closed; inside the band the old border opens.
-    cut = by_slices(tick, len(fa), lambda rows: (labels[fa[rows]] != labels[fb[rows]])
-                    & ~inner[rows])
-    tick()
-    cut[ue[_edges_along(ea, eb, path[:-1], path[1:], nv)]] = True
-    tick()
-    n_comp, comp = _components(graph.restricted(movable, blocked=cut, one_way=True, tick=tick),
-                               tick)
+    # The band's faces go to the label of the fixed faces their side of the path reaches:
+    # the two labels' other borders stay closed, inside the band the old border opens.
+    # The components of all the two labels' faces less those borders and the path are
+    # told by the band's own: a fixed face is joined to the fixed faces of its label only
+    # (the borders are closed off the band), so a band piece reaches a label's fixed faces
+    # where it touches them, and a component holding both labels' has a band piece
+    # touching both (where its chain of pieces and fixed faces changes label).
+    near = np.flatnonzero(band_a | band_b)
+    crossable = near[inner[near] | (labels[fa[near]] == labels[fb[near]])]
+    crossable = np.setdiff1d(crossable, ue[_edges_along(ea, eb, path[:-1], path[1:], nv)],
+                             assume_unique=True)
     tick()
     fixed = movable & ~band
-    low_comp = np.bincount(comp[fixed & (labels == low)], minlength=n_comp) > 0
-    high_comp = np.bincount(comp[fixed & (labels == high)], minlength=n_comp) > 0
-    if np.any(low_comp & high_comp):
+    faces, (to_low, to_high) = _touching_sides(band, (fixed & (labels == low),
+                                                      fixed & (labels == high)),
+                                               graph, crossable, tick)
+    if np.any(to_low & to_high):
         return False  # the path does not split the band: keep the chain
-    new = labels.copy()
-    new[band & low_comp[comp]] = low
-    new[band & high_comp[comp]] = high
-    moved = area[new != labels].sum()
+    new = labels[faces]
+    new[to_low] = low
+    new[to_high] = high
+    changed = new != labels[faces]
+    moved = area[faces[changed]].sum()
     smaller = min(area[labels == low].sum(), area[labels == high].sum())
     if moved > MAX_CHAIN_MOVE * smaller:
         return False  # a different part, not a smoother border: keep the chain
-    labels[:] = new
+    labels[faces[changed]] = new[changed]
     return True
+
+
+def _distances_within(graph, nodes, seeds, limit, tick=no_tick):
+    """What csgraph.dijkstra(graph.restricted(nodes), indices=seeds, min_only=True,
+    limit=limit) gives, from a search of the seeds' neighbourhood only. A face within
+    `limit` among `nodes` is within it in the whole graph too, and all the faces a path
+    that short passes are; so the search among the `nodes` faces the whole graph's search
+    reached (as far as `limit`) relaxes every edge the restricted search would: the same
+    distances, the others infinite as there."""
+    reached = csgraph.dijkstra(graph.matrix, directed=True, indices=seeds, min_only=True,
+                               limit=limit)
+    tick()
+    near = nodes & np.isfinite(reached)
+    faces = np.flatnonzero(near)
+    local = csgraph.dijkstra(graph.among(near), directed=True,
+                             indices=np.searchsorted(faces, seeds), min_only=True, limit=limit)
+    dist = np.full(len(nodes), np.inf)
+    dist[faces] = local
+    return dist

@@ -78,6 +78,24 @@ class DualGraph:
             tick()
         return kept_entries(self.matrix, keep, tick=tick)
 
+    def among(self, nodes):
+        """The matrix's entries between two `nodes` faces (a mask), renumbered by their
+        order among them: cut out of those faces' rows alone (a band of tens of thousands
+        of faces, not a pass over the million faces' entries as restricted() makes)."""
+        indptr, indices = self.matrix.indptr, self.matrix.indices
+        faces = np.flatnonzero(nodes)
+        count = indptr[faces + 1] - indptr[faces]
+        first = np.repeat(indptr[faces] - np.cumsum(count) + count, count)
+        at = first + np.arange(len(first))
+        keep = nodes[indices[at]]
+        at = at[keep]
+        row = np.repeat(np.arange(len(faces)), count)[keep]
+        rank = np.cumsum(nodes) - 1  # a face's number among them
+        local_indptr = np.zeros(len(faces) + 1, np.int64)
+        np.cumsum(np.bincount(row, minlength=len(faces)), out=local_indptr[1:])
+        return sp.csr_matrix((self.matrix.data[at], rank[indices[at]], local_indptr),
+                             shape=(len(faces), len(faces)))
+
     def _ends(self):
         """(lower, higher) face of each dual edge (kept: asked for often)."""
         ends = self.__dict__.get("_edge_ends")

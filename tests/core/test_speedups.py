@@ -293,3 +293,98 @@ def test_a_large_creature_through_the_patch_graph():
     r = decompose(v, f)
     assert r.n_parts == c.n_parts
     assert rand_index_error(r.labels, np.repeat(c.labels, 4)) < 0.05
+
+
+def test_distances_within_are_the_restricted_graph_s():
+    # _distances_within searches only the faces near the seeds: the same distances (to the
+    # bit) as the search of the whole graph restricted to the nodes, infinite alike.
+    c = make_creature(n_limbs=4, seed=3, resolution=16)
+    mesh, _ = prepare_mesh(c.vertices, c.faces)
+    _, centroid, _ = face_geometry(mesh)
+    graph = build_dual_graph(mesh, mesh.vertices, centroid)
+    m = len(centroid)
+    rng = np.random.default_rng(0)
+    scale = float(np.median(graph.weight))
+    for trial in range(20):
+        # Nodes in blobs (holes the searches must go round) or scattered faces.
+        nodes = ((centroid @ rng.normal(size=3)) % 0.3 < 0.2) if trial % 2 else rng.random(m) < 0.9
+        seeds = np.unique(rng.choice(np.flatnonzero(nodes), int(rng.integers(1, 30))))
+        limit = scale * float(rng.choice([0.5, 3.0, 20.0, 1e9]))
+        expected = csgraph.dijkstra(graph.restricted(nodes), directed=True, indices=seeds,
+                                    min_only=True, limit=limit)
+        got = boundary._distances_within(graph, nodes, seeds, limit)
+        assert np.array_equal(got, expected)
+
+
+def _whole_mesh_redraw(labels, edges, end_vertices, graph, cost, length, area, band_width,
+                       tick=None, reach=None):
+    """_redraw_chain the straightforward way: the band's search on the two labels'
+    restricted graph, the components of all their faces less the path and the borders."""
+    from pcaseg_addon.core.boundary import (CHAIN_BAND, INWARD_SHARE, MAX_CHAIN_MOVE,
+                                            OUTWARD_SHARE, _edges_along, _renumbered)
+    fa, fb = graph.face_a, graph.face_b
+    low, high = sorted((labels[fa[edges[0]]], labels[fb[edges[0]]]))
+    movable = (labels == low) | (labels == high)
+    if reach is None:
+        reach = CHAIN_BAND * band_width * length[edges].sum() / (2 * np.pi)
+    share_low, share_high = (OUTWARD_SHARE, INWARD_SHARE) if low == 0 else (1.0, 1.0)
+    dist = csgraph.dijkstra(graph.restricted(movable), directed=True,
+                            indices=np.unique(np.r_[fa[edges], fb[edges]]), min_only=True,
+                            limit=reach * max(share_low, share_high))
+    band = movable & np.where(labels == low, dist <= reach * share_low, dist <= reach * share_high)
+    inner = band[fa] & band[fb]
+    ue = np.flatnonzero(inner)
+    verts, ea, eb = _renumbered(graph.vertex_a[ue], graph.vertex_b[ue])
+    nv = len(verts)
+    where = np.searchsorted(verts, end_vertices)
+    if np.any(where >= nv) or np.any(verts[np.minimum(where, nv - 1)] != end_vertices):
+        return False
+    w = cost[ue]
+    path_graph = sp.csr_matrix((np.r_[w, w], (np.r_[ea, eb], np.r_[eb, ea])), shape=(nv, nv))
+    d, pred = csgraph.dijkstra(path_graph, directed=True, indices=int(where[0]),
+                               return_predecessors=True)
+    if not np.isfinite(d[where[1]]):
+        return False
+    path = [int(where[1])]
+    while path[-1] != where[0]:
+        path.append(int(pred[path[-1]]))
+    path = np.array(path)
+    cut = (labels[fa] != labels[fb]) & ~inner
+    cut[ue[_edges_along(ea, eb, path[:-1], path[1:], nv)]] = True
+    _, comp = csgraph.connected_components(graph.restricted(movable, blocked=cut),
+                                           directed=False)
+    fixed = movable & ~band
+    low_comp = np.bincount(comp[fixed & (labels == low)], minlength=comp.max() + 1) > 0
+    high_comp = np.bincount(comp[fixed & (labels == high)], minlength=comp.max() + 1) > 0
+    if np.any(low_comp & high_comp):
+        return False
+    new = labels.copy()
+    new[band & low_comp[comp]] = low
+    new[band & high_comp[comp]] = high
+    smaller = min(area[labels == low].sum(), area[labels == high].sum())
+    if area[new != labels].sum() > MAX_CHAIN_MOVE * smaller:
+        return False
+    labels[:] = new
+    return True
+
+
+@pytest.mark.parametrize("seed, n_limbs", [(0, 3), (0, 6), (1, 4)])
+def test_an_open_border_is_redrawn_as_on_the_whole_mesh(seed, n_limbs, monkeypatch):
+    # The chain's band, path and sides on its neighbourhood alone: the labels the whole
+    # mesh's searches and components give (9-14 chains on each of these creatures at
+    # depth 2; on 0/3 and 0/6 some are kept as they were).
+    redraw = boundary._redraw_chain
+    outcomes = []
+
+    def checked_redraw(labels, *args, **kwargs):
+        expected = labels.copy()
+        done = _whole_mesh_redraw(expected, *args, **kwargs)
+        got = redraw(labels, *args, **kwargs)
+        assert got == done and np.array_equal(labels, expected)
+        outcomes.append(got)
+        return got
+
+    monkeypatch.setattr(boundary, "_redraw_chain", checked_redraw)
+    c = make_creature(n_limbs=n_limbs, seed=seed, resolution=16)
+    decompose(c.vertices, c.faces, depth=2, cores=1)
+    assert outcomes
