@@ -89,10 +89,8 @@ def test_cancel_while_a_worker_runs(small_patch_graph, monkeypatch):
 
 
 @pytest.mark.skipif(not cores.can_fork(), reason="worker processes need fork (Linux)")
-def test_base_patches_chosen_by_short_searches_have_the_rows_of_full_ones(monkeypatch):
-    """With a core to spare a worker chooses the bases by Dijkstras that stop early and
-    computes the last rows, the caller the first ones: the bases, rows and patches of one
-    core."""
+def _creature_graph_and_base():
+    """A four-limbed creature's dual graph and its first base patch."""
     from pcaseg_addon.core.dual_graph import build_dual_graph
     from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
 
@@ -100,7 +98,14 @@ def test_base_patches_chosen_by_short_searches_have_the_rows_of_full_ones(monkey
     mesh, _ = prepare_mesh(c.vertices, c.faces)
     area, centroid, _ = face_geometry(mesh)
     graph = build_dual_graph(mesh, mesh.vertices, centroid)
-    base = protrusion.first_base(area, centroid)
+    return graph, protrusion.first_base(area, centroid)
+
+
+def test_base_patches_chosen_by_short_searches_have_the_rows_of_full_ones(monkeypatch):
+    """With a core to spare a worker chooses the bases by Dijkstras that stop early and
+    computes the last rows, the caller the first ones: the bases, rows and patches of one
+    core."""
+    graph, base = _creature_graph_and_base()
     one = protrusion._farthest_point_rows(graph.matrix, base, 24)
     monkeypatch.setattr(cores, "MIN_NODES", 0)
     seen = []
@@ -115,14 +120,7 @@ def test_the_scale_row_runs_in_the_rows_worker_after_them(monkeypatch):
     """The call given to run after the last rows (the scale row) runs in their worker, one
     after the other (one fork), and the caller takes more rows for it: the bases, rows and
     patches of one core, the call's own result."""
-    from pcaseg_addon.core.dual_graph import build_dual_graph
-    from pcaseg_addon.core.mesh import face_geometry, prepare_mesh
-
-    c = make_creature(n_limbs=4, seed=2, resolution=16)
-    mesh, _ = prepare_mesh(c.vertices, c.faces)
-    area, centroid, _ = face_geometry(mesh)
-    graph = build_dual_graph(mesh, mesh.vertices, centroid)
-    base = protrusion.first_base(area, centroid)
+    graph, base = _creature_graph_and_base()
     one = protrusion._farthest_point_rows(graph.matrix, base, 24)
     monkeypatch.setattr(cores, "MIN_NODES", 0)
     forks = []
