@@ -211,13 +211,7 @@ class Cores:
         ones (one core besides the caller's). Without a worker, each as start() runs it."""
         if not self.worth(size):
             return [self.start(fn, *args, size=size) for fn, args in calls]
-        try:
-            futures = _forked([(fn, args, {}) for fn, args in calls], 1)
-        except (OSError, RuntimeError, ValueError):
-            self.parallel = False
-            return [_Later(fn, args, {}) for fn, args in calls]
-        return [_InWorker(f, fn, args, {}, self.heartbeat)
-                for f, (fn, args) in zip(futures, calls)]
+        return self._pooled(calls, 1)
 
     def beside(self, fn, *args, **kwargs):
         """fn(*args, **kwargs) on a thread beside the caller when there are cores to spare
@@ -243,12 +237,18 @@ class Cores:
         arg_list = list(arg_list)
         if len(arg_list) < 2 or not self.worth(size):
             return [self.start(fn, a, size=size) for a in arg_list]
+        return self._pooled([(fn, (a,)) for a in arg_list], min(self.n, len(arg_list)))
+
+    def _pooled(self, calls, workers):
+        """Handles of calls [(fn, args)] on one pool of `workers` forked workers; if none
+        starts, each in the caller when its result is asked for (and from now on)."""
         try:
-            futures = _forked([(fn, (a,), {}) for a in arg_list], min(self.n, len(arg_list)))
+            futures = _forked([(fn, args, {}) for fn, args in calls], workers)
         except (OSError, RuntimeError, ValueError):
             self.parallel = False
-            return [_Later(fn, (a,), {}) for a in arg_list]
-        return [_InWorker(f, fn, (a,), {}, self.heartbeat) for f, a in zip(futures, arg_list)]
+            return [_Later(fn, args, {}) for fn, args in calls]
+        return [_InWorker(f, fn, args, {}, self.heartbeat)
+                for f, (fn, args) in zip(futures, calls)]
 
 
 def release(jobs):

@@ -71,9 +71,7 @@ class DualGraph:
             rows = np.r_[self.face_a[blocked], self.face_b[blocked]]
             cols = np.r_[self.face_b[blocked], self.face_a[blocked]]
             # The entries of the blocked edges' rows, and among them the blocked columns.
-            count = degree[rows]
-            first = np.repeat(indptr[rows] - np.cumsum(count) + count, count)
-            at = first + np.arange(len(first))
+            at, count = row_entries(self.matrix, rows)
             keep[at[indices[at] == np.repeat(cols, count)]] = False
             tick()
         return kept_entries(self.matrix, keep, tick=tick)
@@ -82,11 +80,9 @@ class DualGraph:
         """The matrix's entries between two `nodes` faces (a mask), renumbered by their
         order among them: cut out of those faces' rows alone (a band of tens of thousands
         of faces, not a pass over the million faces' entries as restricted() makes)."""
-        indptr, indices = self.matrix.indptr, self.matrix.indices
+        indices = self.matrix.indices
         faces = np.flatnonzero(nodes)
-        count = indptr[faces + 1] - indptr[faces]
-        first = np.repeat(indptr[faces] - np.cumsum(count) + count, count)
-        at = first + np.arange(len(first))
+        at, count = row_entries(self.matrix, faces)
         keep = nodes[indices[at]]
         at = at[keep]
         row = np.repeat(np.arange(len(faces)), count)[keep]
@@ -238,6 +234,14 @@ def entries_within(matrix, mask, tick=None):
     keep = np.repeat(mask, np.diff(matrix.indptr))
     keep &= by_slices(tick, len(matrix.indices), lambda rows: mask[matrix.indices[rows]])
     return keep
+
+
+def row_entries(matrix, rows):
+    """(the positions of the stored entries of a CSR matrix's `rows`, row after row, and
+    each row's number of entries)."""
+    first = matrix.indptr[rows]
+    count = matrix.indptr[rows + 1] - first
+    return np.repeat(first - (np.cumsum(count) - count), count) + np.arange(count.sum()), count
 
 
 def kept_entries(matrix, keep, data=None, tick=None):

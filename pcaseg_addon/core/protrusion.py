@@ -23,6 +23,7 @@ import scipy.sparse.csgraph as csgraph
 
 from ..parameters import PRESETS
 from .cores import Cores, by_slices, no_tick, quietly, release, take_rows
+from .dual_graph import row_entries
 from .features import principal_axes
 
 DEFAULT_BASE_PATCHES = PRESETS["default"]["n_base"]
@@ -273,9 +274,17 @@ def _stable_order(a, b, n, tick=None):
     system: sorted on a thread, its arena kept up to 35 MB more at 1.1M faces); above, the
     one sort on a thread while the caller ticks."""
     if n > 1 << 16:
-        return quietly(tick, np.argsort, a * np.int64(n) + b, kind="stable")
-    by_b = np.argsort(b.astype(np.uint16), kind="stable")
-    return by_b[np.argsort(a[by_b].astype(np.uint16), kind="stable")]
+        return _stable_argsort(a * np.int64(n) + b, tick)
+    by_b = _stable_argsort(b.astype(np.uint16))
+    return by_b[_stable_argsort(a[by_b].astype(np.uint16))]
+
+
+def _stable_argsort(key, tick=None):
+    """np.argsort(key, kind="stable"): for keys of up to 16 bits a radix sort (0.01 s at
+    1.1M faces) in the caller's thread, longer ones on a thread while the caller ticks."""
+    if key.itemsize <= 2:
+        return np.argsort(key, kind="stable")
+    return quietly(tick, np.argsort, key, kind="stable")
 
 
 def _grid_seeds(frame, side, g, area, centroid, tick=None):
@@ -329,11 +338,7 @@ def _first_least(group, value, n_groups, tick=None):
     sort on up to 65,536 groups, the least values per run of a group. At 1.1M faces and
     7.4k boxes, 0.027 s against 0.084 s for np.minimum.at and a second pass."""
     tick = tick or (lambda: None)
-    key = group.astype(np.min_scalar_type(n_groups - 1))
-    # A radix sort (0.01 s) in the caller's thread, a longer one on a thread (_stable_order).
-    order = (np.argsort(key, kind="stable") if key.itemsize <= 2
-             else quietly(tick, np.argsort, key, kind="stable"))
-    del key
+    order = _stable_argsort(group.astype(np.min_scalar_type(n_groups - 1)), tick)
     count = np.bincount(group, minlength=n_groups)
     start = np.cumsum(count) - count
     ordered = value[order]
@@ -387,9 +392,7 @@ def _relaxed_voronoi(matrix, seed, tick=None):
     dropped = np.zeros(m, bool)
     active = np.unique(seed)
     while len(active):
-        first = matrix.indptr[active]
-        count = matrix.indptr[active + 1] - first
-        edge = np.repeat(first - (np.cumsum(count) - count), count) + np.arange(count.sum())
+        edge, count = row_entries(matrix, active)
         head = matrix.indices[edge]
         reach = np.repeat(dist[active], count) + matrix.data[edge]
         shorter = np.flatnonzero(reach < dist[head])
