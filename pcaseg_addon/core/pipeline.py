@@ -337,8 +337,10 @@ def _smooth_beside_topology(mesh, delta, iterations, tracker, cores, boundary_cl
         tracker.last = ("smoothing", fraction)
 
     def smoothed_and_geometry():
-        # At 1M faces the caller's work here outlasts the products (by 0.2-0.3 s): the
-        # smoothed geometry, 0.25-0.4 s after them in the caller, then is off its path.
+        # The smoothed geometry (0.25-0.4 s at 1M faces) comes after the products wherever
+        # it runs; here it is off the caller's path when the caller's work outlasts them
+        # (by 0.2-0.3 s in a quiet 1M run; on a busy host the products outlasted it by
+        # 0.4-0.7 s, and then it makes no difference).
         smoothed = smooth_vertices(mesh, delta, iterations, progress=seen)
         return smoothed, face_geometry(mesh.with_vertices(smoothed))
 
